@@ -1,0 +1,23 @@
+#pragma once
+// Each subcommand of the `psmc` tool lives in its own apps/cmd_*.cpp and registers itself here.
+#include <CLI/CLI.hpp>
+#include <Eigen/Core>
+#include <string>
+
+#include "psmc/model/model.hpp"
+
+namespace psmc::cli {
+
+/// --urdf / --actuators options shared by every command that needs a robot (default compact4).
+struct RobotOptions {
+  std::string urdf, actuators;
+  void add_to(CLI::App& app);
+  Model load() const;
+};
+
+/// Parses "v1,v2,..." into k numbers (throws InputError naming the option).
+Eigen::VectorXd parse_vector(const std::string& text, int k, const std::string& option);
+
+void add_dynamics_command(CLI::App& app);
+
+}  // namespace psmc::cli

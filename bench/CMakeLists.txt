@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+file(GLOB PSMC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+add_executable(psmc_bench ${PSMC_BENCH_SOURCES})
+target_link_libraries(psmc_bench PRIVATE psmc::psmc benchmark::benchmark_main ${MUJOCO_LIBRARY} ${orocos_kdl_LIBRARIES})
+target_include_directories(psmc_bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})

@@ -1,0 +1,42 @@
+#pragma once
+// Workspace of the dynamics algorithms (Model/Data split): every buffer an algorithm
+// needs, sized once from the model. After construction no algorithm allocates.
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <vector>
+
+#include "psmc/model/model.hpp"
+
+namespace psmc {
+
+struct Data {
+  explicit Data(const Model& model);
+
+  int k = 0;
+  // Per-link kinematics (index i = 0..k-1), filled by the algorithms.
+  std::vector<Eigen::Matrix3d> R;      ///< [k] rotation parent body → body i: R0_i · Rot(s_i, q_i)
+  std::vector<Eigen::Matrix3d> R_w;    ///< [k] body i orientation in the world frame
+  std::vector<Eigen::Vector3d> p_w;    ///< [k] joint i origin in the world frame
+  std::vector<Eigen::Vector3d> z_w;    ///< [k] joint i axis in the world frame
+  std::vector<Eigen::Vector3d> c_w;    ///< [k] body i centre of mass in the world frame
+  std::vector<Eigen::Vector3d> h_w;    ///< [k] Σ_{j≥i} m_j (c_j − p_i), subtree first moment about joint i
+  // RNEA recursion buffers (body frames).
+  std::vector<Eigen::Vector3d> w, dw, a, f, n;  ///< [k] ω, ω̇, origin acceleration, force, moment
+  // CRBA composite bodies (body frames): mass, first moment, inertia about the origin.
+  std::vector<double> mc;
+  std::vector<Eigen::Vector3d> hc;
+  std::vector<Eigen::Matrix3d> Ic;
+
+  Eigen::VectorXd tau;     ///< [k] RNEA output
+  Eigen::VectorXd g;       ///< [k] gravity torque g(q)
+  Eigen::MatrixXd dgdq;    ///< [k×k] ∂g/∂q (symmetric)
+  Eigen::MatrixXd M;       ///< [k×k] link inertia matrix M(q)
+  Eigen::VectorXd nle;     ///< [k] c(q, q̇) + g(q)
+  Eigen::LLT<Eigen::MatrixXd> M_llt;  ///< Cholesky of M (forward dynamics)
+  Eigen::VectorXd ddq;     ///< [k] link acceleration q̈
+  Eigen::VectorXd ddtheta; ///< [k] motor acceleration θ̈
+  Eigen::VectorXd tau_t;   ///< [k] transmission torque τ_t = K_t φ + D_t φ̇
+  Eigen::VectorXd tmp;     ///< [k] scratch
+};
+
+}  // namespace psmc

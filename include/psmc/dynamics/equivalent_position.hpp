@@ -1,0 +1,44 @@
+#pragma once
+// Equivalent link position q̄ (eq. 6–9): the link position that balances gravity with the
+// spring for the measured motor position θ, g(q̄) = K_t (θ − q̄), found by Newton–Raphson.
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "psmc/dynamics/rigid_body.hpp"
+
+namespace psmc {
+
+struct QbarOptions {
+  double tolerance = 1e-12;           ///< stop after a Newton step with ‖δ‖∞ below this [rad]
+  double residual_tolerance = 1e-12;  ///< or before a step when ‖g(q̄) − K_t(θ − q̄)‖∞ is below this [N m]
+  int r_max = 5;                      ///< maximum number of Newton iterations
+};
+
+/// Workspace and result of the q̄ solver.
+struct QbarData {
+  explicit QbarData(const Model& model);
+  Data dyn;                   ///< dynamics workspace (g, ∂g/∂q)
+  Eigen::VectorXd qbar;       ///< [k] q̄ (also the warm start of the next call)
+  Eigen::VectorXd dqbar;      ///< [k] q̄̇ = J_U^{-1}(q̄) K_t θ̇   (eq. 9)
+  Eigen::VectorXd residual;   ///< [k] g(q̄) − K_t (θ − q̄) at the returned q̄
+  Eigen::VectorXd step;       ///< [k] last Newton step
+  Eigen::MatrixXd J_U;        ///< [k×k] K_t + ∂g/∂q at q̄  (eq. 8)
+  Eigen::LLT<Eigen::MatrixXd> J_llt;
+  int iterations = 0;         ///< Newton steps taken by the last call
+  double residual_norm = 0.0; ///< ‖residual‖∞ [N m]
+  bool converged = false;     ///< false if r_max was reached or J_U was not positive definite
+};
+
+/// Solves g(q̄) = K_t(θ − q̄) by eq. (7), warm-started from qd.qbar, then q̄̇ by eq. (9).
+/// Stop rule: before each step, q̄ is accepted if the residual ‖r‖∞ is below residual_tolerance
+/// (then the step would be below ‖r‖₂/λ_min(J_U), far under tolerance); otherwise one Newton
+/// step is taken and counted, until ‖δ‖∞ < tolerance (converged) or r_max steps (not
+/// converged unless the residual test passes). No allocation.
+/// Returns qd.converged.
+bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const VecRef& dtheta,
+                const QbarOptions& opt = {});
+
+/// Cold start: sets the warm start to θ (spec §6, n = 0).
+void reset_qbar(QbarData& qd, const VecRef& theta);
+
+}  // namespace psmc

@@ -1,0 +1,47 @@
+#pragma once
+// Rigid-body dynamics of the link side, eq. (3): M(q) q̈ + c(q, q̇) + g(q) = τ.
+// Free functions on (model, data, inputs); results go into data; no allocation.
+#include <Eigen/Core>
+
+#include "psmc/dynamics/data.hpp"
+#include "psmc/model/model.hpp"
+
+namespace psmc {
+
+using VecRef = Eigen::Ref<const Eigen::VectorXd>;
+
+/// Forward kinematics: fills data.R, R_w, p_w, z_w, c_w for configuration q [k].
+void forward_kinematics(const Model& model, Data& data, const VecRef& q);
+
+/// Recursive Newton–Euler: data.tau = M(q) q̈ + c(q, q̇) + g(q)   (eq. 3, left side).
+/// with_gravity = false drops g(q). Returns data.tau.
+const Eigen::VectorXd& rnea(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
+                            const VecRef& ddq, bool with_gravity = true);
+
+/// Non-linear effects: data.nle = c(q, q̇) + g(q) (RNEA with q̈ = 0). Returns data.nle.
+const Eigen::VectorXd& nonlinear_effects(const Model& model, Data& data, const VecRef& q, const VecRef& dq);
+
+/// Composite-rigid-body algorithm: data.M = M(q) [k×k], symmetric positive definite.
+const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q);
+
+/// Gravity torque g(q) = ∂U/∂q [k] (eq. 6) into data.g (runs forward_kinematics).
+const Eigen::VectorXd& gravity(const Model& model, Data& data, const VecRef& q);
+
+/// g(q) and its analytic Jacobian ∂g/∂q = ∂²U/∂q² [k×k] (eq. 8) into data.g, data.dgdq.
+void gravity_and_jacobian(const Model& model, Data& data, const VecRef& q);
+
+/// ∂g/∂q at the configuration of the preceding gravity() call on the same data (reuses its
+/// kinematics and subtree moments; O(k²)). Fills data.dgdq.
+void gravity_jacobian_at_last(const Model& model, Data& data);
+
+/// Link-side forward dynamics: data.ddq = M(q)^{-1} (tau − c(q, q̇) − g(q)), by CRBA + Cholesky.
+const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
+                                        const VecRef& tau);
+
+/// Potential energy U(q) = −Σ m_j g0ᵀ c_j [J] (for energy checks).
+double potential_energy(const Model& model, Data& data, const VecRef& q);
+
+/// Kinetic energy of the links ½ q̇ᵀ M(q) q̇ [J] (runs crba).
+double kinetic_energy(const Model& model, Data& data, const VecRef& q, const VecRef& dq);
+
+}  // namespace psmc

@@ -1,0 +1,41 @@
+#pragma once
+// Error types shared by every area. A message always says where (file, element
+// or key) and what was expected, so a user can fix the input without reading code.
+#include <stdexcept>
+#include <string>
+
+namespace psmc {
+
+/// Base of every error psmc throws on purpose.
+struct Error : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Malformed user input: a model, actuator, parameter or scenario file, or a CLI value.
+/// what() reads "FILE: KEY: MESSAGE" (parts that are empty are left out).
+struct InputError : Error {
+  InputError(const std::string& file_, const std::string& key_, const std::string& message)
+      : Error(compose(file_, key_, message)), file(file_), key(key_) {}
+  std::string file;  ///< path of the offending file ("" for a CLI value)
+  std::string key;   ///< element, key or field inside it
+ private:
+  static std::string compose(const std::string& f, const std::string& k, const std::string& m) {
+    std::string s;
+    if (!f.empty()) s += f + ": ";
+    if (!k.empty()) s += k + ": ";
+    return s + m;
+  }
+};
+
+/// A model that parses but is physically invalid or violates an assumption of the method
+/// (e.g. the uniqueness condition of spec §2).
+struct ModelError : Error {
+  using Error::Error;
+};
+
+/// An offline design that cannot be carried out (e.g. LQ on a non-stabilisable pair).
+struct DesignError : Error {
+  using Error::Error;
+};
+
+}  // namespace psmc

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs the Debian packages psmc needs, only those that are missing (idempotent).
+# Usage: scripts/install-deps.sh          (as root, or with sudo available)
+set -euo pipefail
+pkgs=(
+  build-essential cmake pkg-config
+  libeigen3-dev libyaml-cpp-dev libcli11-dev liburdfdom-dev
+  libmujoco-dev liborocos-kdl-dev libslicot-dev liblapack-dev libblas-dev gfortran
+  libboost-dev libtbb-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  python3-matplotlib
+)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "deps: all ${#pkgs[@]} packages present"
+  exit 0
+fi
+echo "deps: installing ${missing[*]}"
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,76 @@
+// Equivalent link position q̄ by Newton–Raphson, eq. (7)–(9).
+#include "psmc/dynamics/equivalent_position.hpp"
+
+#include <cmath>
+
+namespace psmc {
+
+QbarData::QbarData(const Model& model)
+    : dyn(model),
+      qbar(Eigen::VectorXd::Zero(model.k)),
+      dqbar(Eigen::VectorXd::Zero(model.k)),
+      residual(Eigen::VectorXd::Zero(model.k)),
+      step(Eigen::VectorXd::Zero(model.k)),
+      J_U(Eigen::MatrixXd::Identity(model.k, model.k)),
+      J_llt(model.k) {
+  J_llt.compute(J_U);
+}
+
+void reset_qbar(QbarData& qd, const VecRef& theta) {
+  qd.qbar = theta;
+  qd.dqbar.setZero();
+  qd.iterations = 0;
+}
+
+namespace {
+
+// r = g(q̄) − K_t (θ − q̄), the gradient of the potential ∂U/∂q (eq. 6); returns ‖r‖∞.
+double residual_at(const Model& model, QbarData& qd, const VecRef& theta) {
+  gravity(model, qd.dyn, qd.qbar);
+  qd.residual.array() = qd.dyn.g.array() - model.K_t.array() * (theta - qd.qbar).array();
+  return qd.residual.lpNorm<Eigen::Infinity>();
+}
+
+// J_U = K_t + ∂g/∂q at q̄ (eq. 8), factored; false if not positive definite or non-finite.
+// Requires residual_at() to have been called at the current q̄ (reuses its kinematics).
+bool factor_J_U(const Model& model, QbarData& qd) {
+  gravity_jacobian_at_last(model, qd.dyn);
+  qd.J_U = qd.dyn.dgdq;
+  qd.J_U.diagonal() += model.K_t;
+  qd.J_llt.compute(qd.J_U);
+  return qd.J_llt.info() == Eigen::Success;
+}
+
+}  // namespace
+
+bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const VecRef& dtheta, const QbarOptions& opt) {
+  qd.iterations = 0;
+  qd.converged = false;
+  double r_norm = residual_at(model, qd, theta);
+  while (std::isfinite(r_norm)) {
+    if (r_norm <= opt.residual_tolerance) {
+      qd.converged = true;
+      break;
+    }
+    if (qd.iterations >= opt.r_max) break;
+    if (!factor_J_U(model, qd)) break;
+    // Newton step (eq. 7): q̄_j = q̄_{j−1} − J_U^{-1} r
+    qd.step = qd.J_llt.solve(qd.residual);
+    qd.qbar -= qd.step;
+    ++qd.iterations;
+    r_norm = residual_at(model, qd, theta);
+    if (qd.step.lpNorm<Eigen::Infinity>() < opt.tolerance) {
+      qd.converged = std::isfinite(r_norm);
+      break;
+    }
+  }
+  qd.residual_norm = qd.residual.lpNorm<Eigen::Infinity>();
+  // q̄̇ = J_U^{-1}(q̄) K_t θ̇   (eq. 9), with J_U at the returned q̄
+  if (!factor_J_U(model, qd)) qd.converged = false;
+  qd.dqbar.array() = model.K_t.array() * dtheta.array();
+  qd.J_llt.solveInPlace(qd.dqbar);
+  if (!std::isfinite(qd.residual_norm) || !qd.dqbar.allFinite()) qd.converged = false;
+  return qd.converged;
+}
+
+}  // namespace psmc

@@ -1,0 +1,190 @@
+// Rigid-body algorithms of the link chain (eq. 3, eq. 6, eq. 8), in 3-vector form
+// (Luh–Walker–Paul recursion for RNEA; composite bodies for CRBA). Body i's frame is
+// joint i's frame after the joint rotation; R_i maps body-i coordinates to parent coordinates.
+#include "psmc/dynamics/rigid_body.hpp"
+
+#include <Eigen/Geometry>
+
+namespace psmc {
+
+namespace {
+
+// Rotation about unit axis s by angle q (Rodrigues).
+inline Eigen::Matrix3d axis_rotation(const Eigen::Vector3d& s, double q) {
+  return Eigen::AngleAxisd(q, s).toRotationMatrix();
+}
+
+// Skew-symmetric matrix S(x) with S(x) y = x × y.
+inline Eigen::Matrix3d skew(const Eigen::Vector3d& x) {
+  Eigen::Matrix3d S;
+  S << 0.0, -x.z(), x.y(), x.z(), 0.0, -x.x(), -x.y(), x.x(), 0.0;
+  return S;
+}
+
+// Joint rotations only: data.R[i] = R0_i · Rot(s_i, q_i).
+inline void joint_rotations(const Model& model, Data& data, const VecRef& q) {
+  for (int i = 0; i < model.k; ++i) data.R[i].noalias() = model.links[i].R0 * axis_rotation(model.links[i].axis, q[i]);
+}
+
+}  // namespace
+
+void forward_kinematics(const Model& model, Data& data, const VecRef& q) {
+  joint_rotations(model, data, q);
+  Eigen::Matrix3d R_parent = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_parent = Eigen::Vector3d::Zero();
+  for (int i = 0; i < model.k; ++i) {
+    const Link& L = model.links[i];
+    // joint origin in the world, then the body orientation after the joint
+    data.p_w[i] = p_parent + R_parent * L.p0;
+    data.R_w[i].noalias() = R_parent * data.R[i];
+    data.z_w[i].noalias() = data.R_w[i] * L.axis;
+    data.c_w[i] = data.p_w[i] + data.R_w[i] * L.com;
+    R_parent = data.R_w[i];
+    p_parent = data.p_w[i];
+  }
+}
+
+const Eigen::VectorXd& rnea(const Model& model, Data& data, const VecRef& q, const VecRef& dq, const VecRef& ddq,
+                            bool with_gravity) {
+  const int k = model.k;
+  joint_rotations(model, data, q);
+  // Base: gravity enters as an upward acceleration of the base (a_{-1} = −g0).
+  Eigen::Vector3d w_p = Eigen::Vector3d::Zero(), dw_p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_p = with_gravity ? Eigen::Vector3d(-model.gravity) : Eigen::Vector3d::Zero();
+  for (int i = 0; i < k; ++i) {
+    const Link& L = model.links[i];
+    const Eigen::Matrix3d Rt = data.R[i].transpose();
+    const Eigen::Vector3d sdq = L.axis * dq[i];
+    // forward pass: velocities and accelerations of body i in its own frame
+    data.a[i].noalias() = Rt * (a_p + dw_p.cross(L.p0) + w_p.cross(w_p.cross(L.p0)));
+    data.w[i].noalias() = Rt * w_p + sdq;
+    data.dw[i].noalias() = Rt * dw_p + L.axis * ddq[i] + data.w[i].cross(sdq);
+    w_p = data.w[i];
+    dw_p = data.dw[i];
+    a_p = data.a[i];
+  }
+  for (int i = k - 1; i >= 0; --i) {
+    const Link& L = model.links[i];
+    const Eigen::Vector3d& w = data.w[i];
+    const Eigen::Vector3d& dw = data.dw[i];
+    // Newton–Euler equations of body i about its centre of mass
+    const Eigen::Vector3d a_c = data.a[i] + dw.cross(L.com) + w.cross(w.cross(L.com));
+    const Eigen::Vector3d F = L.mass * a_c;
+    const Eigen::Vector3d N = L.inertia * dw + w.cross(L.inertia * w);
+    data.f[i] = F;
+    data.n[i] = N + L.com.cross(F);
+    if (i + 1 < k) {
+      // add the wrench transmitted by the child, expressed in this frame
+      const Eigen::Vector3d f_child = data.R[i + 1] * data.f[i + 1];
+      data.f[i] += f_child;
+      data.n[i] += data.R[i + 1] * data.n[i + 1] + model.links[i + 1].p0.cross(f_child);
+    }
+    data.tau[i] = data.n[i].dot(L.axis);
+  }
+  return data.tau;
+}
+
+const Eigen::VectorXd& nonlinear_effects(const Model& model, Data& data, const VecRef& q, const VecRef& dq) {
+  data.tmp.setZero();
+  rnea(model, data, q, dq, data.tmp, true);
+  data.nle = data.tau;
+  return data.nle;
+}
+
+const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q) {
+  const int k = model.k;
+  joint_rotations(model, data, q);
+  // Composite bodies from the tip: mass m, first moment h = m c, inertia about the origin I_o.
+  for (int i = k - 1; i >= 0; --i) {
+    const Link& L = model.links[i];
+    data.mc[i] = L.mass;
+    data.hc[i] = L.mass * L.com;
+    data.Ic[i] = L.inertia - L.mass * skew(L.com) * skew(L.com);
+    if (i + 1 < k) {
+      // child composite into this frame: rotate, then shift from the child origin p to this origin
+      const Eigen::Vector3d& p = model.links[i + 1].p0;
+      const Eigen::Matrix3d& Rc = data.R[i + 1];
+      const double m = data.mc[i + 1];
+      const Eigen::Vector3d h = Rc * data.hc[i + 1];
+      const Eigen::Matrix3d I_p = Rc * data.Ic[i + 1] * Rc.transpose();
+      const Eigen::Matrix3d Sp = skew(p), Sh = skew(h);
+      data.mc[i] += m;
+      data.hc[i] += h + m * p;
+      data.Ic[i] += I_p - m * Sp * Sp - Sp * Sh - Sh * Sp;
+    }
+  }
+  for (int i = 0; i < k; ++i) {
+    const Eigen::Vector3d& s = model.links[i].axis;
+    // wrench at the origin of frame i needed to give composite body i a unit acceleration of joint i
+    Eigen::Vector3d f = s.cross(data.hc[i]);
+    Eigen::Vector3d n = data.Ic[i] * s;
+    data.M(i, i) = s.dot(n);
+    for (int j = i - 1; j >= 0; --j) {
+      // carry the wrench to the parent frame j
+      const Eigen::Matrix3d& Rc = data.R[j + 1];
+      f = Rc * f;
+      n = Rc * n + model.links[j + 1].p0.cross(f);
+      data.M(i, j) = data.M(j, i) = model.links[j].axis.dot(n);
+    }
+  }
+  return data.M;
+}
+
+const Eigen::VectorXd& gravity(const Model& model, Data& data, const VecRef& q) {
+  const int k = model.k;
+  forward_kinematics(model, data, q);
+  // subtree mass and first moment, from the tip: H = Σ m_j c_j, m_sub = Σ m_j
+  Eigen::Vector3d H = Eigen::Vector3d::Zero();
+  double m_sub = 0.0;
+  for (int i = k - 1; i >= 0; --i) {
+    H += model.links[i].mass * data.c_w[i];
+    m_sub += model.links[i].mass;
+    data.h_w[i] = H - m_sub * data.p_w[i];
+    // g_i = ∂U/∂q_i = −g0 · (z_i × h_i)
+    data.g[i] = -model.gravity.dot(data.z_w[i].cross(data.h_w[i]));
+  }
+  return data.g;
+}
+
+void gravity_and_jacobian(const Model& model, Data& data, const VecRef& q) {
+  gravity(model, data, q);
+  gravity_jacobian_at_last(model, data);
+}
+
+void gravity_jacobian_at_last(const Model& model, Data& data) {
+  const int k = model.k;
+  // ∂g_i/∂q_l = −g0 · (z_i × (z_l × h_l)) for l ≥ i; symmetric (Hessian of U)
+  for (int l = 0; l < k; ++l) {
+    const Eigen::Vector3d dh = data.z_w[l].cross(data.h_w[l]);
+    for (int i = 0; i <= l; ++i) {
+      const double v = -model.gravity.dot(data.z_w[i].cross(dh));
+      data.dgdq(i, l) = v;
+      data.dgdq(l, i) = v;
+    }
+  }
+}
+
+const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
+                                        const VecRef& tau) {
+  nonlinear_effects(model, data, q, dq);
+  crba(model, data, q);
+  data.M_llt.compute(data.M);
+  data.ddq = tau - data.nle;
+  data.M_llt.solveInPlace(data.ddq);
+  return data.ddq;
+}
+
+double potential_energy(const Model& model, Data& data, const VecRef& q) {
+  forward_kinematics(model, data, q);
+  double U = 0.0;
+  for (int i = 0; i < model.k; ++i) U -= model.links[i].mass * model.gravity.dot(data.c_w[i]);
+  return U;
+}
+
+double kinetic_energy(const Model& model, Data& data, const VecRef& q, const VecRef& dq) {
+  crba(model, data, q);
+  data.tmp.noalias() = data.M * dq;
+  return 0.5 * dq.dot(data.tmp);
+}
+
+}  // namespace psmc

@@ -1,0 +1,281 @@
+// URDF chain + actuator YAML → Model.
+#include "psmc/io/robot_files.hpp"
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include "psmc/errors.hpp"
+#include "psmc/io/yaml_util.hpp"
+
+namespace psmc::io {
+
+std::string models_dir() {
+  // PSMC_MODELS_DIR overrides; then the source tree; then the install prefix
+  if (const char* env = std::getenv("PSMC_MODELS_DIR")) return env;
+  const std::filesystem::path src = std::filesystem::path(PSMC_SOURCE_DIR) / "models";
+  if (std::filesystem::exists(src / "compact4.urdf")) return src.string();
+  return "/usr/local/share/psmc/models";
+}
+std::string default_urdf() { return models_dir() + "/compact4.urdf"; }
+std::string default_actuators() { return models_dir() + "/compact4.yaml"; }
+
+namespace {
+
+// Collects urdfdom's console messages so they can be put into our error.
+class CaptureHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) messages += (messages.empty() ? "" : "; ") + text;
+  }
+  std::string messages;
+};
+
+Eigen::Matrix3d rotation(const urdf::Rotation& r) {
+  return Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+}
+Eigen::Vector3d vec(const urdf::Vector3& v) { return {v.x, v.y, v.z}; }
+
+// A rigid body accumulated in some frame: mass, centre of mass, inertia about the CoM.
+struct Body {
+  double mass = 0.0;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+};
+
+// Inertial of a URDF link expressed in a frame (R, p) relative to which the link frame sits.
+Body link_body(const urdf::Link& link, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, const std::string& file) {
+  Body b;
+  if (!link.inertial) return b;
+  const urdf::Inertial& in = *link.inertial;
+  const std::string where = "link '" + link.name + "' <inertial>";
+  if (!std::isfinite(in.mass) || in.mass <= 0.0)
+    throw InputError(file, where + " <mass>", "mass must be a positive number, got " + std::to_string(in.mass));
+  Eigen::Matrix3d I;
+  I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+  if (!I.allFinite()) throw InputError(file, where + " <inertia>", "inertia entries must be finite numbers");
+  // principal moments must be positive and satisfy the triangle inequality
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I);
+  const Eigen::Vector3d ev = es.eigenvalues();
+  if (ev.minCoeff() <= 0.0) {
+    std::ostringstream s;
+    s << "inertia must be positive definite; principal moments are " << ev.transpose();
+    throw InputError(file, where + " <inertia>", s.str());
+  }
+  const double slack = 1e-12 * ev.sum();
+  if (ev[0] + ev[1] < ev[2] - slack) {
+    std::ostringstream s;
+    s << "principal moments " << ev.transpose() << " violate the triangle inequality (I1 + I2 >= I3)";
+    throw InputError(file, where + " <inertia>", s.str());
+  }
+  const Eigen::Matrix3d R_in = rotation(in.origin.rotation);
+  b.mass = in.mass;
+  b.com = p + R * vec(in.origin.position);
+  b.inertia = R * R_in * I * R_in.transpose() * R.transpose();
+  return b;
+}
+
+// b += c, both in the same frame (parallel-axis theorem about the new centre of mass).
+void lump(Body& b, const Body& c) {
+  if (c.mass <= 0.0) return;
+  const double m = b.mass + c.mass;
+  const Eigen::Vector3d com = (b.mass * b.com + c.mass * c.com) / m;
+  auto shift = [](const Body& x, const Eigen::Vector3d& o) {
+    const Eigen::Vector3d d = x.com - o;
+    return Eigen::Matrix3d(x.inertia + x.mass * (d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose()));
+  };
+  b.inertia = shift(b, com) + shift(c, com);
+  b.mass = m;
+  b.com = com;
+}
+
+}  // namespace
+
+Model parse_urdf_chain(const std::string& text, const std::string& file) {
+  // urdfdom reports problems through console_bridge; capture them for our message
+  static std::mutex mutex;
+  std::lock_guard<std::mutex> lock(mutex);
+  CaptureHandler capture;
+  console_bridge::useOutputHandler(&capture);
+  urdf::ModelInterfaceSharedPtr urdf;
+  try {
+    urdf = urdf::parseURDF(text);
+  } catch (const std::exception& e) {
+    capture.messages += (capture.messages.empty() ? "" : "; ") + std::string(e.what());
+  }
+  console_bridge::restorePreviousOutputHandler();
+  if (!urdf)
+    throw InputError(file, "<robot>", "not a valid URDF" + (capture.messages.empty() ? "" : ": " + capture.messages));
+
+  Model model;
+  model.name = urdf->getName();
+  model.source = file;
+  urdf::LinkConstSharedPtr link = urdf->getRoot();
+  if (!link) throw InputError(file, "<robot>", "no root link");
+  // pending transform from the current moving body's frame to the current URDF link's frame
+  Eigen::Matrix3d R_pend = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_pend = Eigen::Vector3d::Zero();
+  Body body;  // body of the current moving link (world when there is none yet)
+  bool moving = false;
+  auto close_body = [&]() {
+    if (!moving) return;
+    Link& L = model.links.back();
+    L.mass = body.mass;
+    L.com = body.com;
+    L.inertia = body.inertia;
+  };
+  while (true) {
+    if (link->child_joints.size() > 1) {
+      std::string names;
+      for (const auto& j : link->child_joints) names += (names.empty() ? "" : ", ") + j->name;
+      throw InputError(file, "link '" + link->name + "'",
+                       "the robot must be a single serial chain, but this link has " +
+                           std::to_string(link->child_joints.size()) + " child joints (" + names + ")");
+    }
+    if (link->child_joints.empty()) break;
+    const urdf::Joint& J = *link->child_joints.front();
+    const std::string where = "joint '" + J.name + "'";
+    const Eigen::Matrix3d R_J = rotation(J.parent_to_joint_origin_transform.rotation);
+    const Eigen::Vector3d p_J = vec(J.parent_to_joint_origin_transform.position);
+    if (!R_J.allFinite() || !p_J.allFinite()) throw InputError(file, where + " <origin>", "origin must be finite");
+    // child link frame relative to the current moving body
+    const Eigen::Matrix3d R_c = R_pend * R_J;
+    const Eigen::Vector3d p_c = p_pend + R_pend * p_J;
+    urdf::LinkConstSharedPtr child = urdf->getLink(J.child_link_name);
+    if (!child) throw InputError(file, where, "child link '" + J.child_link_name + "' does not exist");
+    if (J.type == urdf::Joint::FIXED) {
+      // lump the child into the current body (ignored while still attached to the world)
+      if (moving) lump(body, link_body(*child, R_c, p_c, file));
+      R_pend = R_c;
+      p_pend = p_c;
+    } else if (J.type == urdf::Joint::REVOLUTE || J.type == urdf::Joint::CONTINUOUS) {
+      close_body();
+      Link L;
+      L.joint_name = J.name;
+      L.body_name = child->name;
+      L.R0 = R_c;
+      L.p0 = p_c;
+      const Eigen::Vector3d axis = vec(J.axis);
+      if (!axis.allFinite() || axis.norm() < 1e-9) throw InputError(file, where + " <axis>", "axis must be a non-zero vector");
+      L.axis = axis.normalized();
+      model.links.push_back(L);
+      // default range: the URDF limit for revolute joints, [−π, π] for continuous ones
+      moving = true;
+      body = link_body(*child, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), file);
+      if (body.mass <= 0.0)
+        throw InputError(file, "link '" + child->name + "' <inertial>",
+                         "a link moved by a revolute joint needs an <inertial> with a positive mass");
+      R_pend.setIdentity();
+      p_pend.setZero();
+    } else {
+      throw InputError(file, where, "unsupported joint type; expected revolute, continuous or fixed");
+    }
+    link = child;
+  }
+  close_body();
+  model.k = static_cast<int>(model.links.size());
+  if (model.k == 0) throw InputError(file, "<robot>", "the chain has no revolute joint");
+  // ranges from the URDF until the actuator file overrides them
+  model.q_min = Eigen::VectorXd::Constant(model.k, -M_PI);
+  model.q_max = Eigen::VectorXd::Constant(model.k, M_PI);
+  for (int i = 0; i < model.k; ++i) {
+    const auto J = urdf->getJoint(model.links[i].joint_name);
+    if (J->type == urdf::Joint::REVOLUTE && J->limits && J->limits->upper > J->limits->lower) {
+      model.q_min[i] = J->limits->lower;
+      model.q_max[i] = J->limits->upper;
+    }
+  }
+  return model;
+}
+
+Model load_urdf_chain(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "", "cannot open URDF file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_urdf_chain(ss.str(), path);
+}
+
+namespace {
+
+void actuators_from(Model& model, const YamlCursor& root) {
+  root.only_keys({"name", "description", "actuators"});
+  const YamlCursor list = root.required("actuators");
+  list.require_sequence();
+  const int k = model.k;
+  model.K_t.setConstant(k, NAN);
+  model.D_t.setConstant(k, NAN);
+  model.B.setConstant(k, NAN);
+  model.D_m.setConstant(k, NAN);
+  model.Gamma.setConstant(k, NAN);
+  std::set<std::string> seen;
+  for (std::size_t e = 0; e < list.node.size(); ++e) {
+    const YamlCursor a = list[e];
+    a.only_keys({"joint", "K_t", "D_t", "B", "D_m", "torque_limit", "range"});
+    const std::string joint = a.required("joint").as_string();
+    int i = -1;
+    for (int j = 0; j < k; ++j)
+      if (model.links[j].joint_name == joint) i = j;
+    if (i < 0) {
+      std::string names;
+      for (const auto& L : model.links) names += (names.empty() ? "" : ", ") + L.joint_name;
+      a["joint"].fail("no revolute joint named '" + joint + "' in the URDF (extra actuator entry); joints are: " + names);
+    }
+    if (!seen.insert(joint).second) a["joint"].fail("second actuator entry for joint '" + joint + "'");
+    // each value must be a finite number with the sign the physics needs
+    auto positive = [&](const char* key) {
+      const double v = a.required(key).as_double();
+      if (!std::isfinite(v) || v <= 0.0) a[key].fail("must be a positive finite number, got " + std::to_string(v));
+      return v;
+    };
+    auto non_negative = [&](const char* key) {
+      const double v = a.required(key).as_double();
+      if (!std::isfinite(v) || v < 0.0) a[key].fail("must be a finite number >= 0, got " + std::to_string(v));
+      return v;
+    };
+    model.K_t[i] = positive("K_t");
+    model.D_t[i] = non_negative("D_t");
+    model.B[i] = positive("B");
+    model.D_m[i] = non_negative("D_m");
+    model.Gamma[i] = positive("torque_limit");
+    if (a.has("range")) {
+      const Eigen::VectorXd r = a["range"].as_vector(2, false);
+      if (!r.allFinite() || !(r[0] < r[1])) a["range"].fail("expected [lower, upper] with lower < upper (radians)");
+      model.q_min[i] = r[0];
+      model.q_max[i] = r[1];
+    }
+  }
+  for (int i = 0; i < k; ++i)
+    if (!seen.count(model.links[i].joint_name))
+      list.fail("missing actuator entry for joint '" + model.links[i].joint_name + "'");
+}
+
+}  // namespace
+
+void parse_actuators(Model& model, const std::string& text, const std::string& name) {
+  actuators_from(model, load_yaml_string(text, name));
+}
+
+void load_actuators(Model& model, const std::string& path) {
+  actuators_from(model, load_yaml_file(path));
+  model.source += " + " + path;
+}
+
+Model load_robot(const std::string& urdf_path, const std::string& actuators_path) {
+  Model model = load_urdf_chain(urdf_path);
+  load_actuators(model, actuators_path);
+  validate_model(model);
+  return model;
+}
+
+Model load_default_robot() { return load_robot(default_urdf(), default_actuators()); }
+
+}  // namespace psmc::io
