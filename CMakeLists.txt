@@ -25,6 +25,11 @@ find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
 
 # Warnings for our own targets only.
 set(PSMC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+# GCC 12 reports false -Wuse-after-free / -Wrestrict inside Eigen's and libstdc++'s headers;
+# real use-after-free is caught by the AddressSanitizer build instead.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND PSMC_WARNINGS -Wno-use-after-free -Wno-restrict)
+endif()
 if(PSMC_WERROR)
   list(APPEND PSMC_WARNINGS -Werror)
 endif()

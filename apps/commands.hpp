@@ -19,5 +19,7 @@ struct RobotOptions {
 Eigen::VectorXd parse_vector(const std::string& text, int k, const std::string& option);
 
 void add_dynamics_command(CLI::App& app);
+void add_lq_command(CLI::App& app);
+void add_run_command(CLI::App& app);
 
 }  // namespace psmc::cli

@@ -9,6 +9,8 @@ int main(int argc, char** argv) {
   CLI::App app{"psmc: Proxy-based Sliding Mode Control for compliant-joint arms (Kashiri et al. 2014)"};
   app.require_subcommand(1);
   psmc::cli::add_dynamics_command(app);
+  psmc::cli::add_lq_command(app);
+  psmc::cli::add_run_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,14 +1,28 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+
+# The tests run against a checked build of the library: the same sources compiled with
+# assertions on (no NDEBUG) and EIGEN_RUNTIME_NO_MALLOC, so that
+# Eigen::internal::set_is_malloc_allowed(false) really aborts on a heap allocation made
+# anywhere in our code (in a Release build Eigen's check is compiled out).
+set(PSMC_CHECKED_FLAGS -UNDEBUG -O2)
+add_library(psmc_checked STATIC ${PSMC_SOURCES})
+target_include_directories(psmc_checked PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_include_directories(psmc_checked SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(psmc_checked
+  PUBLIC Eigen3::Eigen yaml-cpp
+  PRIVATE ${urdfdom_LIBRARIES} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
+target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_options(psmc_checked PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
+
 # One test binary from every tests/test_*.cpp; each TEST is its own ctest case.
 file(GLOB PSMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(psmc_tests ${PSMC_TEST_SOURCES})
-target_link_libraries(psmc_tests PRIVATE psmc::psmc GTest::gtest_main ${MUJOCO_LIBRARY} ${orocos_kdl_LIBRARIES})
+target_link_libraries(psmc_tests PRIVATE psmc_checked GTest::gtest_main GTest::gmock ${MUJOCO_LIBRARY} ${orocos_kdl_LIBRARIES})
 target_include_directories(psmc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
-# The no-allocation tests need Eigen's runtime malloc check in the test translation units.
-target_compile_definitions(psmc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC
+target_compile_definitions(psmc_tests PRIVATE
   PSMC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PSMC_CLI="$<TARGET_FILE:psmc_cli>")
-target_compile_options(psmc_tests PRIVATE ${PSMC_WARNINGS})
+target_compile_options(psmc_tests PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
 add_dependencies(psmc_tests psmc_cli)
-gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120)

@@ -1,0 +1,57 @@
+// psmc run SCENARIO.yaml [--out DIR] [--set key=value ...]: one closed-loop run, its CSV log
+// and metrics.json, and a short summary on stdout.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "psmc/io/scenario_file.hpp"
+#include "psmc/io/sim_output.hpp"
+
+namespace psmc::cli {
+
+namespace {
+std::string fmt(const std::optional<double>& v, const char* f) {
+  if (!v) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, f, *v);
+  return buf;
+}
+}  // namespace
+
+void add_run_command(CLI::App& app) {
+  struct Opts {
+    std::string scenario, out;
+    std::vector<std::string> sets;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = app.add_subcommand("run", "simulate a scenario (YAML): writes DIR/NAME.csv and DIR/metrics.json");
+  sub->add_option("scenario", o->scenario, "scenario file (see docs/scenarios.md)")->required();
+  sub->add_option("--out", o->out, "output directory (default: out/NAME)");
+  sub->add_option("--set", o->sets, "override a scenario key before validation: dotted.key=YAML value (repeatable)");
+  sub->callback([o]() {
+    const Scenario sc = io::load_scenario(o->scenario, o->sets);
+    const std::string dir = o->out.empty() ? "out/" + sc.name : o->out;
+    io::ensure_directory(dir);
+    const ScenarioResult res = run_scenario(sc);
+    io::write_csv(dir + "/" + sc.name + ".csv", res.sim.log);
+    io::write_metrics_json(dir + "/metrics.json", {&res});
+    std::printf("%s: %s, %d joints, %.3g s at T = %g ms (%ld samples), %s, wall %.1f ms\n", sc.name.c_str(),
+                res.sim.controller.c_str(), sc.model.k, sc.sim.duration, sc.controller.T * 1e3,
+                res.sim.trace.samples(),
+                sc.sim.integrator.method == Integrator::rk4
+                    ? ("rk4 x" + std::to_string(sc.sim.integrator.substeps)).c_str()
+                    : "dopri5",
+                res.sim.wall_time_s * 1e3);
+    std::printf("%-6s %14s %13s %13s %12s\n", "joint", "rms_error_rad", "overshoot_%", "settling_s", "peak_tau_m");
+    for (std::size_t j = 0; j < res.metrics.joints.size(); ++j) {
+      const JointMetrics& m = res.metrics.joints[j];
+      std::printf("%-6zu %14.6g %13s %13s %12.4g\n", j + 1, m.rms_error_rad, fmt(m.overshoot_pct, "%.3g").c_str(),
+                  fmt(m.settling_time_s, "%.4g").c_str(), m.peak_tau_m);
+    }
+    if (res.sim.faults != 0) std::printf("controller faults latched: 0x%x\n", res.sim.faults);
+    std::printf("wrote %s/%s.csv and %s/metrics.json\n", dir.c_str(), sc.name.c_str(), dir.c_str());
+  });
+}
+
+}  // namespace psmc::cli

@@ -1,0 +1,122 @@
+#pragma once
+// The real-time controller interface (ros2_control style): configure validates and
+// allocates, reset sets the internal state, update computes one sample — noexcept, no
+// allocation, no locks. The same object runs in the simulator, a benchmark or a robot loop.
+#include <Eigen/Core>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "psmc/control/lq_design.hpp"
+#include "psmc/control/psmc_law.hpp"
+#include "psmc/dynamics/equivalent_position.hpp"
+#include "psmc/model/model.hpp"
+
+namespace psmc {
+
+/// What the controller reads each sample (spec §6). All [k].
+struct Sensors {
+  Eigen::VectorXd theta, dtheta;  ///< motor position θ [rad] and velocity θ̇ [rad/s]
+  Eigen::VectorXd q, dq;          ///< link position q [rad] and velocity q̇ [rad/s] (φ = θ − q)
+  explicit Sensors(int k = 0)
+      : theta(Eigen::VectorXd::Zero(k)), dtheta(Eigen::VectorXd::Zero(k)), q(Eigen::VectorXd::Zero(k)),
+        dq(Eigen::VectorXd::Zero(k)) {}
+};
+
+/// Desired link motion at the sample time. All [k].
+struct Reference {
+  Eigen::VectorXd q_d, dq_d;  ///< q_d [rad], q̇_d [rad/s]
+  explicit Reference(int k = 0) : q_d(Eigen::VectorXd::Zero(k)), dq_d(Eigen::VectorXd::Zero(k)) {}
+};
+
+/// Fault flags (bit mask). Any flag latches the controller into its safe state until reset().
+enum Fault : std::uint32_t {
+  kFaultNone = 0,
+  kFaultSensorNonFinite = 1u << 0,    ///< a sensor value is NaN or ±Inf
+  kFaultSensorOutOfRange = 1u << 1,   ///< |θ|, |q| beyond range + margin, or a speed beyond max_speed
+  kFaultReferenceNonFinite = 1u << 2, ///< q_d or q̇_d is NaN or ±Inf
+  kFaultQbarNotConverged = 1u << 3,   ///< Newton–Raphson did not converge within r_max (spec §2)
+  kFaultOutputNonFinite = 1u << 4,    ///< the computed torque was not finite (never sent)
+};
+
+/// One sample's output: the motor torque and the internals worth logging. All [k].
+struct Command {
+  Eigen::VectorXd tau_m;   ///< motor torque τ_m sent to the actuators [N m]
+  Eigen::VectorXd qbar;    ///< equivalent link position q̄ (eq. 7) [rad]
+  Eigen::VectorXd dqbar;   ///< q̄̇ (eq. 9) [rad/s]
+  Eigen::VectorXd p;       ///< proxy position p (PSMC); q_d for PD and Tomei [rad]
+  Eigen::VectorXd tau_r;   ///< reference transmission torque τ_r = τ_c + g(q̄) (eq. 19) [N m]
+  Eigen::VectorXd tau_c;   ///< position-loop torque, |τ_c| ≤ Γ [N m]
+  Eigen::VectorXd tau_t;   ///< measured transmission torque K_t φ + D_t φ̇ (eq. 5) [N m]
+  Eigen::VectorXd tau_I;   ///< torque-error integral τ̃_I (eq. 26) [N m s]
+  int nr_iterations = 0;   ///< Newton–Raphson steps of this sample
+  double nr_residual = 0;  ///< ‖g(q̄) − K_t(θ − q̄)‖∞ [N m]
+  std::uint32_t faults = kFaultNone;  ///< latched Fault bits
+  explicit Command(int k = 0);
+};
+
+/// Parameters of every controller (spec §3–5, §7); defaults are the paper's.
+struct ControllerParams {
+  enum class Kind { psmc, pd, tomei };
+  enum class Form { discrete, continuous };
+  Kind kind = Kind::psmc;
+  Form form = Form::discrete;  ///< continuous: states integrated by the simulator (eq. 18)
+  double T = 1e-3;             ///< sample period [s]
+  Eigen::VectorXd K_P, K_I, K_D;  ///< [k] position-loop gains (PSMC coupling, PD, Tomei's motor PD)
+  Eigen::VectorXd Gamma;       ///< [k] torque limit Γ [N m] (default: the model's)
+  Eigen::VectorXd lambda;      ///< [k] sliding time constant Λ [s]
+  Eigen::VectorXd D_a;         ///< [k] active damping of eq. (31) [N m s/rad]
+  LqWeights lq;                ///< Q, R, μ of eq. (29)–(30)
+  QbarOptions qbar;            ///< Newton–Raphson tolerance and r_max (spec §2)
+  double max_speed = 100.0;    ///< |θ̇|, |q̇| above this [rad/s] are implausible → fault
+  double range_margin = 1.0;   ///< |θ|, |q| beyond [q_min − margin, q_max + margin] → fault [rad]
+};
+
+/// The paper's parameters for a model (spec §7): K_P = 200/100, K_D = 50/20, K_I = 0,
+/// D_a = 20/10 (first two joints / the others), Γ from the model, λ = 0.1, T = 1 ms.
+/// For a robot whose k ≠ 4 the gains are scaled from the paper's by the stiffness ratio.
+ControllerParams default_params(const Model& model);
+
+/// Throws InputError (key named) if sizes, signs or finiteness are wrong for the chosen
+/// kind and form (spec §3: K_A > 0 discrete; λ > 0, K_D > 0 continuous; Γ > 0).
+void validate_params(const Model& model, const ControllerParams& params);
+
+/// The controller interface.
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  /// Number of joints.
+  virtual int k() const = 0;
+  /// Human-readable name, e.g. "psmc(discrete)".
+  virtual std::string name() const = 0;
+  /// Sets the internal state: integrators and proxy to zero, q̄ cold-started from θ, faults cleared.
+  virtual void reset(const Sensors& s) = 0;
+  /// One sample at time t (spec §6 discretisation rules). noexcept, no allocation.
+  virtual void update(double t, const Sensors& s, const Reference& r, Command& out) noexcept = 0;
+
+  /// True when the controller runs in continuous-time form: the simulator then integrates z
+  /// with the plant and calls evaluate_continuous() at every integrator stage instead of update().
+  virtual bool continuous() const { return false; }
+  /// Size of the controller state z of the continuous form (may be 0 for a stateless law).
+  virtual int continuous_state_size() const { return 0; }
+  /// z at reset (zeros).
+  virtual void continuous_initial_state(Eigen::Ref<Eigen::VectorXd> z) const { z.setZero(); }
+  /// Continuous-time evaluation: τ_m into out, ż into dz. noexcept, no allocation.
+  virtual void evaluate_continuous(double t, const Sensors& s, const Reference& r,
+                                   const Eigen::Ref<const Eigen::VectorXd>& z, Eigen::Ref<Eigen::VectorXd> dz,
+                                   Command& out) noexcept {
+    (void)t, (void)s, (void)r, (void)z, (void)dz, (void)out;
+  }
+
+  /// Latched fault bits (0 = healthy).
+  std::uint32_t faults() const { return faults_; }
+
+ protected:
+  std::uint32_t faults_ = kFaultNone;
+};
+
+/// configure(): validates the parameters, designs the torque loop, allocates every buffer.
+/// Throws InputError / DesignError. The result still needs reset() before the first update().
+std::unique_ptr<Controller> make_controller(const Model& model, const ControllerParams& params);
+
+}  // namespace psmc

@@ -1,0 +1,347 @@
+// The real-time controllers: the cascade of spec §3–5 (q̄ → PSMC or saturated PD → τ_r →
+// feedback-linearising LQ torque loop, eq. 31) and Tomei's motor PD (spec §4).
+// configure = constructor (validates, designs, allocates); reset; update (noexcept, no allocation).
+#include <cmath>
+#include <string>
+
+#include "psmc/control/controller.hpp"
+#include "psmc/dynamics/rigid_body.hpp"
+#include "psmc/errors.hpp"
+
+namespace psmc {
+
+Command::Command(int k)
+    : tau_m(Eigen::VectorXd::Zero(k)),
+      qbar(Eigen::VectorXd::Zero(k)),
+      dqbar(Eigen::VectorXd::Zero(k)),
+      p(Eigen::VectorXd::Zero(k)),
+      tau_r(Eigen::VectorXd::Zero(k)),
+      tau_c(Eigen::VectorXd::Zero(k)),
+      tau_t(Eigen::VectorXd::Zero(k)),
+      tau_I(Eigen::VectorXd::Zero(k)) {}
+
+ControllerParams default_params(const Model& model) {
+  const int k = model.k;
+  ControllerParams p;
+  p.K_P.resize(k);
+  p.K_D.resize(k);
+  p.D_a.resize(k);
+  if (k == 4) {
+    // the paper's values (§4.2): first two joints / elbow joints
+    p.K_P << 200, 200, 100, 100;
+    p.K_D << 50, 50, 20, 20;
+    p.D_a << 20, 20, 10, 10;
+  } else {
+    // other robots: the paper's shoulder values scaled by the stiffness ratio K_t,i / 188
+    const Eigen::ArrayXd s = model.K_t.array() / 188.0;
+    p.K_P = 200.0 * s;
+    p.K_D = 50.0 * s;
+    p.D_a = 20.0 * s;
+  }
+  p.K_I = Eigen::VectorXd::Zero(k);
+  p.Gamma = model.Gamma;
+  p.lambda = Eigen::VectorXd::Constant(k, 0.1);
+  return p;
+}
+
+namespace {
+
+void require_size(const Eigen::VectorXd& v, int k, const char* key) {
+  if (v.size() != k)
+    throw InputError("", key, "expected " + std::to_string(k) + " values (one per joint), got " + std::to_string(v.size()));
+}
+
+void require_finite_nonneg(const Eigen::VectorXd& v, const char* key) {
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]) || v[i] < 0.0)
+      throw InputError("", key, "joint " + std::to_string(i + 1) + ": expected a finite value >= 0, got " + std::to_string(v[i]));
+}
+
+PsmcGains gains_of(const ControllerParams& p) { return {p.K_P, p.K_I, p.K_D, p.Gamma, p.lambda}; }
+
+}  // namespace
+
+void validate_params(const Model& model, const ControllerParams& p) {
+  const int k = model.k;
+  for (auto [v, key] : {std::pair{&p.K_P, "K_P"}, {&p.K_I, "K_I"}, {&p.K_D, "K_D"}, {&p.Gamma, "Gamma"},
+                        {&p.lambda, "lambda"}, {&p.D_a, "D_a"}})
+    require_size(*v, k, key);
+  require_finite_nonneg(p.D_a, "D_a");
+  if (!std::isfinite(p.T) || p.T <= 0.0) throw InputError("", "T", "sample period must be > 0 and finite");
+  if (!(p.qbar.tolerance > 0.0) || !(p.qbar.residual_tolerance > 0.0) || p.qbar.r_max < 1 || p.qbar.r_max > 100)
+    throw InputError("", "qbar", "tolerances must be > 0 and r_max in [1, 100]");
+  if (!(p.max_speed > 0.0)) throw InputError("", "max_speed", "must be > 0");
+  if (!(p.range_margin >= 0.0)) throw InputError("", "range_margin", "must be >= 0");
+  const PsmcGains g = gains_of(p);
+  switch (p.kind) {
+    case ControllerParams::Kind::psmc:
+      if (p.form == ControllerParams::Form::discrete)
+        validate_discrete(g, p.T);
+      else
+        validate_continuous(g);
+      break;
+    case ControllerParams::Kind::pd:
+      validate_saturated_pid(g, p.T);
+      if (p.form == ControllerParams::Form::continuous) validate_continuous({p.K_P, p.K_I, p.K_D, p.Gamma,
+                                                                             Eigen::VectorXd::Ones(k)});
+      break;
+    case ControllerParams::Kind::tomei:
+      require_finite_nonneg(p.K_D, "K_D");
+      for (int i = 0; i < k; ++i)
+        if (!std::isfinite(p.K_P[i]) || p.K_P[i] <= 0.0)
+          throw InputError("", "K_P", "joint " + std::to_string(i + 1) + ": Tomei's motor PD needs K_P > 0");
+      break;
+  }
+}
+
+namespace {
+
+// Shared by every controller: the model, the q̄ solver, sensor checks and the safe state.
+class ControllerBase : public Controller {
+ public:
+  ControllerBase(const Model& model, const ControllerParams& params)
+      : model_(model), params_(params), qd_(model), dyn_(model), g_safe_(Eigen::VectorXd::Zero(model.k)),
+        tmp_(Eigen::VectorXd::Zero(model.k)), phi_(Eigen::VectorXd::Zero(model.k)),
+        dphi_(Eigen::VectorXd::Zero(model.k)) {
+    // plausibility bounds on positions (spec-independent; documented in docs/controllers.md)
+    lo_ = model.q_min.array() - params.range_margin;
+    hi_ = model.q_max.array() + params.range_margin;
+  }
+  int k() const override { return model_.k; }
+  bool continuous() const override { return params_.form == ControllerParams::Form::continuous; }
+
+  void reset(const Sensors& s) override {
+    faults_ = kFaultNone;
+    reset_qbar(qd_, s.theta);
+    g_safe_.setZero();
+    // the gravity compensation of the safe state starts from the initial q̄ when it is valid
+    if (s.theta.allFinite() && s.dtheta.allFinite() && solve_qbar(model_, qd_, s.theta, s.dtheta, params_.qbar))
+      g_safe_ = qd_.dyn.g;
+    else
+      reset_qbar(qd_, s.theta.allFinite() ? s.theta : Eigen::VectorXd::Zero(model_.k));
+    reset_state();
+  }
+
+ protected:
+  virtual void reset_state() = 0;
+
+  // Checks the inputs of one sample; returns the fault bits found (0 = all good).
+  std::uint32_t check_inputs(const Sensors& s, const Reference& r) const noexcept {
+    std::uint32_t f = kFaultNone;
+    if (!s.theta.allFinite() || !s.dtheta.allFinite() || !s.q.allFinite() || !s.dq.allFinite())
+      return kFaultSensorNonFinite | (r.q_d.allFinite() && r.dq_d.allFinite() ? 0u : kFaultReferenceNonFinite);
+    if ((s.theta.array() < lo_).any() || (s.theta.array() > hi_).any() || (s.q.array() < lo_).any() ||
+        (s.q.array() > hi_).any() || s.dtheta.lpNorm<Eigen::Infinity>() > params_.max_speed ||
+        s.dq.lpNorm<Eigen::Infinity>() > params_.max_speed)
+      f |= kFaultSensorOutOfRange;
+    if (!r.q_d.allFinite() || !r.dq_d.allFinite()) f |= kFaultReferenceNonFinite;
+    return f;
+  }
+
+  // q̄ and q̄̇ (eq. 7–9) into out; false when Newton–Raphson did not converge.
+  bool equivalent_position(const Sensors& s, Command& out) noexcept {
+    const bool ok = solve_qbar(model_, qd_, s.theta, s.dtheta, params_.qbar);
+    out.qbar = qd_.qbar;
+    out.dqbar = qd_.dqbar;
+    out.nr_iterations = qd_.iterations;
+    out.nr_residual = qd_.residual_norm;
+    return ok;
+  }
+
+  // Safe state (latched until reset): τ_m = g(q̄_last valid) − D_a θ̇ — the last valid gravity
+  // compensation plus motor damping; without a usable θ̇, the gravity compensation alone.
+  void safe_state(const Sensors& s, Command& out) noexcept {
+    out.faults = faults_;
+    out.tau_m = g_safe_;
+    if (s.dtheta.allFinite() && s.dtheta.lpNorm<Eigen::Infinity>() <= params_.max_speed)
+      out.tau_m.array() -= params_.D_a.array() * s.dtheta.array();
+    out.tau_c.setZero();
+    out.tau_r = g_safe_;
+  }
+
+  // Latches new faults; returns true if the controller is (now) faulted.
+  bool latch(std::uint32_t f) noexcept {
+    faults_ |= f;
+    return faults_ != kFaultNone;
+  }
+
+  Model model_;
+  ControllerParams params_;
+  QbarData qd_;            // q̄ solver (its dyn.g holds g(q̄) after a solve)
+  Data dyn_;               // M(q̄) for the torque loop
+  Eigen::VectorXd g_safe_; // [k] last valid g(q̄)
+  Eigen::VectorXd tmp_, phi_, dphi_;  // [k] scratch
+  Eigen::ArrayXd lo_, hi_; // [k] position plausibility bounds
+};
+
+// q̄ → position law (PSMC or saturated PD) → τ_r → torque loop of eq. (31).
+class CascadeController final : public ControllerBase {
+ public:
+  CascadeController(const Model& model, const ControllerParams& params)
+      : ControllerBase(model, params),
+        lq_(design_lq(model.K_t, model.D_t, model.B, params.lq)),
+        gains_(gains_of(params)),
+        sigma_(Eigen::VectorXd::Zero(model.k)),
+        e_(Eigen::VectorXd::Zero(model.k)),
+        de_(Eigen::VectorXd::Zero(model.k)),
+        tau_I_(Eigen::VectorXd::Zero(model.k)) {
+    psmc_state_.reset(model.k);
+    psmc_out_.resize(model.k);
+    pd_state_.reset(model.k);
+  }
+
+  std::string name() const override {
+    const std::string law = params_.kind == ControllerParams::Kind::psmc ? "psmc" : "pd";
+    return law + (continuous() ? "(continuous)" : "(discrete)");
+  }
+  int continuous_state_size() const override { return continuous() ? 4 * model_.k : 0; }
+  const LqDesign& lq() const { return lq_; }
+
+  void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override {
+    const int k = model_.k;
+    if (faults_ || latch(check_inputs(s, r))) return safe_state(s, out);
+    if (!equivalent_position(s, out) && latch(kFaultQbarNotConverged)) return safe_state(s, out);
+    const auto& qbar = qd_.qbar;
+    const auto& dqbar = qd_.dqbar;
+    if (params_.kind == ControllerParams::Kind::psmc) {
+      // σ = (q_d − q̄) + Λ(q̇_d − q̄̇)   (eq. 14), then one backward-Euler PSMC sample (spec §3)
+      sigma_.array() = (r.q_d - qbar).array() + gains_.lambda.array() * (r.dq_d - dqbar).array();
+      discrete_psmc_step(gains_, params_.T, sigma_, qbar, psmc_state_, psmc_out_);
+      out.tau_c = psmc_out_.tau_c;
+      out.p = psmc_out_.p;
+    } else {
+      // e = q_d − q̄, ė = q̇_d − q̄̇; τ_c = Γ sat(Γ⁻¹(K_P e + K_D ė + K_I ∫e))   (spec §4)
+      e_ = r.q_d - qbar;
+      de_ = r.dq_d - dqbar;
+      saturated_pid_step(gains_, params_.T, e_, de_, pd_state_, out.tau_c);
+      out.p = r.q_d;
+    }
+    // τ_r = τ_c + g(q̄)   (eq. 19)
+    out.tau_r = out.tau_c + qd_.dyn.g;
+    measured_transmission(s, out);
+    // τ̃_I(n) = τ̃_I(n−1) + T (τ_r(n) − τ_t(n))   (eq. 26, backward Euler, spec §6)
+    tau_I_ += params_.T * (out.tau_r - out.tau_t);
+    out.tau_I = tau_I_;
+    torque_loop(s, out);
+    finish(s, out, k);
+  }
+
+  void evaluate_continuous(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
+                           Eigen::Ref<Eigen::VectorXd> dz, Command& out) noexcept override {
+    const int k = model_.k;
+    // z = [a; ȧ; τ̃_I; ∫e] (4k)
+    dz.setZero();
+    if (faults_ || latch(check_inputs(s, r))) return safe_state(s, out);
+    if (!equivalent_position(s, out) && latch(kFaultQbarNotConverged)) return safe_state(s, out);
+    const auto& qbar = qd_.qbar;
+    const auto& dqbar = qd_.dqbar;
+    if (params_.kind == ControllerParams::Kind::psmc) {
+      // eq. (18)–(19): τ_c and ä from σ, a, ȧ
+      sigma_.array() = (r.q_d - qbar).array() + gains_.lambda.array() * (r.dq_d - dqbar).array();
+      continuous_psmc(gains_, sigma_, z.segment(0, k), z.segment(k, k), out.tau_c, dz.segment(k, k));
+      dz.segment(0, k) = z.segment(k, k);
+      out.p = qbar + z.segment(k, k);
+    } else {
+      // continuous saturated PID with ∫e as a state
+      e_ = r.q_d - qbar;
+      de_ = r.dq_d - dqbar;
+      for (int i = 0; i < k; ++i)
+        out.tau_c[i] = saturate(gains_.K_P[i] * e_[i] + gains_.K_D[i] * de_[i] + gains_.K_I[i] * z[3 * k + i], gains_.Gamma[i]);
+      dz.segment(3 * k, k) = e_;
+      out.p = r.q_d;
+    }
+    out.tau_r = out.tau_c + qd_.dyn.g;
+    measured_transmission(s, out);
+    // d τ̃_I / dt = τ_r − τ_t   (eq. 26)
+    dz.segment(2 * k, k) = out.tau_r - out.tau_t;
+    out.tau_I = z.segment(2 * k, k);
+    torque_loop(s, out);
+    finish(s, out, k);
+  }
+
+ private:
+  void reset_state() override {
+    psmc_state_.reset(model_.k);
+    pd_state_.reset(model_.k);
+    tau_I_.setZero();
+  }
+
+  // φ, φ̇ and τ_t = K_t φ + D_t φ̇ (eq. 5) from the measured θ, q.
+  void measured_transmission(const Sensors& s, Command& out) noexcept {
+    phi_ = s.theta - s.q;
+    dphi_ = s.dtheta - s.dq;
+    out.tau_t.array() = model_.K_t.array() * phi_.array() + model_.D_t.array() * dphi_.array();
+  }
+
+  // Eq. (31): τ_m = τ_r + (D_m − D_a)θ̇ − B K_τI τ̃_I + B M⁻¹(q̄)(K_t φ + D_t φ̇ − g(q̄)) − B K_φ φ − B K_φ̇ φ̇
+  void torque_loop(const Sensors& s, Command& out) noexcept {
+    crba(model_, dyn_, qd_.qbar);
+    dyn_.M_llt.compute(dyn_.M);
+    tmp_ = out.tau_t - qd_.dyn.g;
+    dyn_.M_llt.solveInPlace(tmp_);
+    out.tau_m.array() = out.tau_r.array() + (model_.D_m - params_.D_a).array() * s.dtheta.array() +
+                        model_.B.array() * (tmp_.array() - lq_.K_tauI.array() * out.tau_I.array() -
+                                            lq_.K_phi.array() * phi_.array() - lq_.K_dphi.array() * dphi_.array());
+  }
+
+  // Final check of the output; on success the gravity compensation of the safe state is refreshed.
+  void finish(const Sensors& s, Command& out, int) noexcept {
+    if (!out.tau_m.allFinite() && latch(kFaultOutputNonFinite)) return safe_state(s, out);
+    g_safe_ = qd_.dyn.g;
+    out.faults = faults_;
+  }
+
+  LqDesign lq_;
+  PsmcGains gains_;
+  DiscretePsmcState psmc_state_;
+  DiscretePsmcOutput psmc_out_;
+  PdState pd_state_;
+  Eigen::VectorXd sigma_, e_, de_;  // [k]
+  Eigen::VectorXd tau_I_;           // [k] τ̃_I of the discrete form
+};
+
+// Tomei (1991): θ_d = q_d + K_t⁻¹ g(q_d), τ_m = K_P(θ_d − θ) − K_D θ̇ + g(q_d), applied directly.
+class TomeiController final : public ControllerBase {
+ public:
+  TomeiController(const Model& model, const ControllerParams& params)
+      : ControllerBase(model, params), theta_d_(Eigen::VectorXd::Zero(model.k)) {}
+  std::string name() const override { return continuous() ? "tomei(continuous)" : "tomei(discrete)"; }
+
+  void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override { law(s, r, out); }
+  void evaluate_continuous(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>&,
+                           Eigen::Ref<Eigen::VectorXd>, Command& out) noexcept override {
+    law(s, r, out);
+  }
+
+ private:
+  void reset_state() override {}
+
+  void law(const Sensors& s, const Reference& r, Command& out) noexcept {
+    if (faults_ || latch(check_inputs(s, r))) return safe_state(s, out);
+    // q̄ is only logged here (Tomei's law does not use it); no fault on a slow convergence
+    equivalent_position(s, out);
+    const Eigen::VectorXd& g_d = gravity(model_, dyn_, r.q_d);
+    theta_d_.array() = r.q_d.array() + g_d.array() / model_.K_t.array();
+    out.tau_c.array() = params_.K_P.array() * (theta_d_ - s.theta).array() - params_.K_D.array() * s.dtheta.array();
+    out.tau_m = out.tau_c + g_d;
+    out.tau_r = g_d;
+    out.p = r.q_d;
+    out.tau_t.array() = model_.K_t.array() * (s.theta - s.q).array() + model_.D_t.array() * (s.dtheta - s.dq).array();
+    out.tau_I.setZero();
+    if (!out.tau_m.allFinite() && latch(kFaultOutputNonFinite)) return safe_state(s, out);
+    if (qd_.converged) g_safe_ = qd_.dyn.g;
+    out.faults = faults_;
+  }
+
+  Eigen::VectorXd theta_d_;  // [k]
+};
+
+}  // namespace
+
+std::unique_ptr<Controller> make_controller(const Model& model, const ControllerParams& params) {
+  validate_params(model, params);
+  if (params.kind == ControllerParams::Kind::tomei) return std::make_unique<TomeiController>(model, params);
+  return std::make_unique<CascadeController>(model, params);
+}
+
+}  // namespace psmc

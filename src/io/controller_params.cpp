@@ -1,0 +1,71 @@
+#include "psmc/io/controller_params.hpp"
+
+namespace psmc::io {
+
+const std::vector<std::string>& controller_param_keys() {
+  static const std::vector<std::string> keys = {"kind", "form", "T", "K_P", "K_I", "K_D", "Gamma", "lambda",
+                                                "D_a", "lq", "qbar", "max_speed", "range_margin"};
+  return keys;
+}
+
+ControllerParams parse_controller_params(const YamlCursor& node, const Model& model, ControllerParams p) {
+  node.only_keys(controller_param_keys());
+  const int k = model.k;
+  if (node.has("kind")) {
+    const std::string kind = node["kind"].as_string();
+    if (kind == "psmc") p.kind = ControllerParams::Kind::psmc;
+    else if (kind == "pd") p.kind = ControllerParams::Kind::pd;
+    else if (kind == "tomei") p.kind = ControllerParams::Kind::tomei;
+    else node["kind"].fail("expected psmc, pd or tomei, got '" + kind + "'");
+  }
+  if (node.has("form")) {
+    const std::string form = node["form"].as_string();
+    if (form == "discrete") p.form = ControllerParams::Form::discrete;
+    else if (form == "continuous") p.form = ControllerParams::Form::continuous;
+    else node["form"].fail("expected discrete or continuous, got '" + form + "'");
+  }
+  if (node.has("T")) p.T = node["T"].as_double();
+  // per-joint vectors: one value for all joints, or k values
+  for (auto [key, v] : {std::pair{"K_P", &p.K_P}, {"K_I", &p.K_I}, {"K_D", &p.K_D}, {"Gamma", &p.Gamma},
+                        {"lambda", &p.lambda}, {"D_a", &p.D_a}})
+    if (node.has(key)) *v = node[key].as_vector(k);
+  if (node.has("lq")) {
+    const YamlCursor lq = node["lq"];
+    lq.only_keys({"q_phi", "q_dphi", "q_tauI", "r", "mu"});
+    for (auto [key, v] : {std::pair{"q_phi", &p.lq.q_phi}, {"q_dphi", &p.lq.q_dphi}, {"q_tauI", &p.lq.q_tauI},
+                          {"r", &p.lq.r}, {"mu", &p.lq.mu}})
+      if (lq.has(key)) *v = lq[key].as_double();
+  }
+  if (node.has("qbar")) {
+    const YamlCursor qb = node["qbar"];
+    qb.only_keys({"tolerance", "residual_tolerance", "r_max"});
+    if (qb.has("tolerance")) p.qbar.tolerance = qb["tolerance"].as_double();
+    if (qb.has("residual_tolerance")) p.qbar.residual_tolerance = qb["residual_tolerance"].as_double();
+    if (qb.has("r_max")) p.qbar.r_max = qb["r_max"].as_int();
+  }
+  if (node.has("max_speed")) p.max_speed = node["max_speed"].as_double();
+  if (node.has("range_margin")) p.range_margin = node["range_margin"].as_double();
+  // validation errors name the key; add the file and the node's path
+  try {
+    validate_params(model, p);
+    if (!(p.lq.q_phi > 0 && p.lq.q_dphi > 0 && p.lq.q_tauI > 0 && p.lq.r > 0 && p.lq.mu >= 0 &&
+          std::isfinite(p.lq.q_phi + p.lq.q_dphi + p.lq.q_tauI + p.lq.r + p.lq.mu)))
+      throw InputError("", "lq", "weights q_phi, q_dphi, q_tauI, r must be > 0 and mu >= 0, all finite");
+  } catch (const InputError& e) {
+    YamlCursor at = node.has(e.key) ? node[e.key] : node;
+    at.fail(std::string(e.what()).substr(e.key.size() + 2));
+  }
+  return p;
+}
+
+ControllerParams load_controller_params(const std::string& path, const Model& model) {
+  YamlCursor root = load_yaml_file(path);
+  root.require_map();
+  if (root.has("controller")) {
+    root.only_keys({"controller"});
+    root = root["controller"];
+  }
+  return parse_controller_params(root, model, default_params(model));
+}
+
+}  // namespace psmc::io
