@@ -341,3 +341,27 @@ TEST(ControllerParams, YamlOverridesAndErrors) {
   EXPECT_THAT(msg("K_P: 1\n"), testing::Not(HasSubstr("params.yaml: K_P")));
   EXPECT_THAT(msg("Gamma: -3\n"), HasSubstr("params.yaml"));
 }
+
+TEST(Controllers, DiscreteStateRoundTrip) {
+  // set_discrete_state(get_discrete_state()) continues the run bit-identically
+  std::mt19937_64 rng(11);
+  auto a = make_controller(robot(), params(Kind::psmc));
+  auto b = make_controller(robot(), params(Kind::psmc));
+  Reference r(robot().k);
+  r.q_d.setConstant(0.4);
+  Command oa(robot().k), ob(robot().k);
+  Sensors s = plausible(rng);
+  a->reset(s);
+  for (int n = 0; n < 50; ++n) a->update(n * 1e-3, plausible(rng), r, oa);
+  ASSERT_EQ(a->discrete_state_size(), 4 * robot().k);
+  Eigen::VectorXd st(a->discrete_state_size());
+  a->get_discrete_state(st);
+  EXPECT_GT(st.norm(), 0.0);
+  const Sensors next = plausible(rng);
+  b->reset(next);
+  b->set_discrete_state(st);
+  // one update to converge b's q̄ warm start does not change the result (q̄ is unique)
+  a->update(0.05, next, r, oa);
+  b->update(0.05, next, r, ob);
+  EXPECT_LT((oa.tau_m - ob.tau_m).lpNorm<Eigen::Infinity>(), 1e-9);
+}

@@ -197,6 +197,19 @@ class CascadeController final : public ControllerBase {
   int continuous_state_size() const override { return continuous() ? 4 * model_.k : 0; }
   const LqDesign& lq() const { return lq_; }
 
+  // discrete state [a_{n−1}; ȧ_{n−1}; τ̃_I; ∫e] (4k)
+  int discrete_state_size() const override { return 4 * model_.k; }
+  void get_discrete_state(Eigen::Ref<Eigen::VectorXd> st) const override {
+    st << psmc_state_.a1, psmc_state_.da1, tau_I_, pd_state_.integral;
+  }
+  void set_discrete_state(const Eigen::Ref<const Eigen::VectorXd>& st) override {
+    const int k = model_.k;
+    psmc_state_.a1 = st.segment(0, k);
+    psmc_state_.da1 = st.segment(k, k);
+    tau_I_ = st.segment(2 * k, k);
+    pd_state_.integral = st.segment(3 * k, k);
+  }
+
   void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override {
     const int k = model_.k;
     if (faults_ || latch(check_inputs(s, r))) return safe_state(s, out);

@@ -108,6 +108,12 @@ class Controller {
     (void)t, (void)s, (void)r, (void)z, (void)dz, (void)out;
   }
 
+  /// Internal state of the discrete form (integrators, proxy), for linearisation tools and
+  /// checkpoints: size, read, write. The warm start of q̄ is not part of it (q̄ is unique).
+  virtual int discrete_state_size() const { return 0; }
+  virtual void get_discrete_state(Eigen::Ref<Eigen::VectorXd> s) const { (void)s; }
+  virtual void set_discrete_state(const Eigen::Ref<const Eigen::VectorXd>& s) { (void)s; }
+
   /// Latched fault bits (0 = healthy).
   std::uint32_t faults() const { return faults_; }
 
