@@ -1,0 +1,176 @@
+// Robot files (issue 2 item 2): the built-in robot loads; every malformed URDF or actuator
+// file is rejected with a message naming the file, the element or key, and what was expected.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <regex>
+
+#include "psmc/dynamics/rigid_body.hpp"
+#include "psmc/errors.hpp"
+#include "psmc/io/robot_files.hpp"
+
+using namespace psmc;
+using testing::AllOf;
+using testing::HasSubstr;
+
+namespace {
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+const std::string kUrdf = read(io::default_urdf());
+const std::string kYaml = read(io::default_actuators());
+
+// Replaces the first occurrence of `from` (which must exist) in `text`.
+std::string edit(std::string text, const std::string& from, const std::string& to) {
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  return text;
+}
+
+// The error message of loading (urdf, yaml), or "" if it loads.
+std::string load_error(const std::string& urdf, const std::string& yaml) {
+  try {
+    Model m = io::parse_urdf_chain(urdf, "arm.urdf");
+    io::parse_actuators(m, yaml, "arm.yaml");
+    validate_model(m, 256);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(ModelFiles, Compact4LoadsWithSpecValues) {
+  const Model m = io::load_default_robot();
+  ASSERT_EQ(m.k, 4);
+  EXPECT_EQ(m.K_t, Eigen::Vector4d(188, 188, 103, 103));
+  EXPECT_EQ(m.D_t, Eigen::Vector4d(2, 2, 1, 1));
+  EXPECT_EQ(m.B, Eigen::Vector4d(0.6, 0.6, 0.1, 0.1));
+  EXPECT_EQ(m.D_m, Eigen::Vector4d(1, 1, 0.5, 0.5));
+  EXPECT_EQ(m.Gamma, Eigen::Vector4d(30, 30, 15, 15));
+  EXPECT_EQ(m.links[0].axis, Eigen::Vector3d::UnitY());
+  EXPECT_EQ(m.links[1].axis, Eigen::Vector3d::UnitX());
+  EXPECT_EQ(m.links[2].axis, Eigen::Vector3d::UnitZ());
+  EXPECT_EQ(m.links[3].axis, Eigen::Vector3d::UnitY());
+  EXPECT_EQ(m.links[3].p0, Eigen::Vector3d(0, 0, -0.30));
+  EXPECT_DOUBLE_EQ(m.links[2].mass, 2.5);
+  EXPECT_EQ(m.links[3].com, Eigen::Vector3d(0, 0, -0.16));
+  // spec §7: link inertia about the upper-arm axis at q = 0 is about 0.0055 kg m²
+  Data d(m);
+  crba(m, d, Eigen::VectorXd::Zero(4));
+  EXPECT_NEAR(d.M(2, 2), 0.0055, 1e-12);
+  // the uniqueness condition holds with margin (max ‖∂g/∂q‖ ≈ 9.7 vs λ_min(K_t) = 103)
+  EXPECT_GT(m.J_U_min, 80.0);
+  EXPECT_LT(m.max_dgdq_norm, 20.0);
+}
+
+TEST(ModelFiles, FixedJointsAreLumpedIntoTheParent) {
+  // a hand attached to the forearm by a fixed joint adds its mass to link 4
+  const std::string hand =
+      "  <joint name=\"wrist\" type=\"fixed\"><parent link=\"forearm\"/><child link=\"hand\"/>"
+      "<origin xyz=\"0 0 -0.32\"/></joint>\n"
+      "  <link name=\"hand\"><inertial><origin xyz=\"0 0 -0.05\"/><mass value=\"0.4\"/>"
+      "<inertia ixx=\"0.0004\" ixy=\"0\" ixz=\"0\" iyy=\"0.0004\" iyz=\"0\" izz=\"0.0002\"/></inertial></link>\n</robot>";
+  Model m = io::parse_urdf_chain(edit(kUrdf, "</robot>", hand), "hand.urdf");
+  ASSERT_EQ(m.k, 4);
+  EXPECT_NEAR(m.links[3].mass, 1.9, 1e-15);
+  // combined centre of mass: (1.5·(−0.16) + 0.4·(−0.37)) / 1.9
+  EXPECT_NEAR(m.links[3].com.z(), (1.5 * -0.16 + 0.4 * -0.37) / 1.9, 1e-15);
+  // parallel-axis theorem about the new CoM for Ixx
+  const double c = m.links[3].com.z();
+  const double Ixx = 0.012 + 1.5 * (c + 0.16) * (c + 0.16) + 0.0004 + 0.4 * (c + 0.37) * (c + 0.37);
+  EXPECT_NEAR(m.links[3].inertia(0, 0), Ixx, 1e-15);
+}
+
+TEST(ModelFiles, RejectsBranchingTree) {
+  const std::string branch =
+      "  <joint name=\"extra\" type=\"revolute\"><parent link=\"upper_arm\"/><child link=\"camera\"/>"
+      "<axis xyz=\"1 0 0\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n"
+      "  <link name=\"camera\"><inertial><mass value=\"0.1\"/>"
+      "<inertia ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.001\"/></inertial></link>\n</robot>";
+  EXPECT_THAT(load_error(edit(kUrdf, "</robot>", branch), kYaml),
+              AllOf(HasSubstr("arm.urdf"), HasSubstr("link 'upper_arm'"), HasSubstr("single serial chain")));
+}
+
+TEST(ModelFiles, RejectsBadUrdfContent) {
+  EXPECT_THAT(load_error(edit(kUrdf, "<mass value=\"2.5\"/>", "<mass value=\"-2.5\"/>"), kYaml),
+              AllOf(HasSubstr("arm.urdf"), HasSubstr("link 'upper_arm'"), HasSubstr("mass")));
+  EXPECT_THAT(load_error(edit(kUrdf, "<mass value=\"2.5\"/>", "<mass value=\"0\"/>"), kYaml),
+              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("positive")));
+  // not positive definite
+  EXPECT_THAT(load_error(edit(kUrdf, "ixx=\"0.020\"", "ixx=\"-0.020\""), kYaml),
+              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("<inertia>"), HasSubstr("positive definite")));
+  // positive definite but violates I1 + I2 >= I3 (0.001 + 0.001 < 0.02)
+  EXPECT_THAT(load_error(edit(kUrdf, "ixx=\"0.020\" ixy=\"0\" ixz=\"0\" iyy=\"0.020\" iyz=\"0\" izz=\"0.004\"",
+                              "ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.02\""),
+                         kYaml),
+              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("triangle inequality")));
+  EXPECT_THAT(load_error(edit(kUrdf, "type=\"revolute\"", "type=\"prismatic\""), kYaml),
+              AllOf(HasSubstr("joint 'shoulder_flexion'"), HasSubstr("unsupported joint type")));
+  EXPECT_THAT(load_error(edit(kUrdf, "<axis xyz=\"1 0 0\"/>", "<axis xyz=\"0 0 0\"/>"), kYaml),
+              AllOf(HasSubstr("joint 'shoulder_abduction'"), HasSubstr("axis")));
+  EXPECT_THAT(load_error("<robot name=\"x\"><link name=\"a\"/>", kYaml), AllOf(HasSubstr("arm.urdf"), HasSubstr("not a valid URDF")));
+  EXPECT_THAT(load_error("<robot name=\"x\"><link name=\"a\"/></robot>", kYaml), HasSubstr("no revolute joint"));
+}
+
+TEST(ModelFiles, RejectsBadActuatorFiles) {
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "  - {joint: elbow_flexion,", "  - {joint: wrist_pitch,")),
+              AllOf(HasSubstr("arm.yaml"), HasSubstr("actuators[3].joint"), HasSubstr("extra actuator")));
+  // missing entry: drop the elbow line
+  const std::string no_elbow = std::regex_replace(kYaml, std::regex("  - \\{joint: elbow_flexion.*\\n"), "");
+  EXPECT_THAT(load_error(kUrdf, no_elbow), AllOf(HasSubstr("arm.yaml"), HasSubstr("missing actuator entry for joint 'elbow_flexion'")));
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "joint: elbow_flexion,", "joint: shoulder_flexion,")),
+              HasSubstr("second actuator entry"));
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "K_t: 103, D_t: 1.0, B: 0.10, D_m: 0.5, torque_limit: 15, range",
+                                     "K_t: 103, D_t: 1.0, B: 0.10, D_m: 0.5, torque_limit: 15, gear: 100, range")),
+              AllOf(HasSubstr("actuators[2]"), HasSubstr("unknown key 'gear'")));
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "K_t: 188, D_t: 2.0", "K_t: stiff, D_t: 2.0")),
+              AllOf(HasSubstr("actuators[0].K_t"), HasSubstr("expected a number"), HasSubstr("line")));
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "B: 0.60", "B: -0.60")), AllOf(HasSubstr("actuators[0].B"), HasSubstr("positive")));
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "D_m: 1.0", "D_m: -1")), AllOf(HasSubstr("actuators[0].D_m"), HasSubstr(">= 0")));
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "range: [-3.14159265358979, 3.14159265358979]", "range: [1, -1]")),
+              AllOf(HasSubstr("actuators[0].range"), HasSubstr("lower < upper")));
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "actuators:", "actuator:")), HasSubstr("unknown key 'actuator'"));
+  EXPECT_THAT(load_error(kUrdf, "actuators: [\n"), AllOf(HasSubstr("arm.yaml"), HasSubstr("YAML syntax error")));
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "torque_limit: 30,", "")), HasSubstr("missing required key 'torque_limit'"));
+}
+
+TEST(ModelFiles, RejectsViolatedUniquenessConditionAndSaysByHowMuch) {
+  // soft shoulder: λ_min(K_t) = 5 < max ‖∂g/∂q‖₂ ≈ 9.7 N m/rad
+  const std::string soft = edit(kYaml, "{joint: shoulder_flexion,   K_t: 188", "{joint: shoulder_flexion,   K_t: 5");
+  const std::string msg = load_error(kUrdf, soft);
+  EXPECT_THAT(msg, AllOf(HasSubstr("not guaranteed unique"), HasSubstr("lambda_min(K_t) = 5"), HasSubstr("short by")));
+  // the reported shortfall equals max‖∂g/∂q‖ − 5 as computed independently here
+  Model m = io::parse_urdf_chain(kUrdf, "arm.urdf");
+  io::parse_actuators(m, soft, "arm.yaml");
+  const UniquenessReport r = check_uniqueness(m, 256);
+  EXPECT_FALSE(r.ok());
+  EXPECT_GT(r.max_dgdq_norm, 9.0);
+  EXPECT_NEAR(-r.margin(), r.max_dgdq_norm - 5.0, 1e-12);
+}
+
+TEST(ModelFiles, CliDynamicsPrintsJsonAndRejectsBadInput) {
+  const std::string cli = PSMC_CLI;
+  const std::string out = "/tmp/psmc_test_dynamics.json";
+  ASSERT_EQ(std::system((cli + " dynamics --q 0.1,0.2,0.3,0.4 --theta 0.1,0.2,0.3,0.4 > " + out).c_str()), 0);
+  const std::string json = read(out);
+  for (const char* key : {"\"M\"", "\"c\"", "\"g\"", "\"dgdq\"", "\"qbar\"", "\"qbar_iterations\"", "\"qbar_residual\""})
+    EXPECT_THAT(json, HasSubstr(key));
+  // wrong count → exit status 2 and a message naming the option
+  const int rc = std::system((cli + " dynamics --q 0.1,0.2 2> " + out).c_str());
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  EXPECT_THAT(read(out), AllOf(HasSubstr("--q"), HasSubstr("expected 4 values")));
+  const int rc2 = std::system((cli + " dynamics --q 0,0,0,0 --urdf /nonexistent.urdf --actuators x.yaml 2> " + out).c_str());
+  EXPECT_EQ(WEXITSTATUS(rc2), 2);
+  EXPECT_THAT(read(out), AllOf(HasSubstr("/nonexistent.urdf"), HasSubstr("cannot open")));
+  std::remove(out.c_str());
+}
