@@ -50,7 +50,10 @@ target_link_libraries(psmc
   PUBLIC Eigen3::Eigen yaml-cpp
   PRIVATE ${urdfdom_LIBRARIES} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
 target_compile_options(psmc PRIVATE ${PSMC_WARNINGS})
-target_compile_definitions(psmc PUBLIC PSMC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+include(GNUInstallDirs)
+target_compile_definitions(psmc
+  PUBLIC $<BUILD_INTERFACE:PSMC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}">
+  PRIVATE PSMC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/psmc")
 set_target_properties(psmc PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The command line tool: build/psmc

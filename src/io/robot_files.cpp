@@ -23,7 +23,7 @@ std::string models_dir() {
   if (const char* env = std::getenv("PSMC_MODELS_DIR")) return env;
   const std::filesystem::path src = std::filesystem::path(PSMC_SOURCE_DIR) / "models";
   if (std::filesystem::exists(src / "compact4.urdf")) return src.string();
-  return "/usr/local/share/psmc/models";
+  return std::string(PSMC_INSTALL_DATADIR) + "/models";
 }
 std::string default_urdf() { return models_dir() + "/compact4.urdf"; }
 std::string default_actuators() { return models_dir() + "/compact4.yaml"; }

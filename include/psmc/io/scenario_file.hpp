@@ -1,0 +1,41 @@
+#pragma once
+// Scenario files (YAML), documented key by key in docs/scenarios.md. Everything is parsed and
+// validated before anything runs: unknown keys, wrong types, wrong sizes, negative durations,
+// missing files → InputError naming the file and the key.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "psmc/io/yaml_util.hpp"
+#include "psmc/sim/scenario.hpp"
+
+namespace psmc::io {
+
+/// Reads and validates a scenario. overrides: "dotted.key=value" assignments (the value is
+/// parsed as YAML; numeric path parts index lists, e.g. "reference.2=0.3") applied to the
+/// document before validation.
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
+
+/// Same from text; `name` stands for the file in messages, relative paths resolve from base_dir.
+Scenario parse_scenario(const std::string& yaml_text, const std::string& name, const std::string& base_dir,
+                        const std::vector<std::string>& overrides = {});
+
+/// Validates a parsed document (root: mapping) into a Scenario; base_dir resolves relative paths.
+Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir);
+
+/// Applies one "dotted.key=value" override to the document (creating missing mappings).
+/// Throws InputError(file, "--set", …) for a malformed assignment.
+void apply_override(YamlCursor& root, const std::string& assignment);
+
+/// A reference table from CSV: an optional header line, then rows "t, v1, v2, …" (comma or
+/// whitespace separated); t strictly increasing, ≥ 2 rows, all values finite. columns: the
+/// header names of the value columns to use, in joint order (empty: columns 2..k+1).
+/// Throws InputError naming the file and line.
+std::shared_ptr<ReferenceTable> load_reference_csv(const std::string& path, int k,
+                                                   const std::vector<std::string>& columns = {});
+
+/// The top-level keys a scenario accepts.
+const std::vector<std::string>& scenario_keys();
+
+}  // namespace psmc::io

@@ -1,0 +1,88 @@
+#pragma once
+// Reference trajectories q_d(t), q̇_d(t) per joint (issue 4 item 2, spec §6).
+//
+// A joint's reference is a sum of terms (constant, step, ramp, sine) or one column of a
+// table (CSV, linear interpolation). Sampling rule of spec §6: a step (a jump) at time t_e
+// takes effect from sample n_e = round(t_e / T) on, and q̇_d of a step is 0; the smooth
+// terms are evaluated analytically at the sample time t_n = n T.
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "psmc/control/controller.hpp"
+
+namespace psmc {
+
+/// One additive term of a joint reference.
+struct ReferenceTerm {
+  enum class Kind { constant, step, ramp, sine };
+  Kind kind = Kind::constant;
+  double value = 0.0;      ///< constant: q_d = value [rad]
+  double time = 0.0;       ///< step: event time t_e [s]; ramp, sine: start time t_0 [s]
+  double size = 0.0;       ///< step: jump J [rad]
+  double slope = 0.0;      ///< ramp: q̇_d = slope on [t_0, t_end) [rad/s]
+  double end = 1e300;      ///< ramp: end time t_end (the ramp holds its final value after) [s]
+  double amplitude = 0.0;  ///< sine: A [rad]
+  double frequency = 0.0;  ///< sine: f [Hz]
+  double phase = 0.0;      ///< sine: φ [rad]
+
+  static ReferenceTerm constant(double v);
+  static ReferenceTerm step(double t_e, double J);
+  static ReferenceTerm ramp(double t0, double slope, double t_end = 1e300);
+  static ReferenceTerm sine(double A, double f, double phase = 0.0, double t0 = 0.0);
+};
+
+/// A table of samples, t strictly increasing, one value column per joint (CSV reference).
+struct ReferenceTable {
+  std::vector<double> t;                     ///< [m] sample times [s]
+  std::vector<std::vector<double>> columns;  ///< [k][m] joint values [rad]
+  std::string source;                        ///< file it came from (for messages and docs)
+};
+
+/// Reference of one joint: the sum of `terms`, or (when column ≥ 0) column `column` of the table.
+struct JointReference {
+  std::vector<ReferenceTerm> terms;
+  int column = -1;
+};
+
+/// The reference of a k-joint run.
+class ReferenceTrajectory {
+ public:
+  ReferenceTrajectory() = default;
+  /// Sum-of-terms references, one per joint.
+  explicit ReferenceTrajectory(std::vector<JointReference> joints,
+                               std::shared_ptr<const ReferenceTable> table = nullptr);
+  /// All joints held at 0.
+  static ReferenceTrajectory zero(int k);
+  /// Joint i follows column i of the table.
+  static ReferenceTrajectory from_table(std::shared_ptr<const ReferenceTable> table);
+
+  int k() const { return static_cast<int>(joints_.size()); }
+  const std::vector<JointReference>& joints() const { return joints_; }
+  const ReferenceTable* table() const { return table_.get(); }
+
+  /// q_d, q̇_d for the sample interval n at time t (t_n ≤ t ≤ t_{n+1}); sample period T.
+  /// Steps count from their sample index: a step at t_e is active iff n ≥ round(t_e / T).
+  /// Ramps, sines and tables are evaluated at t (so a discrete controller, which calls this
+  /// with t = n T, sees them analytically at t_n; a continuous one at every RK stage).
+  /// Table: linear interpolation, q̇_d = slope of the segment containing t (right-continuous),
+  /// ends held constant with q̇_d = 0. No allocation.
+  void evaluate(long n, double t, double T, Reference& out) const;
+  /// Sample form of spec §6: evaluate(n, n T, T).
+  void at_sample(long n, double T, Reference& out) const { evaluate(n, static_cast<double>(n) * T, T, out); }
+
+  /// Time of the earliest step term of any joint (the default event of the metrics); < 0 if none.
+  double first_step_time() const;
+  /// [k] sum of the step sizes of each joint whose sample index equals round(t_e / T).
+  Eigen::VectorXd jump_at(double t_e, double T) const;
+
+ private:
+  std::vector<JointReference> joints_;
+  std::shared_ptr<const ReferenceTable> table_;
+};
+
+/// Sample index of an event time: n_e = round(t_e / T) (spec §6).
+long event_sample(double t_e, double T);
+
+}  // namespace psmc

@@ -1,0 +1,41 @@
+#pragma once
+// A scenario: everything one closed-loop run needs, already parsed and validated (the YAML
+// reader is io/scenario_file.hpp; this area never reads files). run_scenario() is the entry
+// point of `psmc run` and `psmc paper`.
+#include <Eigen/Core>
+#include <string>
+
+#include "psmc/control/controller.hpp"
+#include "psmc/model/model.hpp"
+#include "psmc/sim/metrics.hpp"
+#include "psmc/sim/reference.hpp"
+#include "psmc/sim/simulation.hpp"
+
+namespace psmc {
+
+struct Scenario {
+  std::string name;            ///< run name (output files DIR/NAME.csv, key in metrics.json)
+  std::string file;            ///< the scenario file ("" when built in code)
+  std::string description;     ///< free text
+  Model model;                 ///< the robot, actuator overrides applied, validated
+  ControllerParams controller; ///< defaults of the model with the scenario's overrides, validated
+  ReferenceTrajectory reference;
+  SimOptions sim;              ///< sim.T == controller.T
+  Eigen::VectorXd x0;          ///< [4k] initial plant state [q; θ; q̇; θ̇]
+  MetricsSpec metrics;         ///< event time and jump per joint (spec §9)
+};
+
+struct ScenarioResult {
+  std::string name;
+  SimResult sim;
+  RunMetrics metrics;  ///< spec §9 (wall_time_s = sim.wall_time_s)
+};
+
+/// Builds the controller (make_controller), simulates and computes the metrics.
+/// tau_ext: optional external joint torque hook (contacts, pushes).
+ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext = {});
+
+/// A scenario in code: the model's default controller, zero reference, rest at q = 0.
+Scenario default_scenario(const Model& model, const std::string& name, double duration);
+
+}  // namespace psmc

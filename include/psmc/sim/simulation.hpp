@@ -1,0 +1,82 @@
+#pragma once
+// The sampled closed loop (spec §6): sensors → controller → τ_m held → plant integrator, with
+// a preallocated log. One run:
+//   for n = 0..N (t_n = n T from the index, N = round(duration / T)):
+//     sensors read x(t_n); q_d, q̇_d at sample n; the controller computes τ_m(n);
+//     the sample is recorded; x is advanced to t_{n+1} with τ_m(n) held (n < N).
+// A controller in continuous form (continuous_state_size() > 0) is instead integrated with
+// the plant: y = [x; z], the controller is evaluated at every integrator stage with ideal
+// sensors, and T only sets the output grid.
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "psmc/control/controller.hpp"
+#include "psmc/sim/metrics.hpp"
+#include "psmc/sim/plant.hpp"
+#include "psmc/sim/reference.hpp"
+#include "psmc/sim/sensors.hpp"
+
+namespace psmc {
+
+struct SimOptions {
+  double T = 1e-3;            ///< controller sample period [s]
+  double duration = 1.0;      ///< run length [s]; N = round(duration / T) samples after t = 0
+  IntegratorOptions integrator;
+  SensorParams sensors;       ///< default: ideal
+  int log_every = 1;          ///< log row every log_every samples (sample 0 always)
+};
+
+/// Logged rows, row-major [rows × (1 + 10k)]: t, then per joint i
+/// qd q dq theta dtheta qbar p tau_r tau_t tau_m (log_columns()).
+struct SimLog {
+  int k = 0;
+  long rows = 0;
+  std::vector<double> values;  ///< [rows·cols]
+  int cols() const { return 1 + 10 * k; }
+  double at(long row, int col) const { return values[static_cast<std::size_t>(row * cols() + col)]; }
+  /// Column index of signal s (0 = qd … 9 = tau_m) of joint j (0-based).
+  static int column(int j, int s) { return 1 + 10 * j + s; }
+};
+
+/// Column names: "t", then qd{i} q{i} dq{i} theta{i} dtheta{i} qbar{i} p{i} tau_r{i} tau_t{i} tau_m{i}, i = 1..k.
+std::vector<std::string> log_columns(int k);
+
+struct SimResult {
+  std::string controller;      ///< controller.name()
+  SimLog log;
+  SampleTrace trace;           ///< every sample (metrics)
+  Eigen::VectorXd x_final;     ///< [4k] plant state at t_N
+  double wall_time_s = 0.0;    ///< the loop only (allocation of the result before, metrics after)
+  int nr_iterations_max = 0;
+  std::uint32_t faults = 0;    ///< controller fault bits latched at the end
+  long integrator_steps = 0;   ///< dopri5 accepted steps (0 for RK4)
+};
+
+/// Owns the plant, the sensor model and every buffer of the loop for one model and options.
+class Simulator {
+ public:
+  Simulator(const Model& model, const SimOptions& opt);
+  /// τ_ext(t, x) hook of the plant (contacts, pushes); empty: 0.
+  void set_external_torque(ExternalTorque f) { plant_.set_external_torque(std::move(f)); }
+  Plant& plant() { return plant_; }
+  const SimOptions& options() const { return opt_; }
+
+  /// Runs the closed loop from x0 [4k]; resets the controller first (controller.reset with
+  /// the sensors at t = 0). Throws InputError if ref.k() or x0 do not match the model, or
+  /// the continuous form is combined with non-ideal sensors.
+  SimResult run(Controller& controller, const ReferenceTrajectory& ref, const VecRef& x0);
+
+ private:
+  const Model* model_;
+  SimOptions opt_;
+  Plant plant_;
+  SensorModel sensors_;
+};
+
+/// The plant state at rest: x = [q0; θ0; 0; 0] with θ0 = q0 + K_t⁻¹ g(q0) (the spring holds
+/// the link against gravity, so q̄(θ0) = q0, eq. 6). q0 [k]; returns [4k].
+Eigen::VectorXd equilibrium_state(const Model& model, const VecRef& q0);
+
+}  // namespace psmc

@@ -1,0 +1,433 @@
+// Scenario files: YAML → Scenario (docs/scenarios.md), with every check done before a run.
+#include "psmc/io/scenario_file.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "psmc/io/controller_params.hpp"
+#include "psmc/io/robot_files.hpp"
+
+namespace psmc::io {
+
+const std::vector<std::string>& scenario_keys() {
+  static const std::vector<std::string> keys = {"name",       "description", "model",   "controller", "reference",
+                                                "duration",   "integrator",  "substeps", "tolerances", "initial",
+                                                "sensors",    "output",      "event"};
+  return keys;
+}
+
+namespace {
+
+std::string resolve(const std::string& base_dir, const std::string& p) {
+  const std::filesystem::path path(p);
+  if (path.is_absolute() || base_dir.empty()) return path.string();
+  return (std::filesystem::path(base_dir) / path).lexically_normal().string();
+}
+
+// ---- model --------------------------------------------------------------------------------
+
+Model parse_model(const YamlCursor& root, const std::string& base_dir) {
+  if (!root.has("model")) return load_default_robot();
+  const YamlCursor m = root["model"];
+  m.only_keys({"urdf", "actuators", "K_t", "D_t", "B", "D_m", "Gamma", "gravity"});
+  if (m.has("urdf") != m.has("actuators")) m.fail("give both urdf and actuators, or neither (default: compact4)");
+  Model model;
+  if (m.has("urdf")) {
+    const std::string urdf = resolve(base_dir, m["urdf"].as_string());
+    const std::string act = resolve(base_dir, m["actuators"].as_string());
+    if (!std::filesystem::exists(urdf)) m["urdf"].fail("file not found: " + urdf);
+    if (!std::filesystem::exists(act)) m["actuators"].fail("file not found: " + act);
+    model = load_robot(urdf, act);
+  } else {
+    model = load_default_robot();
+  }
+  // actuator overrides (one value for all joints or k values), then re-validation
+  bool changed = false;
+  for (auto [key, v] : {std::pair{"K_t", &model.K_t}, {"D_t", &model.D_t}, {"B", &model.B}, {"D_m", &model.D_m},
+                        {"Gamma", &model.Gamma}})
+    if (m.has(key)) {
+      *v = m[key].as_vector(model.k);
+      changed = true;
+    }
+  if (m.has("gravity")) {
+    model.gravity = m["gravity"].as_vector(3, false);
+    changed = true;
+  }
+  if (changed) {
+    try {
+      validate_model(model);
+    } catch (const Error& e) {
+      m.fail(std::string("the overridden model is invalid: ") + e.what());
+    }
+  }
+  return model;
+}
+
+// ---- reference ----------------------------------------------------------------------------
+
+double opt_double(const YamlCursor& c, const char* key, double def) { return c.has(key) ? c[key].as_double() : def; }
+
+void parse_term(const YamlCursor& c, std::vector<ReferenceTerm>& out) {
+  if (c.node.IsDefined() && c.node.IsScalar()) {
+    out.push_back(ReferenceTerm::constant(c.as_double()));
+    return;
+  }
+  if (!c.node.IsDefined() || !c.node.IsMap())
+    c.fail("expected a number (constant) or a term {type: constant|step|ramp|sine|piecewise, ...}");
+  const std::string type = c.required("type").as_string();
+  if (type == "constant") {
+    c.only_keys({"type", "value"});
+    out.push_back(ReferenceTerm::constant(c.required("value").as_double()));
+  } else if (type == "step") {
+    c.only_keys({"type", "time", "size"});
+    const double t = c.required("time").as_double();
+    if (t < 0) c["time"].fail("must be >= 0");
+    out.push_back(ReferenceTerm::step(t, c.required("size").as_double()));
+  } else if (type == "ramp") {
+    c.only_keys({"type", "start", "slope", "end"});
+    const double t0 = opt_double(c, "start", 0.0);
+    const double t1 = opt_double(c, "end", 1e300);
+    if (t1 < t0) c["end"].fail("must be >= start");
+    out.push_back(ReferenceTerm::ramp(t0, c.required("slope").as_double(), t1));
+  } else if (type == "sine") {
+    c.only_keys({"type", "amplitude", "frequency", "phase", "start"});
+    const double f = c.required("frequency").as_double();
+    if (!(f >= 0) || !std::isfinite(f)) c["frequency"].fail("must be a finite value >= 0");
+    out.push_back(ReferenceTerm::sine(c.required("amplitude").as_double(), f, opt_double(c, "phase", 0.0),
+                                      opt_double(c, "start", 0.0)));
+  } else if (type == "piecewise") {
+    // piecewise constant: `value` until the first time, then each level from its time on
+    c.only_keys({"type", "value", "levels"});
+    double prev = opt_double(c, "value", 0.0);
+    out.push_back(ReferenceTerm::constant(prev));
+    const YamlCursor lv = c.required("levels");
+    lv.require_sequence();
+    double t_prev = -1.0;
+    for (std::size_t i = 0; i < lv.node.size(); ++i) {
+      const Eigen::VectorXd tv = lv[i].as_vector(2, false);
+      if (tv[0] < 0 || tv[0] <= t_prev) lv[i].fail("times must be >= 0 and increasing; expected [time, value]");
+      t_prev = tv[0];
+      out.push_back(ReferenceTerm::step(tv[0], tv[1] - prev));
+      prev = tv[1];
+    }
+  } else {
+    c["type"].fail("expected constant, step, ramp, sine or piecewise, got '" + type + "'");
+  }
+}
+
+JointReference parse_joint(const YamlCursor& c) {
+  JointReference jr;
+  if (c.node.IsDefined() && c.node.IsSequence()) {
+    // a sum of terms
+    if (c.node.size() == 0) c.fail("expected at least one term");
+    for (std::size_t i = 0; i < c.node.size(); ++i) parse_term(c[i], jr.terms);
+  } else {
+    parse_term(c, jr.terms);
+  }
+  return jr;
+}
+
+ReferenceTrajectory parse_reference(const YamlCursor& root, int k, const std::string& base_dir) {
+  if (!root.has("reference")) return ReferenceTrajectory::zero(k);
+  const YamlCursor r = root["reference"];
+  const std::string forms =
+      "expected a list of " + std::to_string(k) + " joint references, {all: JOINT_REFERENCE} or {csv: FILE}";
+  if (r.node.IsSequence()) {
+    if (static_cast<int>(r.node.size()) != k)
+      r.fail("expected " + std::to_string(k) + " joint references (one per joint), got " +
+             std::to_string(r.node.size()));
+    std::vector<JointReference> joints;
+    for (std::size_t i = 0; i < r.node.size(); ++i) joints.push_back(parse_joint(r[i]));
+    return ReferenceTrajectory(std::move(joints));
+  }
+  if (!r.node.IsMap()) r.fail(forms);
+  if (r.has("all")) {
+    r.only_keys({"all"});
+    return ReferenceTrajectory(std::vector<JointReference>(static_cast<std::size_t>(k), parse_joint(r["all"])));
+  }
+  if (r.has("csv")) {
+    r.only_keys({"csv", "columns"});
+    const std::string path = resolve(base_dir, r["csv"].as_string());
+    if (!std::filesystem::exists(path)) r["csv"].fail("file not found: " + path);
+    std::vector<std::string> cols;
+    if (r.has("columns")) {
+      const YamlCursor c = r["columns"];
+      c.require_sequence();
+      if (static_cast<int>(c.node.size()) != k) c.fail("expected " + std::to_string(k) + " column names");
+      for (std::size_t i = 0; i < c.node.size(); ++i) cols.push_back(c[i].as_string());
+    }
+    try {
+      return ReferenceTrajectory::from_table(load_reference_csv(path, k, cols));
+    } catch (const InputError& e) {
+      r["csv"].fail(e.what());
+    }
+  }
+  r.fail(forms);
+}
+
+// ---- the rest -----------------------------------------------------------------------------
+
+SensorParams parse_sensors(const YamlCursor& c) {
+  SensorParams s;
+  c.only_keys({"motor_counts_per_rev", "link_counts_per_rev", "motor_velocity_noise", "link_velocity_noise", "delay",
+               "seed"});
+  for (auto [key, v] : {std::pair{"motor_counts_per_rev", &s.motor_counts_per_rev},
+                        {"link_counts_per_rev", &s.link_counts_per_rev},
+                        {"motor_velocity_noise", &s.motor_velocity_noise},
+                        {"link_velocity_noise", &s.link_velocity_noise}})
+    if (c.has(key)) {
+      *v = c[key].as_double();
+      if (!(*v >= 0) || !std::isfinite(*v)) c[key].fail("must be a finite value >= 0");
+    }
+  if (c.has("delay")) s.delay = c["delay"].as_bool();
+  if (c.has("seed")) {
+    const int seed = c["seed"].as_int();
+    if (seed < 0) c["seed"].fail("must be >= 0");
+    s.seed = static_cast<std::uint64_t>(seed);
+  }
+  return s;
+}
+
+}  // namespace
+
+Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir) {
+  root.require_map();
+  root.only_keys(scenario_keys());
+  Scenario sc;
+  sc.file = root.file;
+  sc.name = root.has("name") ? root["name"].as_string()
+                             : std::filesystem::path(root.file).stem().string();
+  if (sc.name.empty() || sc.name.find_first_of("/\\") != std::string::npos)
+    root["name"].fail("expected a non-empty name without path separators");
+  if (root.has("description")) sc.description = root["description"].as_string();
+  sc.model = parse_model(root, base_dir);
+  const int k = sc.model.k;
+  // controller: the model's defaults with the scenario's overrides
+  sc.controller = root.has("controller") ? parse_controller_params(root["controller"], sc.model, default_params(sc.model))
+                                         : default_params(sc.model);
+  sc.reference = parse_reference(root, k, base_dir);
+  // duration and sampling
+  sc.sim.duration = root.required("duration").as_double();
+  if (!(sc.sim.duration > 0) || !std::isfinite(sc.sim.duration)) root["duration"].fail("must be a finite time > 0 [s]");
+  sc.sim.T = sc.controller.T;
+  if (std::lround(sc.sim.duration / sc.sim.T) < 1) root["duration"].fail("shorter than one sample period");
+  // integrator
+  if (root.has("integrator")) {
+    const std::string m = root["integrator"].as_string();
+    if (m == "rk4") sc.sim.integrator.method = Integrator::rk4;
+    else if (m == "dopri5") sc.sim.integrator.method = Integrator::dopri5;
+    else root["integrator"].fail("expected rk4 or dopri5, got '" + m + "'");
+  }
+  if (root.has("substeps")) {
+    sc.sim.integrator.substeps = root["substeps"].as_int();
+    if (sc.sim.integrator.substeps < 1) root["substeps"].fail("must be >= 1");
+  }
+  if (root.has("tolerances")) {
+    const YamlCursor t = root["tolerances"];
+    t.only_keys({"abs", "rel"});
+    for (auto [key, v] : {std::pair{"abs", &sc.sim.integrator.abs_tol}, {"rel", &sc.sim.integrator.rel_tol}})
+      if (t.has(key)) {
+        *v = t[key].as_double();
+        if (!(*v > 0) || !std::isfinite(*v)) t[key].fail("must be a finite value > 0");
+      }
+  }
+  // initial state: rest at q0 with θ0 = q0 + K_t⁻¹ g(q0) unless θ0 is given
+  {
+    Eigen::VectorXd q0 = Eigen::VectorXd::Zero(k);
+    std::optional<Eigen::VectorXd> th0, dq0, dth0;
+    if (root.has("initial")) {
+      const YamlCursor c = root["initial"];
+      c.only_keys({"q", "theta", "dq", "dtheta"});
+      if (c.has("q")) q0 = c["q"].as_vector(k);
+      if (c.has("theta")) th0 = c["theta"].as_vector(k);
+      if (c.has("dq")) dq0 = c["dq"].as_vector(k);
+      if (c.has("dtheta")) dth0 = c["dtheta"].as_vector(k);
+    }
+    sc.x0 = equilibrium_state(sc.model, q0);
+    if (th0) sc.x0.segment(k, k) = *th0;
+    if (dq0) sc.x0.segment(2 * k, k) = *dq0;
+    if (dth0) sc.x0.segment(3 * k, k) = *dth0;
+  }
+  if (root.has("sensors")) sc.sim.sensors = parse_sensors(root["sensors"]);
+  if (sc.controller.form == ControllerParams::Form::continuous && !sc.sim.sensors.ideal())
+    root["sensors"].fail("the continuous-form controller runs with ideal sensors; remove the sensor models or use form: discrete");
+  if (root.has("output")) {
+    const YamlCursor o = root["output"];
+    o.only_keys({"every"});
+    if (o.has("every")) {
+      sc.sim.log_every = o["every"].as_int();
+      if (sc.sim.log_every < 1) o["every"].fail("must be >= 1 (log every N samples)");
+    }
+  }
+  // metrics event: declared, or the first step of the reference
+  sc.metrics.event_time = sc.reference.first_step_time();
+  if (root.has("event")) {
+    const YamlCursor e = root["event"];
+    e.only_keys({"time", "jump", "window", "settle_band", "dq_deadband"});
+    if (e.has("time")) {
+      sc.metrics.event_time = e["time"].as_double();
+      if (sc.metrics.event_time < 0 || sc.metrics.event_time > sc.sim.duration)
+        e["time"].fail("must lie within [0, duration]");
+    }
+    if (e.has("window")) sc.metrics.window = e["window"].as_double();
+    if (e.has("settle_band")) sc.metrics.settle_band = e["settle_band"].as_double();
+    if (e.has("dq_deadband")) sc.metrics.dq_deadband = e["dq_deadband"].as_double();
+    if (!(sc.metrics.window > 0)) e["window"].fail("must be > 0 [s]");
+    if (!(sc.metrics.settle_band > 0)) e["settle_band"].fail("must be > 0");
+    if (!(sc.metrics.dq_deadband >= 0)) e["dq_deadband"].fail("must be >= 0 [rad/s]");
+    if (e.has("jump")) sc.metrics.jump = e["jump"].as_vector(k);
+  }
+  if (sc.metrics.jump.size() != k)
+    sc.metrics.jump = sc.metrics.event_time >= 0 ? sc.reference.jump_at(sc.metrics.event_time, sc.sim.T)
+                                                 : Eigen::VectorXd::Zero(k);
+  return sc;
+}
+
+void apply_override(YamlCursor& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError(root.file, "--set", "expected key=value (dotted key, YAML value), got '" + assignment + "'");
+  const std::string key = assignment.substr(0, eq);
+  YAML::Node value;
+  try {
+    value = YAML::Load(assignment.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw InputError(root.file, "--set " + key, "the value is not valid YAML: " + e.msg);
+  }
+  if (!root.node.IsDefined() || root.node.IsNull()) root.node = YAML::Node(YAML::NodeType::Map);
+  std::vector<std::string> parts;
+  std::stringstream ss(key);
+  for (std::string p; std::getline(ss, p, '.');) {
+    if (p.empty()) throw InputError(root.file, "--set " + key, "empty part in the dotted key");
+    parts.push_back(p);
+  }
+  YAML::Node cur = root.node;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const std::string& p = parts[i];
+    const bool last = i + 1 == parts.size();
+    const bool numeric = p.find_first_not_of("0123456789") == std::string::npos;
+    if (cur.IsSequence()) {
+      if (!numeric || std::stoul(p) >= cur.size())
+        throw InputError(root.file, "--set " + key, "'" + p + "' is not an index of the list (size " +
+                                                        std::to_string(cur.size()) + ")");
+      const std::size_t idx = std::stoul(p);
+      if (last) cur[idx] = value;
+      else {
+        YAML::Node next = cur[idx];
+        cur.reset(next);
+      }
+      continue;
+    }
+    if (!cur.IsMap()) {
+      // a scalar (or nothing) on the way becomes a mapping
+      cur = YAML::Node(YAML::NodeType::Map);
+    }
+    if (last) {
+      cur[p] = value;
+    } else {
+      if (!cur[p].IsDefined() || !(cur[p].IsMap() || cur[p].IsSequence())) cur[p] = YAML::Node(YAML::NodeType::Map);
+      YAML::Node next = cur[p];
+      cur.reset(next);
+    }
+  }
+}
+
+Scenario parse_scenario(const std::string& yaml_text, const std::string& name, const std::string& base_dir,
+                        const std::vector<std::string>& overrides) {
+  YamlCursor root = load_yaml_string(yaml_text, name);
+  for (const auto& o : overrides) apply_override(root, o);
+  return scenario_from_yaml(root, base_dir);
+}
+
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  YamlCursor root = load_yaml_file(path);
+  for (const auto& o : overrides) apply_override(root, o);
+  return scenario_from_yaml(root, std::filesystem::path(path).parent_path().string());
+}
+
+std::shared_ptr<ReferenceTable> load_reference_csv(const std::string& path, int k,
+                                                   const std::vector<std::string>& columns) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "", "cannot open file");
+  auto tab = std::make_shared<ReferenceTable>();
+  tab->source = path;
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  int lineno = 0;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> f;
+    std::string cur;
+    for (char ch : l) {
+      if (ch == ',' || ch == ' ' || ch == '\t' || ch == ';' || ch == '\r') {
+        if (!cur.empty()) f.push_back(cur), cur.clear();
+      } else {
+        cur += ch;
+      }
+    }
+    if (!cur.empty()) f.push_back(cur);
+    return f;
+  };
+  while (std::getline(in, line)) {
+    ++lineno;
+    const auto fields = split(line);
+    if (fields.empty() || fields[0][0] == '#') continue;
+    std::vector<double> vals;
+    bool numeric = true;
+    for (const auto& f : fields) {
+      try {
+        std::size_t used = 0;
+        const double v = std::stod(f, &used);
+        if (used != f.size()) numeric = false;
+        vals.push_back(v);
+      } catch (const std::exception&) {
+        numeric = false;
+      }
+    }
+    const std::string where = "line " + std::to_string(lineno);
+    if (!numeric) {
+      if (header.empty() && rows.empty()) {
+        header = fields;
+        continue;
+      }
+      throw InputError(path, where, "expected numbers, got '" + line + "'");
+    }
+    for (double v : vals)
+      if (!std::isfinite(v)) throw InputError(path, where, "values must be finite");
+    if (!rows.empty() && vals.size() != rows.front().size())
+      throw InputError(path, where, "expected " + std::to_string(rows.front().size()) + " values like the first row");
+    if (!rows.empty() && !(vals[0] > rows.back()[0])) throw InputError(path, where, "times must be strictly increasing");
+    rows.push_back(std::move(vals));
+  }
+  if (rows.size() < 2) throw InputError(path, "", "expected at least two rows of data (t, then one value per joint)");
+  // which columns hold the joints
+  std::vector<std::size_t> pick;
+  if (columns.empty()) {
+    if (static_cast<int>(rows.front().size()) < 1 + k)
+      throw InputError(path, "", "expected a time column and " + std::to_string(k) + " joint columns, got " +
+                                     std::to_string(rows.front().size()) + " columns");
+    for (int j = 0; j < k; ++j) pick.push_back(static_cast<std::size_t>(1 + j));
+  } else {
+    if (header.empty()) throw InputError(path, "", "columns are selected by name but the file has no header line");
+    for (const auto& name : columns) {
+      std::size_t idx = header.size();
+      for (std::size_t c = 0; c < header.size(); ++c)
+        if (header[c] == name) idx = c;
+      if (idx == header.size() || idx == 0) throw InputError(path, "", "no value column named '" + name + "'");
+      pick.push_back(idx);
+    }
+  }
+  tab->columns.assign(static_cast<std::size_t>(k), {});
+  for (const auto& r : rows) {
+    tab->t.push_back(r[0]);
+    for (std::size_t j = 0; j < pick.size(); ++j) {
+      if (pick[j] >= r.size()) throw InputError(path, "", "a row has fewer columns than the header");
+      tab->columns[j].push_back(r[pick[j]]);
+    }
+  }
+  return tab;
+}
+
+}  // namespace psmc::io

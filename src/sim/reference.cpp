@@ -1,0 +1,142 @@
+// Reference trajectories (spec §6 sampling rules).
+#include "psmc/sim/reference.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace psmc {
+
+ReferenceTerm ReferenceTerm::constant(double v) {
+  ReferenceTerm r;
+  r.kind = Kind::constant;
+  r.value = v;
+  return r;
+}
+
+ReferenceTerm ReferenceTerm::step(double t_e, double J) {
+  ReferenceTerm r;
+  r.kind = Kind::step;
+  r.time = t_e;
+  r.size = J;
+  return r;
+}
+
+ReferenceTerm ReferenceTerm::ramp(double t0, double slope, double t_end) {
+  ReferenceTerm r;
+  r.kind = Kind::ramp;
+  r.time = t0;
+  r.slope = slope;
+  r.end = t_end;
+  return r;
+}
+
+ReferenceTerm ReferenceTerm::sine(double A, double f, double phase, double t0) {
+  ReferenceTerm r;
+  r.kind = Kind::sine;
+  r.amplitude = A;
+  r.frequency = f;
+  r.phase = phase;
+  r.time = t0;
+  return r;
+}
+
+long event_sample(double t_e, double T) { return std::lround(t_e / T); }
+
+ReferenceTrajectory::ReferenceTrajectory(std::vector<JointReference> joints,
+                                         std::shared_ptr<const ReferenceTable> table)
+    : joints_(std::move(joints)), table_(std::move(table)) {}
+
+ReferenceTrajectory ReferenceTrajectory::zero(int k) {
+  return ReferenceTrajectory(std::vector<JointReference>(static_cast<std::size_t>(k)));
+}
+
+ReferenceTrajectory ReferenceTrajectory::from_table(std::shared_ptr<const ReferenceTable> table) {
+  std::vector<JointReference> j(table->columns.size());
+  for (std::size_t i = 0; i < j.size(); ++i) j[i].column = static_cast<int>(i);
+  return ReferenceTrajectory(std::move(j), std::move(table));
+}
+
+namespace {
+
+// Value and slope of a linearly interpolated table column at t (ends held, slope 0 outside).
+void interpolate(const ReferenceTable& tab, int column, double t, double& v, double& dv) {
+  const auto& ts = tab.t;
+  const auto& ys = tab.columns[static_cast<std::size_t>(column)];
+  if (t <= ts.front()) {
+    v = ys.front();
+    dv = 0.0;
+    return;
+  }
+  if (t >= ts.back()) {
+    v = ys.back();
+    dv = 0.0;
+    return;
+  }
+  // segment [t_i, t_{i+1}) containing t (right-continuous slope)
+  const auto it = std::upper_bound(ts.begin(), ts.end(), t);
+  const std::size_t i = static_cast<std::size_t>(it - ts.begin()) - 1;
+  dv = (ys[i + 1] - ys[i]) / (ts[i + 1] - ts[i]);
+  v = ys[i] + dv * (t - ts[i]);
+}
+
+}  // namespace
+
+void ReferenceTrajectory::evaluate(long n, double t, double T, Reference& out) const {
+  for (int j = 0; j < k(); ++j) {
+    const JointReference& jr = joints_[static_cast<std::size_t>(j)];
+    double v = 0.0, dv = 0.0;
+    if (jr.column >= 0 && table_) interpolate(*table_, jr.column, t, v, dv);
+    for (const ReferenceTerm& term : jr.terms) {
+      switch (term.kind) {
+        case ReferenceTerm::Kind::constant:
+          v += term.value;
+          break;
+        case ReferenceTerm::Kind::step:
+          // active from sample round(t_e/T) on; q̇_d of a step is 0 (spec §6)
+          if (n >= event_sample(term.time, T)) v += term.size;
+          break;
+        case ReferenceTerm::Kind::ramp: {
+          // q_d = slope·(clamp(t, t_0, t_end) − t_0), q̇_d = slope on [t_0, t_end)
+          const double tc = std::clamp(t, term.time, std::max(term.time, term.end));
+          v += term.slope * (tc - term.time);
+          if (t >= term.time && t < term.end) dv += term.slope;
+          break;
+        }
+        case ReferenceTerm::Kind::sine: {
+          // q_d = A sin(2πf(t − t_0) + φ) from t_0 on, held at A sin(φ) before
+          const double w = 2.0 * std::numbers::pi * term.frequency;
+          if (t >= term.time) {
+            const double arg = w * (t - term.time) + term.phase;
+            v += term.amplitude * std::sin(arg);
+            dv += term.amplitude * w * std::cos(arg);
+          } else {
+            v += term.amplitude * std::sin(term.phase);
+          }
+          break;
+        }
+      }
+    }
+    out.q_d[j] = v;
+    out.dq_d[j] = dv;
+  }
+}
+
+double ReferenceTrajectory::first_step_time() const {
+  double t = -1.0;
+  for (const auto& jr : joints_)
+    for (const auto& term : jr.terms)
+      if (term.kind == ReferenceTerm::Kind::step && (t < 0.0 || term.time < t)) t = term.time;
+  return t;
+}
+
+Eigen::VectorXd ReferenceTrajectory::jump_at(double t_e, double T) const {
+  Eigen::VectorXd J = Eigen::VectorXd::Zero(k());
+  const long n_e = event_sample(t_e, T);
+  for (int j = 0; j < k(); ++j)
+    for (const auto& term : joints_[static_cast<std::size_t>(j)].terms)
+      if (term.kind == ReferenceTerm::Kind::step && event_sample(term.time, T) == n_e) J[j] += term.size;
+  return J;
+}
+
+}  // namespace psmc

@@ -1,0 +1,165 @@
+// The sampled closed loop (spec §6) and its log.
+#include "psmc/sim/simulation.hpp"
+
+#include <chrono>
+
+#include "psmc/errors.hpp"
+
+namespace psmc {
+
+std::vector<std::string> log_columns(int k) {
+  static const char* names[10] = {"qd", "q", "dq", "theta", "dtheta", "qbar", "p", "tau_r", "tau_t", "tau_m"};
+  std::vector<std::string> cols{"t"};
+  for (int i = 1; i <= k; ++i)
+    for (const char* n : names) cols.push_back(std::string(n) + std::to_string(i));
+  return cols;
+}
+
+Eigen::VectorXd equilibrium_state(const Model& model, const VecRef& q0) {
+  const int k = model.k;
+  Data data(model);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(4 * k);
+  x.segment(0, k) = q0;
+  // θ0 = q0 + K_t⁻¹ g(q0)   (eq. 6 with q̄ = q0)
+  x.segment(k, k) = q0.array() + gravity(model, data, q0).array() / model.K_t.array();
+  return x;
+}
+
+Simulator::Simulator(const Model& model, const SimOptions& opt)
+    : model_(&model), opt_(opt), plant_(model, opt.integrator), sensors_(model.k, opt.sensors) {
+  if (!(opt.T > 0.0)) throw InputError("", "T", "the sample period must be > 0");
+  if (!(opt.duration >= 0.0)) throw InputError("", "duration", "must be >= 0");
+  if (opt.log_every < 1) throw InputError("", "output.every", "must be >= 1");
+  if (opt.integrator.substeps < 1) throw InputError("", "substeps", "must be >= 1");
+}
+
+namespace {
+
+// Records sample n: the trace row and (every log_every samples) a log row.
+struct Recorder {
+  const Model& model;
+  SimResult& res;
+  int log_every;
+  Eigen::VectorXd tau_t;  // [k] scratch
+
+  void record(long n, double t, const Eigen::VectorXd& x, const Reference& r, const Command& c) {
+    const int k = model.k;
+    SampleTrace& tr = res.trace;
+    tr.q_d.row(n) = r.q_d.transpose();
+    tr.q.row(n) = x.segment(0, k).transpose();
+    tr.dq.row(n) = x.segment(2 * k, k).transpose();
+    tr.tau_m.row(n) = c.tau_m.transpose();
+    tr.nr_iterations[static_cast<std::size_t>(n)] = c.nr_iterations;
+    if (n % log_every != 0) return;
+    // τ_t of the plant state (eq. 5)
+    transmission_torque(model, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k), x.segment(3 * k, k), tau_t);
+    double* row = res.log.values.data() + (n / log_every) * res.log.cols();
+    row[0] = t;
+    for (int j = 0; j < k; ++j) {
+      double* v = row + 1 + 10 * j;
+      v[0] = r.q_d[j];
+      v[1] = x[j];
+      v[2] = x[2 * k + j];
+      v[3] = x[k + j];
+      v[4] = x[3 * k + j];
+      v[5] = c.qbar.size() > j ? c.qbar[j] : 0.0;
+      v[6] = c.p.size() > j ? c.p[j] : 0.0;
+      v[7] = c.tau_r.size() > j ? c.tau_r[j] : 0.0;
+      v[8] = tau_t[j];
+      v[9] = c.tau_m[j];
+    }
+  }
+};
+
+}  // namespace
+
+SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref, const VecRef& x0) {
+  const Model& model = *model_;
+  const int k = model.k;
+  if (controller.k() != k) throw InputError("", "controller", "controller has " + std::to_string(controller.k()) +
+                                                                 " joints, the model " + std::to_string(k));
+  if (ref.k() != k) throw InputError("", "reference", "expected " + std::to_string(k) + " joint references, got " +
+                                                          std::to_string(ref.k()));
+  if (x0.size() != 4 * k) throw InputError("", "initial", "state must have 4k = " + std::to_string(4 * k) + " entries");
+  const int nz = controller.continuous_state_size();
+  if (nz > 0 && !opt_.sensors.ideal())
+    throw InputError("", "sensors", "the continuous-form controller runs with ideal sensors; remove the sensor models");
+
+  // every buffer of the loop, allocated here
+  const double T = opt_.T;
+  const long N = std::lround(opt_.duration / T);
+  SimResult res;
+  res.controller = controller.name();
+  res.trace.T = T;
+  res.trace.resize(N + 1, k);
+  res.log.k = k;
+  res.log.rows = N / opt_.log_every + 1;
+  res.log.values.assign(static_cast<std::size_t>(res.log.rows * res.log.cols()), 0.0);
+  Recorder rec{model, res, opt_.log_every, Eigen::VectorXd::Zero(k)};
+  Sensors s(k);
+  Reference r(k);
+  Command cmd(k);
+  Eigen::VectorXd y = Eigen::VectorXd::Zero(4 * k + nz);
+  y.head(4 * k) = x0;
+  Eigen::VectorXd x = x0;
+  detail::Rk4 rk4;
+  rk4.resize(4 * k + nz);
+  Eigen::VectorXd dz = Eigen::VectorXd::Zero(nz);
+  Sensors s_stage(k);
+  Reference r_stage(k);
+  Command c_stage(k);
+  const Integrator method = opt_.integrator.method;
+  const int m = opt_.integrator.substeps;
+  detail::Dopri5& dp = plant_.dopri5();
+  dp.steps = 0;
+  dp.rejected = 0;
+
+  const auto start = std::chrono::steady_clock::now();
+  sensors_.reset();
+  if (nz == 0) {
+    // discrete controller: one update per sample, τ_m held by the plant
+    for (long n = 0; n <= N; ++n) {
+      const double t = static_cast<double>(n) * T;
+      sensors_.measure(x, s);
+      if (n == 0) controller.reset(s);
+      ref.at_sample(n, T, r);
+      controller.update(t, s, r, cmd);
+      rec.record(n, t, x, r, cmd);
+      if (n < N) plant_.advance(t, T, cmd.tau_m, x);
+    }
+  } else {
+    // continuous controller: y = [x; z], controller evaluated at every stage
+    SensorModel::ideal(x0, s);
+    controller.reset(s);
+    controller.continuous_initial_state(y.tail(nz));
+    long n_cur = 0;
+    auto f = [&](double t, const detail::ConstVec& yy, detail::MutVec dy) {
+      SensorModel::ideal(yy.head(4 * k), s_stage);
+      ref.evaluate(n_cur, t, T, r_stage);
+      controller.evaluate_continuous(t, s_stage, r_stage, yy.tail(nz), dy.tail(nz), c_stage);
+      plant_.derivative(t, yy.head(4 * k), c_stage.tau_m, dy.head(4 * k));
+    };
+    for (long n = 0; n <= N; ++n) {
+      const double t = static_cast<double>(n) * T;
+      n_cur = n;
+      x = y.head(4 * k);
+      // the sample's output: the controller at (t_n, x, z)
+      SensorModel::ideal(x, s);
+      ref.evaluate(n, t, T, r);
+      controller.evaluate_continuous(t, s, r, y.tail(nz), dz, cmd);
+      rec.record(n, t, x, r, cmd);
+      if (n == N) break;
+      if (method == Integrator::rk4) rk4.interval(f, t, T, m, y);
+      else dp.interval(f, t, T, y);
+    }
+  }
+  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  res.x_final = x;
+  res.faults = controller.faults();
+  res.integrator_steps = method == Integrator::dopri5 ? dp.steps : 0;
+  for (int v : res.trace.nr_iterations) res.nr_iterations_max = std::max(res.nr_iterations_max, v);
+  return res;
+}
+
+}  // namespace psmc

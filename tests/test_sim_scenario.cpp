@@ -1,0 +1,169 @@
+// Scenario files and the closed loop (issue 4 items 1–3): malformed input rejected before a
+// run with the key named, --set overrides, determinism, RK4 vs the dopri5 reference on the
+// paper's scenarios, discrete PSMC at T = 0.1 ms vs the continuous form, `psmc run` end to end.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "psmc/io/scenario_file.hpp"
+#include "psmc/io/sim_output.hpp"
+#include "tolerances.hpp"
+
+namespace {
+
+using namespace psmc;
+
+const std::string kScenarios = std::string(PSMC_SOURCE_DIR) + "/scenarios";
+
+// Expects parse_scenario(text) to throw an InputError whose message contains every needle.
+void expect_rejected(const std::string& text, std::initializer_list<const char*> needles,
+                     const std::vector<std::string>& sets = {}) {
+  try {
+    io::parse_scenario(text, "bad.yaml", kScenarios, sets);
+    FAIL() << "accepted:\n" << text;
+  } catch (const InputError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("bad.yaml"), std::string::npos) << msg;
+    for (const char* n : needles) EXPECT_NE(msg.find(n), std::string::npos) << "missing '" << n << "' in: " << msg;
+  }
+}
+
+TEST(SimScenario, MalformedScenariosNameTheKey) {
+  expect_rejected("duration: 1\nfoo: 2\n", {"foo", "unknown key"});
+  expect_rejected("duration: -1\n", {"duration", "> 0"});
+  expect_rejected("reference: [0, 0]\nduration: 1\n", {"reference", "expected 4 joint references"});
+  expect_rejected("duration: abc\n", {"duration", "expected a number"});
+  expect_rejected("duration: 1\ncontroller: {lambda: [1, 2]}\n", {"controller.lambda", "expected 4"});
+  expect_rejected("duration: 1\ncontroller: {kind: pid}\n", {"controller.kind"});
+  expect_rejected("duration: 1\nreference: {csv: missing.csv}\n", {"reference.csv", "not found"});
+  expect_rejected("duration: 1\nreference: {all: {type: step, time: 0.1}}\n", {"reference.all", "size"});
+  expect_rejected("duration: 1\nreference: {all: {type: wave}}\n", {"reference.all.type", "wave"});
+  expect_rejected("duration: 1\nintegrator: euler\n", {"integrator", "rk4 or dopri5"});
+  expect_rejected("duration: 1\nsubsteps: 0\n", {"substeps"});
+  expect_rejected("duration: 1\nmodel: {B: [1, 2, 3]}\n", {"model.B", "expected 4"});
+  expect_rejected("duration: 1\ninitial: {q: [0, 0]}\n", {"initial.q"});
+  expect_rejected("duration: 1\nsensors: {motor_velocity_noise: -1}\n", {"sensors.motor_velocity_noise"});
+  expect_rejected("duration: 1\nsensors: {delay: true}\ncontroller: {form: continuous}\n", {"sensors"});
+  expect_rejected("duration: 1\noutput: {every: 0}\n", {"output.every"});
+  expect_rejected("duration: 1\nevent: {time: 5}\n", {"event.time"});
+  expect_rejected("{}\n", {"duration", "missing"});
+  expect_rejected("duration: 1\n", {"--set"}, {"novalue"});
+  expect_rejected("duration: 1\n", {"duration"}, {"duration=-2"});
+}
+
+TEST(SimScenario, PaperScenariosParseWithTheirEvents) {
+  const Scenario step = io::load_scenario(kScenarios + "/step.yaml");
+  EXPECT_EQ(step.name, "step");
+  EXPECT_EQ(step.sim.duration, 3.0);
+  EXPECT_EQ(step.metrics.event_time, 0.1);
+  EXPECT_EQ(step.metrics.jump, Eigen::VectorXd::Constant(4, 0.5));
+  const Scenario sine = io::load_scenario(kScenarios + "/sine.yaml");
+  EXPECT_EQ(sine.metrics.event_time, 2.7);
+  EXPECT_EQ(sine.metrics.jump, (Eigen::VectorXd(4) << 0, 0, 0.6, 0.6).finished());
+  // --set overrides reach nested keys and list entries before validation
+  const Scenario o = io::load_scenario(kScenarios + "/step.yaml",
+                                       {"controller.lambda=0.5", "duration=1", "model.B=[0.6,0.6,0.3,0.3]",
+                                        "name=other", "integrator=dopri5"});
+  EXPECT_EQ(o.controller.lambda, Eigen::VectorXd::Constant(4, 0.5));
+  EXPECT_EQ(o.sim.duration, 1.0);
+  EXPECT_EQ(o.model.B[2], 0.3);
+  EXPECT_EQ(o.name, "other");
+  EXPECT_EQ(o.sim.integrator.method, Integrator::dopri5);
+  const Scenario s2 = io::load_scenario(kScenarios + "/sine.yaml", {"reference.0=0.2"});
+  Reference r(4);
+  s2.reference.at_sample(0, 1e-3, r);
+  EXPECT_EQ(r.q_d[0], 0.2);
+  // every shipped scenario parses
+  for (const auto& f : std::filesystem::directory_iterator(kScenarios))
+    if (f.path().extension() == ".yaml") {
+      EXPECT_NO_THROW(io::load_scenario(f.path().string())) << f.path();
+    }
+}
+
+TEST(SimScenario, RunsAreBitIdentical) {
+  const Scenario sc = io::load_scenario(kScenarios + "/noisy_step.yaml", {"duration=0.5"});
+  const ScenarioResult a = run_scenario(sc), b = run_scenario(sc);
+  ASSERT_EQ(a.sim.log.values.size(), b.sim.log.values.size());
+  EXPECT_EQ(std::memcmp(a.sim.log.values.data(), b.sim.log.values.data(), a.sim.log.values.size() * sizeof(double)), 0);
+}
+
+// Max |q_a − q_b| over every sample and joint.
+double max_q_difference(const ScenarioResult& a, const ScenarioResult& b) {
+  return (a.sim.trace.q - b.sim.trace.q).cwiseAbs().maxCoeff();
+}
+
+TEST(SimScenario, DefaultRk4MatchesTheDopri5ReferenceOnThePaperScenarios) {
+  struct Case {
+    const char* file;
+    std::vector<std::string> sets;
+  };
+  const std::vector<Case> cases = {
+      {"step.yaml", {}},
+      {"step.yaml", {"controller.kind=pd"}},
+      {"step.yaml", {"controller.lambda=1"}},
+      {"step.yaml", {"controller.kind=tomei"}},
+      {"sine.yaml", {}},
+      {"sine.yaml", {"controller.kind=pd"}},
+      {"sine.yaml", {"controller.kind=tomei"}},
+  };
+  for (const auto& c : cases) {
+    const Scenario rk = io::load_scenario(kScenarios + "/" + c.file, c.sets);
+    auto sets = c.sets;
+    sets.insert(sets.end(), {"integrator=dopri5", "tolerances.abs=1e-12", "tolerances.rel=1e-12"});
+    const Scenario dp = io::load_scenario(kScenarios + "/" + c.file, sets);
+    const double d = max_q_difference(run_scenario(rk), run_scenario(dp));
+    std::printf("%s %s: max |q_rk4 - q_dopri5| = %.3e rad\n", c.file, c.sets.empty() ? "" : c.sets[0].c_str(), d);
+    EXPECT_LT(d, tol::rk4_vs_dopri5) << c.file;
+  }
+}
+
+TEST(SimScenario, DiscretePsmcAtFastSamplingMatchesTheContinuousForm) {
+  const std::vector<std::string> fast = {"controller.T=0.0001", "output.every=10"};
+  const ScenarioResult disc = run_scenario(io::load_scenario(kScenarios + "/step.yaml", fast));
+  auto cs = fast;
+  cs.push_back("controller.form=continuous");
+  const ScenarioResult cont = run_scenario(io::load_scenario(kScenarios + "/step.yaml", cs));
+  const double d = max_q_difference(disc, cont);
+  std::printf("step: discrete PSMC at T = 0.1 ms vs continuous form: max |dq| = %.3e rad\n", d);
+  EXPECT_LT(d, tol::discrete_vs_continuous);
+  EXPECT_EQ(disc.sim.faults, 0u);
+  EXPECT_EQ(cont.sim.faults, 0u);
+}
+
+TEST(SimScenario, LogRowsFollowTheOutputRate) {
+  const Scenario sc = io::load_scenario(kScenarios + "/step.yaml", {"duration=0.2", "output.every=10"});
+  const ScenarioResult r = run_scenario(sc);
+  EXPECT_EQ(r.sim.trace.samples(), 201);
+  EXPECT_EQ(r.sim.log.rows, 21);
+  EXPECT_DOUBLE_EQ(r.sim.log.at(20, 0), 0.2);
+  EXPECT_EQ(r.sim.log.at(10, SimLog::column(2, 0)), 0.5);  // q_d3 at t = 0.1 s: the step is on
+  EXPECT_EQ(r.sim.log.at(10, SimLog::column(0, 1)), r.sim.trace.q(100, 0));
+}
+
+TEST(SimScenario, CliRunWritesTheCsvAndMetrics) {
+  const auto dir = std::filesystem::temp_directory_path() / "psmc_test_run";
+  std::filesystem::remove_all(dir);
+  const std::string cmd = std::string(PSMC_CLI) + " run " + kScenarios + "/step.yaml --out " + dir.string() +
+                          " --set duration=0.5 --set name=short > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream csv(dir / "short.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.substr(0, 58), "t,qd1,q1,dq1,theta1,dtheta1,qbar1,p1,tau_r1,tau_t1,tau_m1,");
+  EXPECT_NE(header.find("tau_m4"), std::string::npos);
+  std::ifstream js(dir / "metrics.json");
+  const std::string json((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
+  for (const char* key : {"\"runs\"", "\"short\"", "overshoot_pct", "rise_time_s", "settling_time_s", "rms_error_rad",
+                          "peak_tau_m", "peak_dtau_m", "peak_dq_after_event", "dq_sign_changes_after_event",
+                          "nr_iterations_max", "wall_time_s"})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+  // bad input: exit status 2, message on stderr names the key
+  const std::string bad = std::string(PSMC_CLI) + " run " + kScenarios + "/step.yaml --set duration=-1 2>/dev/null";
+  EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 2);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
