@@ -79,7 +79,7 @@ install(TARGETS psmc EXPORT psmcTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS psmc_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/psmc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY models DESTINATION ${CMAKE_INSTALL_DATADIR}/psmc)
+install(DIRECTORY models scenarios tools DESTINATION ${CMAKE_INSTALL_DATADIR}/psmc)
 install(EXPORT psmcTargets NAMESPACE psmc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psmc)
 configure_package_config_file(cmake/psmcConfig.cmake.in ${CMAKE_BINARY_DIR}/psmcConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psmc)

@@ -21,5 +21,7 @@ Eigen::VectorXd parse_vector(const std::string& text, int k, const std::string& 
 void add_dynamics_command(CLI::App& app);
 void add_lq_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_paper_command(CLI::App& app);
+void add_analyze_command(CLI::App& app);
 
 }  // namespace psmc::cli

@@ -11,6 +11,8 @@ int main(int argc, char** argv) {
   psmc::cli::add_dynamics_command(app);
   psmc::cli::add_lq_command(app);
   psmc::cli::add_run_command(app);
+  psmc::cli::add_paper_command(app);
+  psmc::cli::add_analyze_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -14,17 +14,12 @@
 #include <sstream>
 
 #include "psmc/errors.hpp"
+#include "psmc/io/paths.hpp"
 #include "psmc/io/yaml_util.hpp"
 
 namespace psmc::io {
 
-std::string models_dir() {
-  // PSMC_MODELS_DIR overrides; then the source tree; then the install prefix
-  if (const char* env = std::getenv("PSMC_MODELS_DIR")) return env;
-  const std::filesystem::path src = std::filesystem::path(PSMC_SOURCE_DIR) / "models";
-  if (std::filesystem::exists(src / "compact4.urdf")) return src.string();
-  return std::string(PSMC_INSTALL_DATADIR) + "/models";
-}
+std::string models_dir() { return data_dir("PSMC_MODELS_DIR", "models", "compact4.urdf"); }
 std::string default_urdf() { return models_dir() + "/compact4.urdf"; }
 std::string default_actuators() { return models_dir() + "/compact4.yaml"; }
 

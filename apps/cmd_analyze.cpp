@@ -1,0 +1,137 @@
+// psmc analyze SCENARIO.yaml [--set key=value ...] [--table] [--step H] [--all-modes]: small-signal
+// stability of the scenario's sampled loop (controller at T + zero-order hold) and of the same
+// gains in continuous time, linearised about the initial state (docs/stability.md). JSON on
+// stdout by default; --table prints a human-readable summary instead.
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "psmc/io/json.hpp"
+#include "psmc/io/scenario_file.hpp"
+#include "psmc/sim/stability.hpp"
+
+namespace psmc::cli {
+
+namespace {
+
+constexpr std::size_t kLeastDamped = 3;  // modes listed under least_damped
+
+void write_mode(io::JsonWriter& w, const Mode& m, bool sampled) {
+  w.begin_object();
+  if (sampled) {
+    w.field("z_re", m.z.real()).field("z_im", m.z.imag()).field("abs_z", m.magnitude);
+  }
+  w.field("s_re", m.s.real()).field("s_im", m.s.imag());
+  w.field("natural_frequency_rad_s", m.natural_frequency).field("damping_ratio", m.damping_ratio);
+  w.field("dominant_state", m.dominant_state);
+  w.end_object();
+}
+
+void write_loop(io::JsonWriter& w, const LoopLinearisation& l, bool sampled, std::size_t max_modes) {
+  w.field("stable", l.stable).field("reset_residual", l.reset_residual);
+  w.field("equilibrium_residual", l.equilibrium_residual);
+  w.field("states", static_cast<int>(l.state_names.size()));
+  w.key("decoupled").begin_array();
+  for (const DecoupledState& d : l.decoupled)
+    w.begin_object().field("state", d.name).field("eigenvalue", d.eigenvalue).end_object();
+  w.end_array();
+  w.key("modes").begin_array();
+  for (std::size_t i = 0; i < l.modes.size() && i < max_modes; ++i) write_mode(w, l.modes[i], sampled);
+  w.end_array();
+  w.key("least_damped").begin_array();
+  for (const Mode& m : least_damped(l.modes, kLeastDamped)) write_mode(w, m, sampled);
+  w.end_array();
+}
+
+void print_json(const Scenario& sc, const StabilityReport& r, std::size_t max_modes) {
+  io::JsonWriter w(std::cout);
+  w.begin_object();
+  w.field("scenario", sc.name).field("controller", r.controller).field("k", r.k);
+  w.field("T", r.sampled.T).field("q_d", r.q_d).field("dq_d", r.dq_d);
+  w.field("spectral_radius", r.sampled.spectral_radius);
+  write_loop(w, r.sampled, true, max_modes);
+  w.key("continuous").begin_object();
+  w.field("available", r.continuous.available);
+  if (r.continuous.available) {
+    w.field("max_real_part", r.continuous.max_real_part);
+    write_loop(w, r.continuous, false, max_modes);
+  } else {
+    w.field("reason", r.continuous.unavailable_reason);
+  }
+  w.end_object();
+  w.key("notes").begin_array();
+  for (const std::string& n : r.notes) w.value(n);
+  w.end_array();
+  w.end_object();
+  std::cout << "\n";
+}
+
+void print_modes(const std::vector<Mode>& modes, bool sampled, std::size_t max_modes) {
+  if (sampled)
+    std::printf("  %-24s %9s %24s %11s %8s  %s\n", "z", "|z|", "s = ln(z)/T [1/s]", "w_n rad/s", "zeta", "dominant");
+  else
+    std::printf("  %-24s %9s %24s %11s %8s  %s\n", "", "", "s [1/s]", "w_n rad/s", "zeta", "dominant");
+  for (std::size_t i = 0; i < modes.size() && i < max_modes; ++i) {
+    const Mode& m = modes[i];
+    char z[48] = "", s[48];
+    if (sampled) std::snprintf(z, sizeof z, "%.6f%+.6fi", m.z.real(), m.z.imag());
+    std::snprintf(s, sizeof s, "%.4g%+.4gi", m.s.real(), m.s.imag());
+    std::printf("  %-24s %9s %24s %11.4g %8.4f  %s\n", z, sampled ? std::to_string(m.magnitude).c_str() : "", s,
+                m.natural_frequency, m.damping_ratio, m.dominant_state.c_str());
+  }
+}
+
+void print_table(const Scenario& sc, const StabilityReport& r, std::size_t max_modes) {
+  std::printf("%s: %s, %d joints, T = %g ms, linearised about the initial state (fixed-point residual %.2g, %.2g at reset)\n",
+              sc.name.c_str(), r.controller.c_str(), r.k, r.sampled.T * 1e3, r.sampled.equilibrium_residual,
+              r.sampled.reset_residual);
+  std::printf("sampled loop: spectral radius %.6f -> %s (%zu modes, %zu decoupled states)\n", r.sampled.spectral_radius,
+              r.sampled.stable ? "stable" : "UNSTABLE", r.sampled.modes.size(), r.sampled.decoupled.size());
+  print_modes(r.sampled.modes, true, max_modes);
+  if (r.continuous.available) {
+    std::printf("continuous-time loop: max Re s %.6g 1/s -> %s (%zu modes, %zu decoupled states)\n",
+                r.continuous.max_real_part, r.continuous.stable ? "stable" : "UNSTABLE", r.continuous.modes.size(),
+                r.continuous.decoupled.size());
+    print_modes(r.continuous.modes, false, max_modes);
+  } else {
+    std::printf("continuous-time loop: not available (%s)\n", r.continuous.unavailable_reason.c_str());
+  }
+  for (const std::string& n : r.notes) std::printf("note: %s\n", n.c_str());
+}
+
+}  // namespace
+
+void add_analyze_command(CLI::App& app) {
+  struct Opts {
+    std::string scenario;
+    std::vector<std::string> sets;
+    bool table = false;
+    double step = 1e-6;
+    std::size_t modes = 8;
+    bool no_equilibrate = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = app.add_subcommand(
+      "analyze", "linearise the sampled and the continuous-time closed loop of a scenario: spectral radius, modes");
+  sub->add_option("scenario", o->scenario, "scenario file (see docs/scenarios.md)")->required();
+  sub->add_option("--set", o->sets, "override a scenario key before validation: dotted.key=YAML value (repeatable)");
+  sub->add_flag("--table", o->table, "print a table instead of JSON");
+  sub->add_option("--step", o->step, "relative finite-difference step (default 1e-6)")->check(CLI::PositiveNumber);
+  sub->add_flag("--no-equilibrate", o->no_equilibrate,
+                "keep the controller state at its reset value instead of solving it for the fixed point");
+  sub->add_option("--modes", o->modes, "number of modes listed, slowest first (default 8)");
+  sub->callback([o]() {
+    const Scenario sc = io::load_scenario(o->scenario, o->sets);
+    StabilityOptions opt;
+    opt.step = o->step;
+    opt.equilibrate = !o->no_equilibrate;
+    const StabilityReport rep = analyze_scenario(sc, opt);
+    if (o->table)
+      print_table(sc, rep, o->modes);
+    else
+      print_json(sc, rep, o->modes);
+  });
+}
+
+}  // namespace psmc::cli

@@ -1,0 +1,62 @@
+// psmc paper [--out DIR]: the paper's experiments (spec §8): nine runs, their CSV logs,
+// metrics.json, the figures (tools/plot_paper.py) and report.md; a summary table on stdout,
+// progress on stderr.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "psmc/io/report.hpp"
+#include "psmc/io/scenario_file.hpp"
+#include "psmc/io/sim_output.hpp"
+#include "psmc/sim/paper.hpp"
+
+namespace psmc::cli {
+
+void add_paper_command(CLI::App& app) {
+  auto out = std::make_shared<std::string>("out/paper");
+  CLI::App* sub = app.add_subcommand("paper", "reproduce the paper's Fig. 5-8: runs, metrics.json, figures and report.md");
+  sub->add_option("--out", *out, "output directory")->capture_default_str();
+  sub->callback([out]() {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::string& dir = *out;
+    io::ensure_directory(dir);
+    const std::vector<PaperRun>& runs = paper_runs();
+    std::vector<PaperOutcome> outcomes;
+    outcomes.reserve(runs.size());
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const PaperRun& r = runs[i];
+      std::fprintf(stderr, "[%zu/%zu] %-22s ", i + 1, runs.size(), r.name.c_str());
+      PaperOutcome o{r, io::load_scenario(io::scenarios_dir() + "/" + r.scenario, r.overrides()), {}, {}};
+      o.result = run_scenario(o.scenario);
+      o.extras = paper_extras(o.result.sim.trace, o.scenario.metrics);
+      io::write_csv(dir + "/" + r.name + ".csv", o.result.sim.log);
+      std::fprintf(stderr, "%s, %.1f ms\n", o.result.sim.controller.c_str(), o.result.sim.wall_time_s * 1e3);
+      outcomes.push_back(std::move(o));
+    }
+    std::vector<const ScenarioResult*> results;
+    for (const PaperOutcome& o : outcomes) results.push_back(&o.result);
+    io::write_metrics_json(dir + "/metrics.json", results);
+
+    // figures: a Python with matplotlib, or a report that says there are none
+    io::ReportContext ctx;
+    if (const auto py = io::find_plot_python()) {
+      std::fprintf(stderr, "drawing figures with %s\n", py->c_str());
+      const int rc = io::run_plot_tool(*py, dir);
+      ctx.figures_drawn = rc == 0;
+      if (rc != 0) ctx.figures_note = "tools/plot_paper.py failed (exit status " + std::to_string(rc) + ")";
+    } else {
+      ctx.figures_note = "no Python interpreter with matplotlib was found (tried /usr/bin/python3 and python3)";
+    }
+    if (!ctx.figures_drawn) std::fprintf(stderr, "warning: no figures: %s\n", ctx.figures_note.c_str());
+
+    const std::vector<Claim> claims = assess_claims(outcomes);
+    ctx.total_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    io::write_paper_report(dir + "/report.md", outcomes, claims, ctx);
+    std::printf("%s", io::paper_summary(outcomes, claims).c_str());
+    std::printf("wrote %s/{%zu CSV logs, metrics.json, report.md%s} in %.2f s\n", dir.c_str(), runs.size(),
+                ctx.figures_drawn ? ", figures" : "", ctx.total_wall_s);
+  });
+}
+
+}  // namespace psmc::cli

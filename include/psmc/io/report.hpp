@@ -1,0 +1,50 @@
+#pragma once
+// The file side of `psmc paper`: where the shipped scenarios and the plotting tool live, running
+// the plotting tool, the Markdown report (DIR/report.md) and the summary table on stdout. The
+// experiments and the claim verdicts themselves are sim/paper.hpp. docs/paper.md describes
+// the outputs.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "psmc/sim/paper.hpp"
+
+namespace psmc::io {
+
+/// Directory of the shipped scenarios: $PSMC_SCENARIOS_DIR, else the source tree's
+/// scenarios/ (if it holds step.yaml), else /usr/local/share/psmc/scenarios.
+std::string scenarios_dir();
+
+/// Directory of the tools: $PSMC_TOOLS_DIR, else the source tree's tools/, else
+/// /usr/local/share/psmc/tools.
+std::string tools_dir();
+
+/// A Python interpreter that can import matplotlib: /usr/bin/python3 first, then python3 on
+/// PATH; std::nullopt if neither can.
+std::optional<std::string> find_plot_python();
+
+/// Runs `PYTHON tools_dir()/plot_paper.py DIR`; returns its exit status (0 = figures drawn).
+int run_plot_tool(const std::string& python, const std::string& dir);
+
+/// The figures `psmc paper` draws, without extension (.png and .svg exist for each).
+const std::vector<std::string>& paper_figure_names();
+
+/// What the report says about the circumstances of the run.
+struct ReportContext {
+  bool figures_drawn = false;  ///< plot_paper.py succeeded
+  std::string figures_note;    ///< why not, when not
+  double total_wall_s = 0.0;   ///< wall time of the whole `psmc paper` (simulation, files, plots)
+};
+
+/// Writes DIR/report.md: the setup (which values are the paper's and which reconstructed), the
+/// interpretation choices of the spec, a metrics table per experiment, the figures, the verdict
+/// on each claim and the discussion of spec §3 property (v). Throws InputError if the file
+/// cannot be written.
+void write_paper_report(const std::string& path, const std::vector<PaperOutcome>& outcomes,
+                        const std::vector<Claim>& claims, const ReportContext& ctx);
+
+/// The short table `psmc paper` prints: one line per run (worst joint of each metric) and one
+/// line per claim verdict.
+std::string paper_summary(const std::vector<PaperOutcome>& outcomes, const std::vector<Claim>& claims);
+
+}  // namespace psmc::io

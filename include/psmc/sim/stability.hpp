@@ -1,0 +1,189 @@
+#pragma once
+// Small-signal stability of the closed loop (issue 4 item 4, spec §7), found numerically.
+//
+// Sampled loop. One controller period maps y_n = [x_n; c_{n−1}] to y_{n+1} = Φ(y_n):
+//   sensors read x_n (ideal; with the one-sample delay, x_{n−1}, kept as an extra state);
+//   the controller is reset from them, its internal state set to c_{n−1} (set_discrete_state)
+//   and updated once with the reference held at its t = 0 value → τ_m(n), c_n;
+//   the plant is advanced over [0, T] with τ_m(n) held (the scenario's integrator).
+// x = [q; θ; q̇; θ̇] (4k), c = the controller's discrete state (4k for the cascade controllers:
+// [a_{n−1}; ȧ_{n−1}; τ̃_I; ∫e]; empty for Tomei). The Jacobian
+//   A_d = ∂Φ/∂y (y0),  column j = (Φ(y0 + h_j e_j) − Φ(y0 − h_j e_j)) / (2 h_j),
+//   h_j = step · max(1, |y0_j|),
+// at the initial state y0 = [x0; c_reset] gives the local behaviour δy_{n+1} = A_d δy_n: the loop
+// is locally asymptotically stable iff the spectral radius ρ(A_d) = max |z_i| < 1.
+//
+// Continuous-time loop. The same gains with the controller in continuous form: y = [x; z],
+//   ẏ = f(y) = [plant(x, τ_m(x, z)); ż(x, z)],  z = [a; ȧ; τ̃_I; ∫e] (evaluate_continuous),
+// A_c = ∂f/∂y (y0) by central differences; stable iff max Re s_i < 0.
+//
+// Decoupled states. A state that influences nothing else — column j of A equals A_jj e_j, e.g.
+// ∫e of PSMC, a and ȧ of PD, ∫e when K_I = 0 — splits off with the eigenvalue A_jj (1 in the
+// sampled map, 0 in continuous time): a pure integrator invisible to the plant. Such states are
+// listed in `decoupled` and left out of the modes, the spectral radius and the verdict.
+//
+// Modes. Each eigenvalue z of A_d is reported with its equivalent continuous eigenvalue
+// s = ln(z)/T (principal branch, so a negative real z has Im s = π/T, an oscillation at the
+// Nyquist frequency), natural frequency ω_n = |s| and damping ratio ζ = −Re s / |s|; for A_c,
+// s is the eigenvalue itself. Conjugate pairs are listed once (Im ≥ 0).
+#include <Eigen/Core>
+#include <complex>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "psmc/control/controller.hpp"
+#include "psmc/model/model.hpp"
+#include "psmc/sim/reference.hpp"
+#include "psmc/sim/scenario.hpp"
+#include "psmc/sim/simulation.hpp"
+
+namespace psmc {
+
+struct StabilityOptions {
+  double step = 1e-6;          ///< relative finite-difference step (h_j = step · max(1, |y0_j|))
+  bool drop_decoupled = true;  ///< split off the states that feed nothing (see above)
+  /// Solve the controller state c (z) for the fixed point Φ([x0; c]) = [x0; c] (f([x0; z]) = 0)
+  /// by Gauss–Newton before linearising, x0 kept: away from q = 0 the integrator τ̃_I that holds
+  /// the arm against gravity is not 0. Off: c (z) stays at its reset value.
+  bool equilibrate = true;
+};
+
+/// One eigenvalue of a linearised loop (one of a conjugate pair).
+struct Mode {
+  std::complex<double> z;       ///< eigenvalue of A_d (sampled); equals s for the continuous loop
+  double magnitude = 0.0;       ///< |z| (sampled) or |s| (continuous)
+  std::complex<double> s;       ///< equivalent continuous eigenvalue ln(z)/T [1/s]
+  double natural_frequency = 0; ///< ω_n = |s| [rad/s] (+∞ for z = 0)
+  double damping_ratio = 0;     ///< ζ = −Re s / |s| (< 0: growing)
+  std::string dominant_state;   ///< state with the largest eigenvector component, e.g. "theta3"
+};
+
+/// A state that splits off (column j of A = A_jj e_j).
+struct DecoupledState {
+  std::string name;
+  double eigenvalue = 0.0;  ///< A_jj
+};
+
+/// The linearisation of one loop about y0.
+struct LoopLinearisation {
+  Eigen::MatrixXd jacobian;              ///< full A [n × n]
+  std::vector<std::string> state_names;  ///< [n] q1… theta1… dq1… dtheta1… [qm1… dqm1 … delayed] a1… da1… tauI1… inte1…
+  std::vector<int> kept;                 ///< indices of the states whose modes are reported
+  std::vector<DecoupledState> decoupled; ///< the states split off
+  std::vector<Mode> modes;               ///< eigenvalues of A restricted to `kept`, slowest first
+  Eigen::VectorXd y0;                    ///< [n] the point linearised about
+  double reset_residual = 0.0;           ///< ‖Φ(y) − y‖∞ (‖f(y)‖∞) with the controller state at reset
+  double equilibrium_residual = 0.0;     ///< the same at y0 (after equilibrate)
+  bool stable = false;
+};
+
+struct SampledLoopReport : LoopLinearisation {
+  double T = 0.0;                ///< sample period [s]
+  double spectral_radius = 0.0;  ///< max |z| over the modes; stable iff < 1
+};
+
+struct ContinuousLoopReport : LoopLinearisation {
+  bool available = false;        ///< false if the gains have no continuous form (e.g. λ = 0)
+  std::string unavailable_reason;
+  double max_real_part = 0.0;    ///< max Re s over the modes [1/s]; stable iff < 0
+};
+
+struct StabilityReport {
+  std::string controller;        ///< name of the discrete controller, e.g. "psmc(discrete)"
+  int k = 0;
+  Eigen::VectorXd q_d, dq_d;     ///< [k] the reference held (its value at t = 0)
+  SampledLoopReport sampled;
+  ContinuousLoopReport continuous;
+  std::vector<std::string> notes;  ///< what the analysis left out (quantisation, noise, …)
+};
+
+/// The one-sample map Φ of the sampled loop (see the file comment). Owns a discrete-form copy of
+/// the controller and a plant; not thread-safe.
+class SampledLoopMap {
+ public:
+  /// params.form is forced to discrete; T = params.T; from sim only the integrator and the
+  /// sensor delay flag are used. Throws InputError / DesignError like make_controller.
+  SampledLoopMap(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
+                 const SimOptions& sim, const VecRef& x0);
+  int size() const { return static_cast<int>(y0_.size()); }
+  /// y0 = [x0; (x0 with the delay); c at reset].
+  const Eigen::VectorXd& initial() const { return y0_; }
+  const std::vector<std::string>& state_names() const { return names_; }
+  const Controller& controller() const { return *controller_; }
+  /// y_next = Φ(y); y, y_next [size()]. Returns the controller fault bits of the sample.
+  std::uint32_t map(const VecRef& y, Eigen::VectorXd& y_next);
+
+ private:
+  const Model* model_;
+  std::unique_ptr<Controller> controller_;
+  Plant plant_;
+  double T_;
+  bool delay_;
+  int nc_;
+  Reference r_;
+  Sensors s_;
+  Command cmd_;
+  Eigen::VectorXd x_, c_, y0_;
+  std::vector<std::string> names_;
+};
+
+/// The right-hand side f of the continuous-time loop (see the file comment). Owns a
+/// continuous-form copy of the controller and a plant.
+class ContinuousLoopField {
+ public:
+  /// params.form is forced to continuous. Throws InputError if the gains have no continuous form.
+  ContinuousLoopField(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
+                      const SimOptions& sim, const VecRef& x0);
+  int size() const { return static_cast<int>(y0_.size()); }
+  /// y0 = [x0; z at reset].
+  const Eigen::VectorXd& initial() const { return y0_; }
+  const std::vector<std::string>& state_names() const { return names_; }
+  /// dy = f(y); y, dy [size()]. Returns the controller fault bits.
+  std::uint32_t rhs(const VecRef& y, Eigen::VectorXd& dy);
+
+ private:
+  const Model* model_;
+  std::unique_ptr<Controller> controller_;
+  Plant plant_;
+  int nz_;
+  Reference r_;
+  Sensors s_;
+  Command cmd_;
+  Eigen::VectorXd dz_, dx_, y0_;
+  std::vector<std::string> names_;
+};
+
+/// Vector function y ↦ f(y) for central_jacobian.
+using VectorMap = std::function<void(const VecRef& y, Eigen::VectorXd& out)>;
+
+/// Central finite-difference Jacobian of f at y0: column j = (f(y0 + h_j e_j) − f(y0 − h_j e_j))/(2 h_j),
+/// h_j = step · max(1, |y0_j|). m = f's output size (taken from f(y0)).
+Eigen::MatrixXd central_jacobian(const VectorMap& f, const VecRef& y0, double step);
+
+/// Splits off the decoupled states of A (iteratively: column j off the diagonal exactly 0 within
+/// 1e-14 ‖A‖_max) and returns the indices kept; the removed ones go to `decoupled` with A_jj.
+std::vector<int> split_decoupled(const Eigen::MatrixXd& A, const std::vector<std::string>& names,
+                                 std::vector<DecoupledState>& decoupled);
+
+/// Modes of a sampled-loop matrix A_d (period T), sorted by |z| descending.
+std::vector<Mode> sampled_modes(const Eigen::MatrixXd& A, double T, const std::vector<std::string>& names);
+/// Modes of a continuous-loop matrix A_c, sorted by Re s descending.
+std::vector<Mode> continuous_modes(const Eigen::MatrixXd& A, const std::vector<std::string>& names);
+
+/// The `count` modes with the smallest damping ratio (ties: larger magnitude first).
+std::vector<Mode> least_damped(const std::vector<Mode>& modes, std::size_t count);
+
+/// Linearises the sampled and the continuous-time loop of (model, params) about x0 with the
+/// reference held at its t = 0 value. sim supplies the integrator and the sensor delay (the
+/// other sensor models are not linearisable and are noted and ignored); T = params.T.
+StabilityReport analyze_stability(const Model& model, const ControllerParams& params,
+                                  const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0,
+                                  const StabilityOptions& opt = {});
+
+/// analyze_stability of a scenario (its model, controller, reference, integrator and x0).
+StabilityReport analyze_scenario(const Scenario& sc, const StabilityOptions& opt = {});
+
+}  // namespace psmc

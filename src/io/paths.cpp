@@ -1,0 +1,16 @@
+#include "psmc/io/paths.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace psmc::io {
+
+std::string data_dir(const char* env_name, const char* sub, const char* probe) {
+  // environment first, then the source tree, then the install prefix
+  if (const char* env = std::getenv(env_name)) return env;
+  const std::filesystem::path src = std::filesystem::path(PSMC_SOURCE_DIR) / sub;
+  if (std::filesystem::exists(src / probe)) return src.string();
+  return std::string(PSMC_INSTALL_DATADIR) + "/" + sub;
+}
+
+}  // namespace psmc::io

@@ -1,0 +1,367 @@
+// Small-signal stability of the sampled and the continuous-time closed loop by numerical
+// linearisation (the maths is in include/psmc/sim/stability.hpp and docs/stability.md).
+#include "psmc/sim/stability.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "psmc/errors.hpp"
+
+namespace psmc {
+
+namespace {
+
+// q1…qk theta1… dq1… dtheta1… with an optional suffix.
+void plant_names(int k, const std::string& suffix, std::vector<std::string>& out) {
+  for (const char* base : {"q", "theta", "dq", "dtheta"})
+    for (int i = 1; i <= k; ++i) out.push_back(base + std::to_string(i) + suffix);
+}
+
+// Names of a controller state of size n: the cascade layout [a; ȧ; τ̃_I; ∫e] when n = 4k.
+void controller_names(int k, int n, std::vector<std::string>& out) {
+  if (n == 4 * k) {
+    for (const char* base : {"a", "da", "tauI", "inte"})
+      for (int i = 1; i <= k; ++i) out.push_back(base + std::to_string(i));
+  } else {
+    for (int i = 1; i <= n; ++i) out.push_back("c" + std::to_string(i));
+  }
+}
+
+// Fault bits as 0x… text.
+std::string hex(std::uint32_t v) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "0x%x", v);
+  return buf;
+}
+
+// ‖·‖∞ that also works for an empty vector.
+double inf_norm(const Eigen::VectorXd& v) { return v.size() == 0 ? 0.0 : v.lpNorm<Eigen::Infinity>(); }
+
+// Name of the largest component of an eigenvector of the restricted matrix.
+std::string dominant(const Eigen::VectorXcd& v, const std::vector<std::string>& names) {
+  Eigen::Index i = 0;
+  v.cwiseAbs().maxCoeff(&i);
+  return static_cast<std::size_t>(i) < names.size() ? names[static_cast<std::size_t>(i)] : "";
+}
+
+// Eigen-decomposition of A; one Mode per eigenvalue with Im ≥ 0 (conjugates dropped), s from `to_s`.
+template <class ToS>
+std::vector<Mode> modes_of(const Eigen::MatrixXd& A, const std::vector<std::string>& names, bool sampled, ToS to_s) {
+  std::vector<Mode> modes;
+  if (A.rows() == 0) return modes;
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A, true);
+  if (es.info() != Eigen::Success) throw Error("stability: the eigenvalue solver did not converge");
+  const Eigen::VectorXcd& ev = es.eigenvalues();
+  for (Eigen::Index i = 0; i < ev.size(); ++i) {
+    const std::complex<double> z = ev[i];
+    if (z.imag() < 0.0) continue;
+    Mode m;
+    m.z = z;
+    m.magnitude = std::abs(z);
+    if (sampled && m.magnitude == 0.0) {
+      // a dead-beat mode: s = −∞
+      m.s = {-std::numeric_limits<double>::infinity(), 0.0};
+      m.natural_frequency = std::numeric_limits<double>::infinity();
+      m.damping_ratio = 1.0;
+    } else {
+      m.s = to_s(z);
+      m.natural_frequency = std::abs(m.s);
+      m.damping_ratio = m.natural_frequency > 0.0 ? -m.s.real() / m.natural_frequency : 0.0;
+    }
+    m.dominant_state = dominant(es.eigenvectors().col(i), names);
+    modes.push_back(m);
+  }
+  return modes;
+}
+
+// Restriction of A and of the names to the kept indices.
+Eigen::MatrixXd restrict(const Eigen::MatrixXd& A, const std::vector<int>& kept) {
+  const auto n = static_cast<Eigen::Index>(kept.size());
+  Eigen::MatrixXd R(n, n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) R(i, j) = A(kept[static_cast<std::size_t>(i)], kept[static_cast<std::size_t>(j)]);
+  return R;
+}
+
+std::vector<std::string> restrict(const std::vector<std::string>& names, const std::vector<int>& kept) {
+  std::vector<std::string> out;
+  for (int i : kept) out.push_back(names[static_cast<std::size_t>(i)]);
+  return out;
+}
+
+ControllerParams with_form(ControllerParams p, ControllerParams::Form form) {
+  p.form = form;
+  return p;
+}
+
+// Gauss–Newton on the last nc entries of y so that g(y) = 0 (g = Φ(y) − y or f(y)); the first
+// entries (the plant state) stay. Minimum-norm steps, since decoupled states make ∂g/∂c singular.
+Eigen::VectorXd equilibrate_controller(const VectorMap& g, Eigen::VectorXd y, int nc, double step) {
+  if (nc == 0) return y;
+  Eigen::VectorXd r;
+  for (int it = 0; it < 8; ++it) {
+    g(y, r);
+    if (inf_norm(r) < 1e-13) break;
+    const Eigen::MatrixXd J = central_jacobian(g, y, step).rightCols(nc);
+    const Eigen::VectorXd dc = J.completeOrthogonalDecomposition().solve(r);
+    y.tail(nc) -= dc;
+    if (inf_norm(dc) < 1e-15 * std::max(1.0, inf_norm(y.tail(nc)))) break;
+  }
+  return y;
+}
+
+// Equilibrium, Jacobian, decoupled split and modes of one loop into rep (not the verdict).
+// f: the loop map; g: its fixed-point residual; nc: size of the controller state (last entries).
+template <class Modes>
+void linearise(const VectorMap& f, const VectorMap& g, const Eigen::VectorXd& y_reset, int nc,
+               const std::vector<std::string>& names, const StabilityOptions& opt, LoopLinearisation& rep,
+               Modes modes) {
+  Eigen::VectorXd r;
+  g(y_reset, r);
+  rep.reset_residual = inf_norm(r);
+  rep.y0 = opt.equilibrate ? equilibrate_controller(g, y_reset, nc, opt.step) : y_reset;
+  g(rep.y0, r);
+  rep.equilibrium_residual = inf_norm(r);
+  rep.state_names = names;
+  rep.jacobian = central_jacobian(f, rep.y0, opt.step);
+  if (opt.drop_decoupled) {
+    rep.kept = split_decoupled(rep.jacobian, names, rep.decoupled);
+  } else {
+    rep.kept.resize(names.size());
+    for (std::size_t i = 0; i < names.size(); ++i) rep.kept[i] = static_cast<int>(i);
+  }
+  rep.modes = modes(restrict(rep.jacobian, rep.kept), restrict(names, rep.kept));
+}
+
+}  // namespace
+
+// ---- the sampled loop ---------------------------------------------------------------------
+
+SampledLoopMap::SampledLoopMap(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
+                               const SimOptions& sim, const VecRef& x0)
+    : model_(&model),
+      controller_(make_controller(model, with_form(params, ControllerParams::Form::discrete))),
+      plant_(model, sim.integrator),
+      T_(params.T),
+      delay_(sim.sensors.delay),
+      nc_(0),
+      r_(model.k),
+      s_(model.k),
+      cmd_(model.k) {
+  const int k = model.k;
+  if (x0.size() != 4 * k) throw InputError("", "initial", "state must have 4k = " + std::to_string(4 * k) + " entries");
+  if (ref.k() != k) throw InputError("", "reference", "expected " + std::to_string(k) + " joint references");
+  // the reference of sample 0, held
+  ref.at_sample(0, T_, r_);
+  nc_ = controller_->discrete_state_size();
+  x_ = x0;
+  c_ = Eigen::VectorXd::Zero(nc_);
+  // y0 = [x0; (x0); c_reset]
+  const int nx = delay_ ? 8 * k : 4 * k;
+  y0_.resize(nx + nc_);
+  y0_.head(4 * k) = x0;
+  if (delay_) y0_.segment(4 * k, 4 * k) = x0;
+  SensorModel::ideal(x0, s_);
+  controller_->reset(s_);
+  controller_->get_discrete_state(c_);
+  y0_.tail(nc_) = c_;
+  plant_names(k, "", names_);
+  if (delay_) plant_names(k, "_prev", names_);
+  controller_names(k, nc_, names_);
+}
+
+std::uint32_t SampledLoopMap::map(const VecRef& y, Eigen::VectorXd& y_next) {
+  const int k = model_->k;
+  const int nx = delay_ ? 8 * k : 4 * k;
+  y_next.resize(y.size());
+  // sensors read x_n (or x_{n−1} with the delay); a fresh reset, then the state c_{n−1}
+  SensorModel::ideal(delay_ ? y.segment(4 * k, 4 * k) : y.head(4 * k), s_);
+  controller_->reset(s_);
+  controller_->set_discrete_state(y.tail(nc_));
+  controller_->update(0.0, s_, r_, cmd_);
+  controller_->get_discrete_state(c_);
+  // x_{n+1}: the plant over one period with τ_m(n) held
+  x_ = y.head(4 * k);
+  plant_.advance(0.0, T_, cmd_.tau_m, x_);
+  y_next.head(4 * k) = x_;
+  if (delay_) y_next.segment(4 * k, 4 * k) = y.head(4 * k);
+  y_next.segment(nx, nc_) = c_;
+  return controller_->faults();
+}
+
+// ---- the continuous-time loop -------------------------------------------------------------
+
+ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerParams& params,
+                                         const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0)
+    : model_(&model),
+      controller_(make_controller(model, with_form(params, ControllerParams::Form::continuous))),
+      plant_(model, sim.integrator),
+      nz_(0),
+      r_(model.k),
+      s_(model.k),
+      cmd_(model.k) {
+  const int k = model.k;
+  if (x0.size() != 4 * k) throw InputError("", "initial", "state must have 4k = " + std::to_string(4 * k) + " entries");
+  if (ref.k() != k) throw InputError("", "reference", "expected " + std::to_string(k) + " joint references");
+  // the reference at t = 0, held
+  ref.evaluate(0, 0.0, params.T, r_);
+  nz_ = controller_->continuous_state_size();
+  dz_ = Eigen::VectorXd::Zero(nz_);
+  dx_ = Eigen::VectorXd::Zero(4 * k);
+  y0_.resize(4 * k + nz_);
+  y0_.head(4 * k) = x0;
+  controller_->continuous_initial_state(y0_.tail(nz_));
+  plant_names(k, "", names_);
+  controller_names(k, nz_, names_);
+}
+
+std::uint32_t ContinuousLoopField::rhs(const VecRef& y, Eigen::VectorXd& dy) {
+  const int k = model_->k;
+  dy.resize(y.size());
+  // ideal sensors of x; a fresh reset so that q̄ is solved from a cold start at θ
+  SensorModel::ideal(y.head(4 * k), s_);
+  controller_->reset(s_);
+  controller_->evaluate_continuous(0.0, s_, r_, y.tail(nz_), dz_, cmd_);
+  plant_.derivative(0.0, y.head(4 * k), cmd_.tau_m, dx_);
+  dy.head(4 * k) = dx_;
+  dy.tail(nz_) = dz_;
+  return controller_->faults();
+}
+
+// ---- numerical tools ----------------------------------------------------------------------
+
+Eigen::MatrixXd central_jacobian(const VectorMap& f, const VecRef& y0, double step) {
+  if (!(step > 0.0) || !std::isfinite(step)) throw InputError("", "step", "the finite-difference step must be > 0");
+  Eigen::VectorXd base;
+  f(y0, base);
+  const Eigen::Index n = y0.size();
+  Eigen::MatrixXd J(base.size(), n);
+  Eigen::VectorXd y = y0, fp, fm;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    // h_j = step · max(1, |y0_j|)
+    const double h = step * std::max(1.0, std::abs(y0[j]));
+    y[j] = y0[j] + h;
+    f(y, fp);
+    y[j] = y0[j] - h;
+    f(y, fm);
+    y[j] = y0[j];
+    J.col(j) = (fp - fm) / (2.0 * h);
+  }
+  return J;
+}
+
+std::vector<int> split_decoupled(const Eigen::MatrixXd& A, const std::vector<std::string>& names,
+                                 std::vector<DecoupledState>& decoupled) {
+  std::vector<int> kept;
+  for (Eigen::Index i = 0; i < A.cols(); ++i) kept.push_back(static_cast<int>(i));
+  const double tol = 1e-14 * (A.size() ? A.cwiseAbs().maxCoeff() : 0.0);
+  // repeat until no kept column has off-diagonal entries (within the kept set) above tol
+  for (bool removed = true; removed;) {
+    removed = false;
+    for (std::size_t c = 0; c < kept.size(); ++c) {
+      const int j = kept[c];
+      double off = 0.0;
+      for (int i : kept)
+        if (i != j) off = std::max(off, std::abs(A(i, j)));
+      if (off <= tol) {
+        decoupled.push_back({names[static_cast<std::size_t>(j)], A(j, j)});
+        kept.erase(kept.begin() + static_cast<std::ptrdiff_t>(c));
+        removed = true;
+        break;
+      }
+    }
+  }
+  return kept;
+}
+
+std::vector<Mode> sampled_modes(const Eigen::MatrixXd& A, double T, const std::vector<std::string>& names) {
+  // s = ln(z) / T, principal branch
+  auto modes = modes_of(A, names, true, [T](std::complex<double> z) { return std::log(z) / T; });
+  std::stable_sort(modes.begin(), modes.end(), [](const Mode& a, const Mode& b) { return a.magnitude > b.magnitude; });
+  return modes;
+}
+
+std::vector<Mode> continuous_modes(const Eigen::MatrixXd& A, const std::vector<std::string>& names) {
+  auto modes = modes_of(A, names, false, [](std::complex<double> s) { return s; });
+  std::stable_sort(modes.begin(), modes.end(), [](const Mode& a, const Mode& b) { return a.z.real() > b.z.real(); });
+  return modes;
+}
+
+std::vector<Mode> least_damped(const std::vector<Mode>& modes, std::size_t count) {
+  std::vector<Mode> out = modes;
+  std::stable_sort(out.begin(), out.end(), [](const Mode& a, const Mode& b) {
+    if (a.damping_ratio != b.damping_ratio) return a.damping_ratio < b.damping_ratio;
+    return a.magnitude > b.magnitude;
+  });
+  if (out.size() > count) out.resize(count);
+  return out;
+}
+
+// ---- the analysis -------------------------------------------------------------------------
+
+StabilityReport analyze_stability(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
+                                  const SimOptions& sim, const VecRef& x0, const StabilityOptions& opt) {
+  StabilityReport rep;
+  rep.k = model.k;
+  const SensorParams& sp = sim.sensors;
+  if (sp.motor_counts_per_rev != 0.0 || sp.link_counts_per_rev != 0.0)
+    rep.notes.push_back("encoder quantisation is not linearisable and was ignored");
+  if (sp.motor_velocity_noise != 0.0 || sp.link_velocity_noise != 0.0)
+    rep.notes.push_back("velocity noise was ignored (the linearisation is deterministic)");
+  if (sp.delay) rep.notes.push_back("the one-sample sensor delay is modelled in the sampled loop only");
+
+  // sampled loop: y = [x; (x_prev); c]
+  SampledLoopMap phi(model, params, ref, sim, x0);
+  rep.controller = phi.controller().name();
+  Reference r0(model.k);
+  ref.at_sample(0, params.T, r0);
+  rep.q_d = r0.q_d;
+  rep.dq_d = r0.dq_d;
+  std::uint32_t faults = 0;
+  const VectorMap f_d = [&](const VecRef& y, Eigen::VectorXd& out) { faults |= phi.map(y, out); };
+  const VectorMap g_d = [&](const VecRef& y, Eigen::VectorXd& out) {
+    faults |= phi.map(y, out);
+    out -= y;
+  };
+  rep.sampled.T = params.T;
+  linearise(f_d, g_d, phi.initial(), phi.controller().discrete_state_size(), phi.state_names(), opt, rep.sampled,
+            [&](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return sampled_modes(A, params.T, n); });
+  if (faults != 0)
+    throw Error("stability: the controller faulted (bits " + hex(faults) +
+                ") while the sampled loop was linearised; the initial state is not a valid operating point");
+  for (const Mode& m : rep.sampled.modes) rep.sampled.spectral_radius = std::max(rep.sampled.spectral_radius, m.magnitude);
+  rep.sampled.stable = rep.sampled.spectral_radius < 1.0;
+
+  // continuous-time loop: y = [x; z], same gains
+  std::unique_ptr<ContinuousLoopField> field;
+  try {
+    field = std::make_unique<ContinuousLoopField>(model, params, ref, sim, x0);
+  } catch (const InputError& e) {
+    rep.continuous.available = false;
+    rep.continuous.unavailable_reason = e.what();
+    return rep;
+  }
+  rep.continuous.available = true;
+  faults = 0;
+  const VectorMap f_c = [&](const VecRef& y, Eigen::VectorXd& out) { faults |= field->rhs(y, out); };
+  linearise(f_c, f_c, field->initial(), field->size() - 4 * model.k, field->state_names(), opt, rep.continuous,
+            [](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return continuous_modes(A, n); });
+  if (faults != 0)
+    throw Error("stability: the controller faulted (bits " + hex(faults) +
+                ") while the continuous loop was linearised; the initial state is not a valid operating point");
+  rep.continuous.max_real_part = -std::numeric_limits<double>::infinity();
+  for (const Mode& m : rep.continuous.modes) rep.continuous.max_real_part = std::max(rep.continuous.max_real_part, m.z.real());
+  rep.continuous.stable = rep.continuous.max_real_part < 0.0;
+  return rep;
+}
+
+StabilityReport analyze_scenario(const Scenario& sc, const StabilityOptions& opt) {
+  SimOptions sim = sc.sim;
+  sim.T = sc.controller.T;
+  return analyze_stability(sc.model, sc.controller, sc.reference, sim, sc.x0, opt);
+}
+
+}  // namespace psmc
