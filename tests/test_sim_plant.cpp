@@ -10,33 +10,12 @@
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/plant.hpp"
 #include "tolerances.hpp"
+#include "test_models.hpp"
 
 namespace {
 
 using namespace psmc;
 
-// One link about z, gravity off: the flexible joint is the linear system
-//   M q̈ = K(θ − q) + D(θ̇ − q̇),  B θ̈ = τ_m − D_m θ̇ − K(θ − q) − D(θ̇ − q̇).
-Model linear_sea() {
-  Model m;
-  m.name = "linear_sea";
-  m.k = 1;
-  Link l;
-  l.joint_name = "j";
-  l.body_name = "b";
-  l.mass = 1.0;
-  l.inertia = Eigen::Vector3d(0.05, 0.05, 0.05).asDiagonal();
-  m.links = {l};
-  m.gravity.setZero();
-  m.K_t = Eigen::VectorXd::Constant(1, 100.0);
-  m.D_t = Eigen::VectorXd::Constant(1, 0.5);
-  m.B = Eigen::VectorXd::Constant(1, 0.2);
-  m.D_m = Eigen::VectorXd::Constant(1, 0.3);
-  m.Gamma = Eigen::VectorXd::Constant(1, 10.0);
-  m.q_min = Eigen::VectorXd::Constant(1, -3.14);
-  m.q_max = Eigen::VectorXd::Constant(1, 3.14);
-  return m;
-}
 
 // [A b; 0 0] (5×5) of the linear SEA with the input τ as a fifth, constant state.
 Eigen::MatrixXd linear_sea_matrix(const Model& m) {
@@ -83,7 +62,7 @@ std::vector<double> torque_sequence(int n) {
 }
 
 TEST(SimPlant, Rk4IsFourthOrderOnTheLinearSea) {
-  const Model m = linear_sea();
+  const Model m = test::linear_sea();
   const auto taus = torque_sequence(50);  // 50 samples of T = 10 ms with τ_m switching
   const double T = 0.01;
   const double e4 = rk4_error(m, 4, taus, T), e8 = rk4_error(m, 8, taus, T), e16 = rk4_error(m, 16, taus, T);
@@ -95,7 +74,7 @@ TEST(SimPlant, Rk4IsFourthOrderOnTheLinearSea) {
 }
 
 TEST(SimPlant, Dopri5MatchesTheExactZeroOrderHold) {
-  const Model m = linear_sea();
+  const Model m = test::linear_sea();
   const auto taus = torque_sequence(50);
   const double T = 0.01;
   IntegratorOptions opt;
@@ -119,7 +98,7 @@ TEST(SimPlant, Dopri5MatchesTheExactZeroOrderHold) {
 }
 
 TEST(SimPlant, ExternalTorqueEntersTheLinkEquation) {
-  const Model m = linear_sea();
+  const Model m = test::linear_sea();
   Plant plant(m);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(4), dx(4);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(1);

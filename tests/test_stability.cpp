@@ -12,6 +12,7 @@
 #include "psmc/io/robot_files.hpp"
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/sim/stability.hpp"
+#include "test_models.hpp"
 
 namespace {
 
@@ -21,28 +22,6 @@ using namespace psmc;
 constexpr double kJacobianAbs = 1e-7;   // FD (O(h²) ≈ 1e-12) + RK4 with 50 sub-steps vs exp (≈ 1e-12) + round-off/h
 constexpr double kEigenAbs = 1e-7;      // eigenvalues of two matrices that agree to kJacobianAbs (simple eigenvalues)
 
-// One link about z with gravity along z: g(q) = 0, M constant, so q̄ = θ and the whole loop is linear.
-Model gravity_free_link() {
-  Model m;
-  m.name = "gravity_free_link";
-  m.k = 1;
-  Link l;
-  l.joint_name = "j";
-  l.body_name = "b";
-  l.mass = 1.0;
-  l.inertia = Eigen::Vector3d(0.05, 0.05, 0.05).asDiagonal();
-  m.links = {l};
-  m.gravity = Eigen::Vector3d(0, 0, -9.81);  // along the joint axis: no torque
-  m.K_t = Eigen::VectorXd::Constant(1, 100.0);
-  m.D_t = Eigen::VectorXd::Constant(1, 0.5);
-  m.B = Eigen::VectorXd::Constant(1, 0.2);
-  m.D_m = Eigen::VectorXd::Constant(1, 0.3);
-  m.Gamma = Eigen::VectorXd::Constant(1, 10.0);
-  m.q_min = Eigen::VectorXd::Constant(1, -3.14);
-  m.q_max = Eigen::VectorXd::Constant(1, 3.14);
-  validate_model(m);
-  return m;
-}
 
 ControllerParams pid_params(const Model& m) {
   ControllerParams p = default_params(m);
@@ -142,7 +121,7 @@ std::vector<std::complex<double>> expand(const std::vector<Mode>& modes) {
 }
 
 TEST(Stability, SampledJacobianMatchesTheHandDerivedLinearLoop) {
-  const Model m = gravity_free_link();
+  const Model m = test::linear_sea();
   const ControllerParams p = pid_params(m);
   SimOptions sim;
   sim.integrator.substeps = 50;  // RK4 close to the exact ZOH of the closed form
@@ -166,7 +145,7 @@ TEST(Stability, SampledJacobianMatchesTheHandDerivedLinearLoop) {
 }
 
 TEST(Stability, ContinuousJacobianMatchesTheHandDerivedLinearLoop) {
-  const Model m = gravity_free_link();
+  const Model m = test::linear_sea();
   const ControllerParams p = pid_params(m);
   const StabilityReport rep = analyze_stability(m, p, ReferenceTrajectory::zero(1), SimOptions{}, Eigen::VectorXd::Zero(4));
   ASSERT_TRUE(rep.continuous.available) << rep.continuous.unavailable_reason;

@@ -211,32 +211,23 @@ class CascadeController final : public ControllerBase {
   }
 
   void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override {
-    const int k = model_.k;
-    if (faults_ || latch(check_inputs(s, r))) return safe_state(s, out);
-    if (!equivalent_position(s, out) && latch(kFaultQbarNotConverged)) return safe_state(s, out);
-    const auto& qbar = qd_.qbar;
-    const auto& dqbar = qd_.dqbar;
+    if (!begin_sample(s, r, out)) return;
     if (params_.kind == ControllerParams::Kind::psmc) {
-      // σ = (q_d − q̄) + Λ(q̇_d − q̄̇)   (eq. 14), then one backward-Euler PSMC sample (spec §3)
-      sigma_.array() = (r.q_d - qbar).array() + gains_.lambda.array() * (r.dq_d - dqbar).array();
-      discrete_psmc_step(gains_, params_.T, sigma_, qbar, psmc_state_, psmc_out_);
+      // one backward-Euler PSMC sample (spec §3)
+      discrete_psmc_step(gains_, params_.T, sliding_error(r), qd_.qbar, psmc_state_, psmc_out_);
       out.tau_c = psmc_out_.tau_c;
       out.p = psmc_out_.p;
     } else {
-      // e = q_d − q̄, ė = q̇_d − q̄̇; τ_c = Γ sat(Γ⁻¹(K_P e + K_D ė + K_I ∫e))   (spec §4)
-      e_ = r.q_d - qbar;
-      de_ = r.dq_d - dqbar;
+      // τ_c = Γ sat(Γ⁻¹(K_P e + K_D ė + K_I ∫e))   (spec §4)
+      tracking_error(r);
       saturated_pid_step(gains_, params_.T, e_, de_, pd_state_, out.tau_c);
       out.p = r.q_d;
     }
-    // τ_r = τ_c + g(q̄)   (eq. 19)
-    out.tau_r = out.tau_c + qd_.dyn.g;
-    measured_transmission(s, out);
+    reference_torque(s, out);
     // τ̃_I(n) = τ̃_I(n−1) + T (τ_r(n) − τ_t(n))   (eq. 26, backward Euler, spec §6)
     tau_I_ += params_.T * (out.tau_r - out.tau_t);
     out.tau_I = tau_I_;
-    torque_loop(s, out);
-    finish(s, out, k);
+    end_sample(s, out);
   }
 
   void evaluate_continuous(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
@@ -244,32 +235,25 @@ class CascadeController final : public ControllerBase {
     const int k = model_.k;
     // z = [a; ȧ; τ̃_I; ∫e] (4k)
     dz.setZero();
-    if (faults_ || latch(check_inputs(s, r))) return safe_state(s, out);
-    if (!equivalent_position(s, out) && latch(kFaultQbarNotConverged)) return safe_state(s, out);
-    const auto& qbar = qd_.qbar;
-    const auto& dqbar = qd_.dqbar;
+    if (!begin_sample(s, r, out)) return;
     if (params_.kind == ControllerParams::Kind::psmc) {
       // eq. (18)–(19): τ_c and ä from σ, a, ȧ
-      sigma_.array() = (r.q_d - qbar).array() + gains_.lambda.array() * (r.dq_d - dqbar).array();
-      continuous_psmc(gains_, sigma_, z.segment(0, k), z.segment(k, k), out.tau_c, dz.segment(k, k));
+      continuous_psmc(gains_, sliding_error(r), z.segment(0, k), z.segment(k, k), out.tau_c, dz.segment(k, k));
       dz.segment(0, k) = z.segment(k, k);
-      out.p = qbar + z.segment(k, k);
+      out.p = qd_.qbar + z.segment(k, k);
     } else {
       // continuous saturated PID with ∫e as a state
-      e_ = r.q_d - qbar;
-      de_ = r.dq_d - dqbar;
+      tracking_error(r);
       for (int i = 0; i < k; ++i)
         out.tau_c[i] = saturate(gains_.K_P[i] * e_[i] + gains_.K_D[i] * de_[i] + gains_.K_I[i] * z[3 * k + i], gains_.Gamma[i]);
       dz.segment(3 * k, k) = e_;
       out.p = r.q_d;
     }
-    out.tau_r = out.tau_c + qd_.dyn.g;
-    measured_transmission(s, out);
+    reference_torque(s, out);
     // d τ̃_I / dt = τ_r − τ_t   (eq. 26)
     dz.segment(2 * k, k) = out.tau_r - out.tau_t;
     out.tau_I = z.segment(2 * k, k);
-    torque_loop(s, out);
-    finish(s, out, k);
+    end_sample(s, out);
   }
 
  private:
@@ -279,11 +263,42 @@ class CascadeController final : public ControllerBase {
     tau_I_.setZero();
   }
 
-  // φ, φ̇ and τ_t = K_t φ + D_t φ̇ (eq. 5) from the measured θ, q.
-  void measured_transmission(const Sensors& s, Command& out) noexcept {
+  // Input checks and q̄; false when the controller is (now) in its safe state (out filled).
+  bool begin_sample(const Sensors& s, const Reference& r, Command& out) noexcept {
+    if (faults_ || latch(check_inputs(s, r)) || (!equivalent_position(s, out) && latch(kFaultQbarNotConverged))) {
+      safe_state(s, out);
+      return false;
+    }
+    return true;
+  }
+
+  // σ = (q_d − q̄) + Λ(q̇_d − q̄̇)   (eq. 14)
+  const Eigen::VectorXd& sliding_error(const Reference& r) noexcept {
+    sigma_.array() = (r.q_d - qd_.qbar).array() + gains_.lambda.array() * (r.dq_d - qd_.dqbar).array();
+    return sigma_;
+  }
+
+  // e = q_d − q̄, ė = q̇_d − q̄̇
+  void tracking_error(const Reference& r) noexcept {
+    e_ = r.q_d - qd_.qbar;
+    de_ = r.dq_d - qd_.dqbar;
+  }
+
+  // τ_r = τ_c + g(q̄) (eq. 19); φ, φ̇ and τ_t = K_t φ + D_t φ̇ (eq. 5) from the measured θ, q.
+  void reference_torque(const Sensors& s, Command& out) noexcept {
+    out.tau_r = out.tau_c + qd_.dyn.g;
     phi_ = s.theta - s.q;
     dphi_ = s.dtheta - s.dq;
     out.tau_t.array() = model_.K_t.array() * phi_.array() + model_.D_t.array() * dphi_.array();
+  }
+
+  // The torque loop, then the final check of the output; on success the gravity
+  // compensation of the safe state is refreshed.
+  void end_sample(const Sensors& s, Command& out) noexcept {
+    torque_loop(s, out);
+    if (!out.tau_m.allFinite() && latch(kFaultOutputNonFinite)) return safe_state(s, out);
+    g_safe_ = qd_.dyn.g;
+    out.faults = faults_;
   }
 
   // Eq. (31): τ_m = τ_r + (D_m − D_a)θ̇ − B K_τI τ̃_I + B M⁻¹(q̄)(K_t φ + D_t φ̇ − g(q̄)) − B K_φ φ − B K_φ̇ φ̇
@@ -297,12 +312,6 @@ class CascadeController final : public ControllerBase {
                                             lq_.K_phi.array() * phi_.array() - lq_.K_dphi.array() * dphi_.array());
   }
 
-  // Final check of the output; on success the gravity compensation of the safe state is refreshed.
-  void finish(const Sensors& s, Command& out, int) noexcept {
-    if (!out.tau_m.allFinite() && latch(kFaultOutputNonFinite)) return safe_state(s, out);
-    g_safe_ = qd_.dyn.g;
-    out.faults = faults_;
-  }
 
   LqDesign lq_;
   PsmcGains gains_;
