@@ -16,10 +16,13 @@ configure: deps $(BUILD)/CMakeCache.txt
 build: configure
 	cmake --build $(BUILD) -j$(JOBS)
 
-test: build
+# the tests need the checked library, the test binary and the CLI (not the benchmarks)
+test: configure
+	cmake --build $(BUILD) -j$(JOBS) --target psmc_tests psmc_cli
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS) --timeout 600
 
-paper: build
+paper: configure
+	cmake --build $(BUILD) -j$(JOBS) --target psmc_cli
 	./$(BUILD)/psmc paper --out out/paper
 
 bench: build
