@@ -5,7 +5,7 @@ include(GoogleTest)
 # assertions on (no NDEBUG) and EIGEN_RUNTIME_NO_MALLOC, so that
 # Eigen::internal::set_is_malloc_allowed(false) really aborts on a heap allocation made
 # anywhere in our code (in a Release build Eigen's check is compiled out).
-set(PSMC_CHECKED_FLAGS -UNDEBUG -O2)
+set(PSMC_CHECKED_FLAGS -UNDEBUG -O1)
 add_library(psmc_checked STATIC ${PSMC_SOURCES})
 target_include_directories(psmc_checked PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_include_directories(psmc_checked SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
