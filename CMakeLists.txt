@@ -14,6 +14,8 @@ option(PSMC_BUILD_TESTS "Build the unit tests" ON)
 option(PSMC_BUILD_BENCH "Build the benchmarks" ON)
 option(PSMC_WERROR "Treat warnings in our own code as errors" ON)
 option(PSMC_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(PSMC_CHECKED "Build the library itself checked (asserts on, EIGEN_RUNTIME_NO_MALLOC) and test it directly" OFF)
+option(PSMC_FUZZ "Build the libFuzzer harnesses in fuzz/ (needs clang)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -39,6 +41,10 @@ if(PSMC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
+if(PSMC_FUZZ)
+  # instrument everything for coverage; the harnesses add the libFuzzer main at link time
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # The library: every source under src/ (one file per area topic; the layout mirrors include/psmc/).
 file(GLOB_RECURSE PSMC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
@@ -52,6 +58,10 @@ target_link_libraries(psmc
   PUBLIC Eigen3::Eigen yaml-cpp
   PRIVATE ${urdfdom_LIBRARIES} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
 target_compile_options(psmc PRIVATE ${PSMC_WARNINGS})
+if(PSMC_CHECKED)
+  target_compile_definitions(psmc PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+  target_compile_options(psmc PRIVATE -UNDEBUG -O1)
+endif()
 include(GNUInstallDirs)
 target_compile_definitions(psmc
   PUBLIC $<BUILD_INTERFACE:PSMC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}">
@@ -71,6 +81,9 @@ if(PSMC_BUILD_TESTS)
 endif()
 if(PSMC_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(PSMC_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # Installation: find_package(psmc) → psmc::psmc

@@ -1,11 +1,13 @@
-// psmc paper [--out DIR]: the paper's experiments (spec §8): nine runs, their CSV logs,
-// metrics.json, the figures (tools/plot_paper.py) and report.md; a summary table on stdout,
+// psmc paper [--out DIR] [--force]: the paper's experiments (spec §8): nine runs, their CSV logs,
+// metrics.json, the figures (tools/plot_paper.py) and report.md; the interaction runs of
+// issue 5 in DIR/interaction/ (tools/plot_interaction.py); a summary table on stdout,
 // progress on stderr.
 #include <chrono>
 #include <cstdio>
 #include <memory>
 
 #include "commands.hpp"
+#include "psmc/io/interaction_report.hpp"
 #include "psmc/io/report.hpp"
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
@@ -15,13 +17,18 @@ namespace psmc::cli {
 
 void add_paper_command(CLI::App& app) {
   auto out = std::make_shared<std::string>("out/paper");
+  auto force = std::make_shared<bool>(false);
   CLI::App* sub = app.add_subcommand("paper", "reproduce the paper's Fig. 5-8: runs, metrics.json, figures and report.md");
   sub->add_option("--out", *out, "output directory")->capture_default_str();
-  sub->callback([out]() {
+  sub->add_flag("--force", *force, "overwrite the results of an earlier run in the output directory");
+  sub->callback([out, force]() {
     const auto t0 = std::chrono::steady_clock::now();
     const std::string& dir = *out;
-    io::ensure_directory(dir);
     const std::vector<PaperRun>& runs = paper_runs();
+    // refuse a bad --out (a file, unwritable, another run's results) before any run
+    std::vector<std::string> files = {"report.md", "interaction/metrics.json"};
+    for (const PaperRun& r : runs) files.push_back(r.name + ".csv");
+    io::prepare_output_directory(dir, files, *force);
     std::vector<PaperOutcome> outcomes;
     outcomes.reserve(runs.size());
     for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -37,6 +44,8 @@ void add_paper_command(CLI::App& app) {
     std::vector<const ScenarioResult*> results;
     for (const PaperOutcome& o : outcomes) results.push_back(&o.result);
     io::write_metrics_json(dir + "/metrics.json", results);
+    // interaction runs (issue 5): wall, push, clamp × four controllers, in DIR/interaction/
+    const std::vector<io::InteractionOutcome> inter = io::run_interaction_experiments(dir + "/interaction");
 
     // figures: a Python with matplotlib, or a report that says there are none
     io::ReportContext ctx;
@@ -49,10 +58,25 @@ void add_paper_command(CLI::App& app) {
       ctx.figures_note = "no Python interpreter with matplotlib was found (tried /usr/bin/python3 and python3)";
     }
     if (!ctx.figures_drawn) std::fprintf(stderr, "warning: no figures: %s\n", ctx.figures_note.c_str());
+    ctx.interaction = &inter;
+    ctx.interaction_figures_note = ctx.figures_note;
+    if (const auto py = io::find_plot_python()) {
+      const int rc = io::run_interaction_plot_tool(*py, dir + "/interaction");
+      ctx.interaction_figures_drawn = rc == 0;
+      if (rc != 0) ctx.interaction_figures_note = "tools/plot_interaction.py failed (exit status " + std::to_string(rc) + ")";
+    }
 
     const std::vector<Claim> claims = assess_claims(outcomes);
     ctx.total_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    io::write_paper_report(dir + "/report.md", outcomes, claims, ctx);
+    // the report too is written under a temporary name and renamed when complete
+    const std::string report = dir + "/report.md", report_tmp = io::temporary_path(report);
+    try {
+      io::write_paper_report(report_tmp, outcomes, claims, ctx);
+    } catch (...) {
+      std::remove(report_tmp.c_str());
+      throw;
+    }
+    io::commit_file(report_tmp, report);
     std::printf("%s", io::paper_summary(outcomes, claims).c_str());
     std::printf("wrote %s/{%zu CSV logs, metrics.json, report.md%s} in %.2f s\n", dir.c_str(), runs.size(),
                 ctx.figures_drawn ? ", figures" : "", ctx.total_wall_s);

@@ -1,5 +1,6 @@
-// psmc run SCENARIO.yaml [--out DIR] [--set key=value ...]: one closed-loop run, its CSV log
-// and metrics.json, and a short summary on stdout.
+// psmc run SCENARIO.yaml [--out DIR] [--force] [--set key=value ...]: one closed-loop run, its
+// CSV log and metrics.json (each written to a temporary name and renamed when complete), and a
+// short summary on stdout.
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -23,16 +24,19 @@ void add_run_command(CLI::App& app) {
   struct Opts {
     std::string scenario, out;
     std::vector<std::string> sets;
+    bool force = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("run", "simulate a scenario (YAML): writes DIR/NAME.csv and DIR/metrics.json");
   sub->add_option("scenario", o->scenario, "scenario file (see docs/scenarios.md)")->required();
   sub->add_option("--out", o->out, "output directory (default: out/NAME)");
+  sub->add_flag("--force", o->force, "overwrite the results of an earlier run in the output directory");
   sub->add_option("--set", o->sets, "override a scenario key before validation: dotted.key=YAML value (repeatable)");
   sub->callback([o]() {
     const Scenario sc = io::load_scenario(o->scenario, o->sets);
     const std::string dir = o->out.empty() ? "out/" + sc.name : o->out;
-    io::ensure_directory(dir);
+    // refuse a bad --out before spending time on the simulation
+    io::prepare_output_directory(dir, {sc.name + ".csv"}, o->force);
     const ScenarioResult res = run_scenario(sc);
     io::write_csv(dir + "/" + sc.name + ".csv", res.sim.log);
     io::write_metrics_json(dir + "/metrics.json", {&res});
@@ -48,6 +52,20 @@ void add_run_command(CLI::App& app) {
       const JointMetrics& m = res.metrics.joints[j];
       std::printf("%-6zu %14.6g %13s %13s %12.4g\n", j + 1, m.rms_error_rad, fmt(m.overshoot_pct, "%.3g").c_str(),
                   fmt(m.settling_time_s, "%.4g").c_str(), m.peak_tau_m);
+    }
+    // interaction safety metrics (docs/interaction.md)
+    if (res.interaction) {
+      const InteractionMetrics& im = *res.interaction;
+      for (const InteractionItemMetrics& it : im.items)
+        std::printf("%s (%s): peak force %.4g N, impulse %.4g N s\n", it.name.c_str(), to_string(it.kind).c_str(),
+                    it.peak_force_N, it.impulse_Ns);
+      std::printf("after release at %s s: overshoot %s rad, largest error %s rad, settling %s s, peak tau_m %s N m, "
+                  "stored energy %s J\n",
+                  fmt(im.release_time_s, "%.4g").c_str(), fmt(im.overshoot_after_release_rad, "%.3g").c_str(),
+                  fmt(im.peak_error_after_release_rad, "%.3g").c_str(),
+                  fmt(im.settling_time_after_release_s, "%.4g").c_str(),
+                  fmt(im.peak_tau_m_after_release, "%.4g").c_str(),
+                  fmt(im.transmission_energy_at_release_J, "%.3g").c_str());
     }
     if (res.sim.faults != 0) std::printf("controller faults latched: 0x%x\n", res.sim.faults);
     std::printf("wrote %s/%s.csv and %s/metrics.json\n", dir.c_str(), sc.name.c_str(), dir.c_str());

@@ -6,15 +6,20 @@ include(GoogleTest)
 # Eigen::internal::set_is_malloc_allowed(false) really aborts on a heap allocation made
 # anywhere in our code (in a Release build Eigen's check is compiled out).
 set(PSMC_CHECKED_FLAGS -UNDEBUG -O1)
-add_library(psmc_checked STATIC ${PSMC_SOURCES})
-target_include_directories(psmc_checked PUBLIC ${CMAKE_SOURCE_DIR}/include)
-target_include_directories(psmc_checked SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(psmc_checked
-  PUBLIC Eigen3::Eigen yaml-cpp
-  PRIVATE ${urdfdom_LIBRARIES} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
-target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  PSMC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/psmc")
-target_compile_options(psmc_checked PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
+if(PSMC_CHECKED)
+  # the library is already checked (sanitizer/fuzz builds): test it directly
+  add_library(psmc_checked ALIAS psmc)
+else()
+  add_library(psmc_checked STATIC ${PSMC_SOURCES})
+  target_include_directories(psmc_checked PUBLIC ${CMAKE_SOURCE_DIR}/include)
+  target_include_directories(psmc_checked SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+  target_link_libraries(psmc_checked
+    PUBLIC Eigen3::Eigen yaml-cpp
+    PRIVATE ${urdfdom_LIBRARIES} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
+  target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    PSMC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/psmc")
+  target_compile_options(psmc_checked PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
+endif()
 
 # One test binary from every tests/test_*.cpp; each TEST is its own ctest case.
 file(GLOB PSMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)

@@ -21,7 +21,14 @@
 #include "random_chain.hpp"
 #include "tolerances.hpp"
 
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && defined(__GLIBC__)
+// clang marks sanitizers with __has_feature, GCC with __SANITIZE_*__: no interposer under either
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
+#define PSMC_TEST_SANITIZED 1
+#endif
+#endif
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && !defined(PSMC_TEST_SANITIZED) && \
+    defined(__GLIBC__)
 #define PSMC_TEST_COUNTS_MALLOC 1
 #include <atomic>
 

@@ -26,6 +26,7 @@ inline constexpr double rk4_energy_ratio_max = 36.0;  ///< passive energy drift 
 inline constexpr double dopri5_vs_exact = 1e-9;      ///< dopri5 (tol 1e-12) vs the matrix exponential [rad]
 inline constexpr double rk4_vs_dopri5 = 1e-6;        ///< default fixed-step vs the reference on the paper scenarios [rad] (issue 4)
 inline constexpr double discrete_vs_continuous = 1e-3;  ///< discrete PSMC at T = 0.1 ms vs the continuous form [rad] (issue 4)
+inline constexpr double plant_agreement = 1e-6;      ///< our plant vs the MuJoCo plant, same controller, RK4 at the same step [rad] (issue 5)
 inline constexpr double energy_rel_dopri5 = 1e-9;    ///< passive energy drift over 1 s with dopri5 (tol 1e-12), relative
 inline constexpr double energy_monotone_slack = 1e-12;  ///< allowed rise of the damped energy per sample, relative to E0 (round-off)
 inline constexpr double metrics_exact = 1e-12;       ///< metrics of synthetic signals vs hand-computed values

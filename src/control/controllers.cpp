@@ -254,6 +254,8 @@ class CascadeController final : public ControllerBase {
     dz.segment(2 * k, k) = out.tau_r - out.tau_t;
     out.tau_I = z.segment(2 * k, k);
     end_sample(s, out);
+    // a fault raised by the output check freezes the controller state too
+    if (faults_) dz.setZero();
   }
 
  private:

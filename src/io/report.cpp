@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "psmc/errors.hpp"
+#include "psmc/io/interaction_report.hpp"
 #include "psmc/io/paths.hpp"
 
 namespace psmc::io {
@@ -281,7 +282,11 @@ void write_paper_report(const std::string& path, const std::vector<PaperOutcome>
   claims_section(md, claims);
   discussion_section(md, outcomes);
 
-  md << "## 6. Compute\n\n| run | controller | samples | simulation wall time ms |\n|---|---|---|---|\n";
+  if (ctx.interaction)
+    write_interaction_section(md, *ctx.interaction, ctx.interaction_dir, ctx.interaction_figures_drawn,
+                              ctx.interaction_figures_note);
+
+  md << "## " << (ctx.interaction ? "7" : "6") << ". Compute\n\n| run | controller | samples | simulation wall time ms |\n|---|---|---|---|\n";
   double sim_total = 0.0;
   for (const PaperOutcome& o : outcomes) {
     sim_total += o.result.sim.wall_time_s;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "psmc/io/controller_params.hpp"
+#include "psmc/io/interaction_file.hpp"
 #include "psmc/io/robot_files.hpp"
 
 namespace psmc::io {
@@ -14,7 +15,7 @@ namespace psmc::io {
 const std::vector<std::string>& scenario_keys() {
   static const std::vector<std::string> keys = {"name",       "description", "model",   "controller", "reference",
                                                 "duration",   "integrator",  "substeps", "tolerances", "initial",
-                                                "sensors",    "output",      "event"};
+                                                "sensors",    "output",      "event",      "plant",   "interaction"};
   return keys;
 }
 
@@ -251,6 +252,17 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
     if (dth0) sc.x0.segment(3 * k, k) = *dth0;
   }
   if (root.has("sensors")) sc.sim.sensors = parse_sensors(root["sensors"]);
+  // plant: ours (default) or MuJoCo's (discrete controllers, RK4 at T / substeps)
+  if (root.has("plant")) {
+    const std::string p = root["plant"].as_string();
+    if (p == "own") sc.sim.plant = PlantKind::own;
+    else if (p == "mujoco") sc.sim.plant = PlantKind::mujoco;
+    else root["plant"].fail("expected own or mujoco, got '" + p + "'");
+    if (sc.sim.plant == PlantKind::mujoco && sc.sim.integrator.method != Integrator::rk4)
+      root["plant"].fail("the MuJoCo plant steps with MuJoCo's RK4 at T / substeps; remove integrator: dopri5");
+    if (sc.sim.plant == PlantKind::mujoco && sc.controller.form == ControllerParams::Form::continuous)
+      root["plant"].fail("the MuJoCo plant runs discrete-time controllers only; use controller.form: discrete");
+  }
   if (sc.controller.form == ControllerParams::Form::continuous && !sc.sim.sensors.ideal())
     root["sensors"].fail("the continuous-form controller runs with ideal sensors; remove the sensor models or use form: discrete");
   if (root.has("output")) {
@@ -261,6 +273,8 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
       if (sc.sim.log_every < 1) o["every"].fail("must be >= 1 (log every N samples)");
     }
   }
+  // contacts and forces on link points (docs/interaction.md)
+  if (root.has("interaction")) sc.interaction = parse_interaction(root["interaction"], sc.model, sc.sim.duration);
   // metrics event: declared, or the first step of the reference
   sc.metrics.event_time = sc.reference.first_step_time();
   if (root.has("event")) {

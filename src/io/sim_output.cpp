@@ -1,10 +1,16 @@
 // CSV log and metrics JSON of simulation runs.
 #include "psmc/io/sim_output.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <charconv>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 namespace psmc::io {
 
@@ -15,9 +21,77 @@ void ensure_directory(const std::string& dir) {
   if (ec || !std::filesystem::is_directory(dir)) throw InputError(dir, "", "cannot create the output directory");
 }
 
+std::string temporary_path(const std::string& path) {
+  // hidden, same directory (so the rename stays on one file system), unique per process
+  const std::filesystem::path p(path);
+  std::string name = ".";
+  name.append(p.filename().string()).append(".partial-").append(std::to_string(::getpid()));
+  return (p.parent_path() / name).string();
+}
+
+void commit_file(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw InputError(path, "", "cannot move the finished file into place: " + ec.message());
+  }
+}
+
+void write_file_atomically(const std::string& path, const std::function<void(std::FILE*)>& write) {
+  const std::string tmp = temporary_path(path);
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  if (!f) throw InputError(path, "", std::string("cannot open for writing: ") + std::strerror(errno));
+  try {
+    write(f);
+  } catch (...) {
+    // the writer failed: nothing may remain, neither the temporary nor a final file
+    std::fclose(f);
+    std::remove(tmp.c_str());
+    throw;
+  }
+  // every byte must have reached the disk before the file gets its final name
+  const bool ok = std::fflush(f) == 0 && !std::ferror(f) && ::fsync(::fileno(f)) == 0;
+  const int err = errno;
+  if (std::fclose(f) != 0 || !ok) {
+    std::remove(tmp.c_str());
+    throw InputError(path, "", std::string("write failed: ") + std::strerror(ok ? errno : err));
+  }
+  commit_file(tmp, path);
+}
+
+void prepare_output_directory(const std::string& dir, const std::vector<std::string>& files, bool force) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw InputError(dir, "", "--out names an existing file, not a directory; choose a directory");
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir, ec))
+    throw InputError(dir, "", "cannot create the output directory" + (ec ? ": " + ec.message() : std::string()));
+  // writable: a probe file must be creatable (access() would lie for root or read-only mounts)
+  const std::string probe = temporary_path((fs::path(dir) / "write-probe").string());
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0)
+    throw InputError(dir, "", std::string("output directory is not writable: ") + std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
+  if (force) return;
+  // results of another run: any file this command would write, or a metrics.json
+  std::vector<std::string> names = files;
+  names.emplace_back("metrics.json");
+  for (const std::string& n : names)
+    if (fs::exists(fs::path(dir) / n, ec)) {
+      std::string msg = "already contains results (";
+      msg.append(n).append("); pass --force to overwrite them, or choose another --out");
+      throw InputError(dir, "", msg);
+    }
+}
+
 void write_csv(const std::string& path, const SimLog& log) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw InputError(path, "", "cannot open for writing");
+  write_file_atomically(path, [&log](std::FILE* f) { write_csv(f, log); });
+}
+
+void write_csv(std::FILE* f, const SimLog& log) {
   const auto cols = log_columns(log.k);
   std::string line;
   for (std::size_t c = 0; c < cols.size(); ++c) line += (c ? "," : "") + cols[c];
@@ -36,7 +110,6 @@ void write_csv(const std::string& path, const SimLog& log) {
     line += '\n';
     std::fputs(line.c_str(), f);
   }
-  if (std::fclose(f) != 0) throw InputError(path, "", "write failed");
 }
 
 namespace {
@@ -48,7 +121,8 @@ void opt_field(JsonWriter& w, const char* key, const std::optional<T>& v) {
 }
 }  // namespace
 
-void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller) {
+void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
+                       const InteractionMetrics* interaction) {
   w.begin_object();
   w.field("controller", controller);
   w.key("joints").begin_array();
@@ -69,23 +143,28 @@ void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& co
   w.end_array();
   w.field("nr_iterations_max", m.nr_iterations_max);
   w.field("wall_time_s", m.wall_time_s);
+  if (interaction) {
+    w.key("interaction");
+    write_interaction_metrics(w, *interaction);
+  }
   w.end_object();
 }
 
 void write_metrics_json(const std::string& path, const std::vector<const ScenarioResult*>& runs) {
-  std::ofstream out(path);
-  if (!out) throw InputError(path, "", "cannot open for writing");
+  // composed in memory (small), then written atomically
+  std::ostringstream out;
   JsonWriter w(out);
   w.begin_object();
   w.key("runs").begin_object();
   for (const ScenarioResult* r : runs) {
     w.key(r->name);
-    write_run_metrics(w, r->metrics, r->sim.controller);
+    write_run_metrics(w, r->metrics, r->sim.controller, r->interaction ? &*r->interaction : nullptr);
   }
   w.end_object();
   w.end_object();
   out << "\n";
-  if (!out) throw InputError(path, "", "write failed");
+  const std::string text = out.str();
+  write_file_atomically(path, [&text](std::FILE* f) { std::fwrite(text.data(), 1, text.size(), f); });
 }
 
 }  // namespace psmc::io

@@ -1,6 +1,9 @@
 // Running a parsed scenario: controller + closed loop + metrics.
 #include "psmc/sim/scenario.hpp"
 
+#include <cmath>
+#include <memory>
+
 namespace psmc {
 
 ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
@@ -10,10 +13,26 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   SimOptions opt = sc.sim;
   opt.T = sc.controller.T;
   Simulator sim(sc.model, opt);
-  if (tau_ext) sim.set_external_torque(tau_ext);
+  // contacts and forces of the scenario (docs/interaction.md), plus the caller's hook
+  std::shared_ptr<InteractionModel> inter;
+  if (!sc.interaction.empty()) {
+    inter = std::make_shared<InteractionModel>(sc.model, sc.interaction, opt.T, std::lround(opt.duration / opt.T) + 1);
+    if (tau_ext)
+      sim.set_external_torque([inter, tau_ext, extra = Eigen::VectorXd(Eigen::VectorXd::Zero(sc.model.k))](
+                                  double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau) mutable {
+        inter->evaluate(t, x, tau);
+        tau_ext(t, x, extra);
+        tau += extra;
+      });
+    else
+      sim.set_external_torque(make_external_torque(inter));
+  } else if (tau_ext) {
+    sim.set_external_torque(tau_ext);
+  }
   out.sim = sim.run(*controller, sc.reference, sc.x0);
   out.metrics = compute_metrics(out.sim.trace, sc.metrics);
   out.metrics.wall_time_s = out.sim.wall_time_s;
+  if (inter) out.interaction = compute_interaction_metrics(*inter, out.sim.trace);
   return out;
 }
 

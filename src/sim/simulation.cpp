@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "psmc/errors.hpp"
+#include "psmc/sim/mujoco_plant.hpp"
 
 namespace psmc {
 
@@ -31,6 +32,21 @@ Simulator::Simulator(const Model& model, const SimOptions& opt)
   if (!(opt.duration >= 0.0)) throw InputError("", "duration", "must be >= 0");
   if (opt.log_every < 1) throw InputError("", "output.every", "must be >= 1");
   if (opt.integrator.substeps < 1) throw InputError("", "substeps", "must be >= 1");
+  if (opt.plant == PlantKind::mujoco) {
+    if (opt.integrator.method != Integrator::rk4)
+      throw InputError("", "integrator", "the MuJoCo plant steps with MuJoCo's integrator at T / substeps; use rk4");
+    mujoco_ = std::make_unique<MujocoPlant>(model, opt.T, opt.integrator.substeps, opt.mujoco);
+  }
+}
+
+Simulator::~Simulator() = default;
+Simulator::Simulator(Simulator&&) noexcept = default;
+Simulator& Simulator::operator=(Simulator&&) noexcept = default;
+
+void Simulator::set_external_torque(ExternalTorque f) {
+  // only the plant in use holds it (a stateful hook is not duplicated)
+  if (mujoco_) mujoco_->set_external_torque(std::move(f));
+  else plant_.set_external_torque(std::move(f));
 }
 
 namespace {
@@ -84,6 +100,8 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref,
   const int nz = controller.continuous_state_size();
   if (nz > 0 && !opt_.sensors.ideal())
     throw InputError("", "sensors", "the continuous-form controller runs with ideal sensors; remove the sensor models");
+  if (nz > 0 && mujoco_)
+    throw InputError("", "plant", "the MuJoCo plant runs discrete-time controllers only; use form: discrete or plant: own");
 
   // every buffer of the loop, allocated here
   const double T = opt_.T;
@@ -125,7 +143,10 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref,
       ref.at_sample(n, T, r);
       controller.update(t, s, r, cmd);
       rec.record(n, t, x, r, cmd);
-      if (n < N) plant_.advance(t, T, cmd.tau_m, x);
+      if (n < N) {
+        if (mujoco_) mujoco_->advance(t, T, cmd.tau_m, x);
+        else plant_.advance(t, T, cmd.tau_m, x);
+      }
     }
   } else {
     // continuous controller: y = [x; z], controller evaluated at every stage

@@ -29,11 +29,18 @@ int run_plot_tool(const std::string& python, const std::string& dir);
 /// The figures `psmc paper` draws, without extension (.png and .svg exist for each).
 const std::vector<std::string>& paper_figure_names();
 
+struct InteractionOutcome;  // io/interaction_report.hpp
+
 /// What the report says about the circumstances of the run.
 struct ReportContext {
   bool figures_drawn = false;  ///< plot_paper.py succeeded
   std::string figures_note;    ///< why not, when not
   double total_wall_s = 0.0;   ///< wall time of the whole `psmc paper` (simulation, files, plots)
+  /// The interaction runs (issue 5) for their report section; null: no such section.
+  const std::vector<InteractionOutcome>* interaction = nullptr;
+  std::string interaction_dir = "interaction";  ///< their files, relative to the report
+  bool interaction_figures_drawn = false;       ///< plot_interaction.py succeeded
+  std::string interaction_figures_note;         ///< why not, when not
 };
 
 /// Writes DIR/report.md: the setup (which values are the paper's and which reconstructed), the

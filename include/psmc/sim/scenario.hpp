@@ -3,10 +3,12 @@
 // reader is io/scenario_file.hpp; this area never reads files). run_scenario() is the entry
 // point of `psmc run` and `psmc paper`.
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 
 #include "psmc/control/controller.hpp"
 #include "psmc/model/model.hpp"
+#include "psmc/sim/interaction.hpp"
 #include "psmc/sim/metrics.hpp"
 #include "psmc/sim/reference.hpp"
 #include "psmc/sim/simulation.hpp"
@@ -23,16 +25,19 @@ struct Scenario {
   SimOptions sim;              ///< sim.T == controller.T
   Eigen::VectorXd x0;          ///< [4k] initial plant state [q; θ; q̇; θ̇]
   MetricsSpec metrics;         ///< event time and jump per joint (spec §9)
+  InteractionSpec interaction; ///< contacts and forces on link points (docs/interaction.md); empty: none
 };
 
 struct ScenarioResult {
   std::string name;
   SimResult sim;
   RunMetrics metrics;  ///< spec §9 (wall_time_s = sim.wall_time_s)
+  std::optional<InteractionMetrics> interaction;  ///< set when the scenario has interactions
 };
 
 /// Builds the controller (make_controller), simulates and computes the metrics.
-/// tau_ext: optional external joint torque hook (contacts, pushes).
+/// tau_ext: optional external joint torque hook (contacts, pushes), added to the torque of
+/// sc.interaction; with interactions the result carries their safety metrics.
 ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext = {});
 
 /// A scenario in code: the model's default controller, zero reference, rest at q = 0.

@@ -7,18 +7,28 @@
 // A controller in continuous form (continuous_state_size() > 0) is instead integrated with
 // the plant: y = [x; z], the controller is evaluated at every integrator stage with ideal
 // sensors, and T only sets the output grid.
+//
+// The plant is our own (psmc::Plant, the default) or MuJoCo's (psmc::MujocoPlant, SimOptions::plant
+// = PlantKind::mujoco): the loop is the same, only the call that advances x over a sample differs.
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "psmc/control/controller.hpp"
 #include "psmc/sim/metrics.hpp"
+#include "psmc/sim/mujoco_model.hpp"
 #include "psmc/sim/plant.hpp"
 #include "psmc/sim/reference.hpp"
 #include "psmc/sim/sensors.hpp"
 
 namespace psmc {
+
+class MujocoPlant;
+
+/// Which implementation integrates eq. (3)–(5): ours (psmc::Plant) or MuJoCo (psmc::MujocoPlant).
+enum class PlantKind { own, mujoco };
 
 struct SimOptions {
   double T = 1e-3;            ///< controller sample period [s]
@@ -26,6 +36,11 @@ struct SimOptions {
   IntegratorOptions integrator;
   SensorParams sensors;       ///< default: ideal
   int log_every = 1;          ///< log row every log_every samples (sample 0 always)
+  PlantKind plant = PlantKind::own;  ///< own: psmc::Plant; mujoco: psmc::MujocoPlant (discrete controllers, RK4 only)
+  /// MJCF of the MuJoCo plant (plant = mujoco; timestep replaced by T / integrator.substeps).
+  /// Obstacles for interaction runs go in mujoco.extra_worldbody (with mujoco.contacts = true);
+  /// `psmc export-mjcf --scenario` writes the same model.
+  sim::MjcfOptions mujoco;
 };
 
 /// Logged rows, row-major [rows × (1 + 10k)]: t, then per joint i
@@ -57,21 +72,29 @@ struct SimResult {
 /// Owns the plant, the sensor model and every buffer of the loop for one model and options.
 class Simulator {
  public:
+  /// Throws InputError for invalid options, or plant = mujoco with integrator dopri5.
   Simulator(const Model& model, const SimOptions& opt);
-  /// τ_ext(t, x) hook of the plant (contacts, pushes); empty: 0.
-  void set_external_torque(ExternalTorque f) { plant_.set_external_torque(std::move(f)); }
+  ~Simulator();
+  Simulator(Simulator&&) noexcept;
+  Simulator& operator=(Simulator&&) noexcept;
+  /// τ_ext(t, x) hook of the plant in use (contacts, pushes); empty: 0.
+  void set_external_torque(ExternalTorque f);
+  /// Our plant (used when options().plant == own).
   Plant& plant() { return plant_; }
+  /// The MuJoCo plant (null unless options().plant == mujoco).
+  MujocoPlant* mujoco_plant() { return mujoco_.get(); }
   const SimOptions& options() const { return opt_; }
 
   /// Runs the closed loop from x0 [4k]; resets the controller first (controller.reset with
   /// the sensors at t = 0). Throws InputError if ref.k() or x0 do not match the model, or
-  /// the continuous form is combined with non-ideal sensors.
+  /// the continuous form is combined with non-ideal sensors or the MuJoCo plant.
   SimResult run(Controller& controller, const ReferenceTrajectory& ref, const VecRef& x0);
 
  private:
   const Model* model_;
   SimOptions opt_;
   Plant plant_;
+  std::unique_ptr<MujocoPlant> mujoco_;  ///< set when opt.plant == mujoco
   SensorModel sensors_;
 };
 

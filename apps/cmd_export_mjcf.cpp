@@ -1,0 +1,46 @@
+// psmc export-mjcf [--urdf F --actuators F] [--scenario S [--set k=v ...]]: the robot as an
+// MJCF model for MuJoCo, on stdout (open it with `mujoco-simulate arm.xml`; docs/mujoco.md).
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "psmc/errors.hpp"
+#include "psmc/io/scenario_file.hpp"
+#include "psmc/sim/mujoco_model.hpp"
+
+namespace psmc::cli {
+
+void add_export_mjcf_command(CLI::App& app) {
+  struct Opts {
+    RobotOptions robot;
+    std::string scenario;
+    std::vector<std::string> sets;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = app.add_subcommand("export-mjcf", "write the robot (or a scenario's model) as MuJoCo MJCF XML to stdout");
+  o->robot.add_to(*sub);
+  sub->add_option("--scenario", o->scenario, "take the model (actuator overrides, MuJoCo options, obstacles) from a scenario");
+  sub->add_option("--set", o->sets, "override a scenario key before validation: dotted.key=YAML value (repeatable)");
+  sub->callback([o]() {
+    if (!o->scenario.empty() && !o->robot.urdf.empty())
+      throw InputError("", "--scenario", "give either --scenario or --urdf/--actuators (the scenario names its robot)");
+    if (o->scenario.empty() && !o->sets.empty()) throw InputError("", "--set", "only with --scenario");
+    if (!o->scenario.empty()) {
+      // the model the MuJoCo plant of this scenario would compile: SimOptions::mujoco carries
+      // the scenario's MJCF options (contacts, extra_worldbody for obstacles), the step T / substeps
+      const Scenario sc = io::load_scenario(o->scenario, o->sets);
+      sim::MjcfOptions mjcf = sc.sim.mujoco;
+      mjcf.timestep = sc.controller.T / sc.sim.integrator.substeps;
+      std::cout << sim::mjcf_from_model(sc.model, mjcf);
+      return;
+    }
+    // the robot alone, at the default plant step (T = 1 ms, 2 RK4 sub-steps)
+    const Model model = o->robot.load();
+    const ControllerParams defaults = default_params(model);
+    sim::MjcfOptions mjcf;
+    mjcf.timestep = defaults.T / IntegratorOptions{}.substeps;
+    std::cout << sim::mjcf_from_model(model, mjcf);
+  });
+}
+
+}  // namespace psmc::cli

@@ -1,0 +1,11 @@
+# Actuators of compact4 (spec §7): one series viscoelastic actuator per joint.
+# K_t is the paper's (188, 188, 103, 103 N m/rad, Kashiri et al. 2014 §4.1); D_t, B, D_m
+# and the torque limits are a reconstruction of an arm of that class (not published).
+# B3 = B4 = 0.1 kg m^2: with 0.3 the paper's scheme is unstable sampled at 1 kHz (see
+# docs/model.md and scenarios/stability_B0.3_T1ms.yaml).
+name: compact4
+actuators:
+  - {joint: shoulder_flexion,   K_t: 188, D_t: 2.0, B: 0.60, D_m: 1.0, torque_limit: 30, range: [-3.14159265358979, 3.14159265358979]}
+  - {joint: shoulder_abduction, K_t: 188, D_t: 2.0, B: 0.60, D_m: 1.0, torque_limit: 30, range: [-3.14159265358979, 3.14159265358979]}
+  - {joint: upper_arm_rotation, K_t: 103, D_t: 1.0, B: 0.10, D_m: 0.5, torque_limit: 15, range: [-3.14159265358979, 3.14159265358979]}
+  - {joint: elbow_flexion,      K_t: 103, D_t: 1.0, B: 0.10, D_m: 0.5, torque_limit: 15, range: [-3.14159265358979, 3.14159265358979]}

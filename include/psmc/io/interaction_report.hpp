@@ -1,0 +1,43 @@
+#pragma once
+// The interaction part of `psmc paper` (issue 5, docs/interaction.md): the wall, push and clamp
+// scenarios with four controllers each, their CSV logs and metrics.json in DIR/interaction/,
+// the figure (tools/plot_interaction.py) and the "interaction" section of report.md.
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "psmc/sim/scenario.hpp"
+
+namespace psmc::io {
+
+/// One interaction run: a shipped scenario with the controller overridden.
+struct InteractionRun {
+  std::string name;        ///< e.g. "wall_pid" (DIR/interaction/NAME.csv)
+  std::string experiment;  ///< "wall", "push" or "clamp" (the scenario file without .yaml)
+  std::string label;       ///< "PD", "PID", "PSMC λ=0.1 (K_I)", "Tomei"
+  std::vector<std::string> overrides;  ///< handed to load_scenario
+};
+
+/// The twelve runs: {wall, push, clamp} × {PD (K_I = 0), PID (the scenario's K_I), PSMC with the
+/// same gains and K_I, Tomei}.
+const std::vector<InteractionRun>& interaction_runs();
+
+struct InteractionOutcome {
+  InteractionRun run;
+  Scenario scenario;
+  ScenarioResult result;
+};
+
+/// Runs every interaction run from scenarios_dir(), writes DIR/NAME.csv and DIR/metrics.json
+/// (dir is created). Progress on stderr.
+std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir);
+
+/// Runs `PYTHON tools_dir()/plot_interaction.py DIR`; returns its exit status.
+int run_interaction_plot_tool(const std::string& python, const std::string& dir);
+
+/// The "interaction" section of report.md: what runs, the figure (subdir/fig_interaction.png
+/// when figures_drawn), the comparison table and what the numbers say.
+void write_interaction_section(std::ostream& md, const std::vector<InteractionOutcome>& out, const std::string& subdir,
+                               bool figures_drawn, const std::string& figures_note);
+
+}  // namespace psmc::io

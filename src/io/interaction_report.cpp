@@ -1,0 +1,293 @@
+// The interaction runs of `psmc paper`, their files, the figure tool and the report section.
+#include "psmc/io/interaction_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "psmc/dynamics/rigid_body.hpp"
+#include "psmc/io/report.hpp"
+#include "psmc/io/scenario_file.hpp"
+#include "psmc/io/sim_output.hpp"
+
+namespace psmc::io {
+
+namespace {
+
+template <class... A>
+std::string fmt(const char* f, A... a) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, f, a...);
+  return buf;
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "—";
+  if (std::abs(v) >= 100.0) return fmt("%.0f", v);
+  return fmt("%.3g", v);
+}
+std::string opt(const std::optional<double>& v, double scale = 1.0) { return v ? num(*v * scale) : "—"; }
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q.append(c == '\'' ? std::string("'\\''") : std::string(1, c));
+  q.push_back('\'');
+  return q;
+}
+
+std::vector<const InteractionOutcome*> of_experiment(const std::vector<InteractionOutcome>& out, const std::string& e) {
+  std::vector<const InteractionOutcome*> r;
+  for (const InteractionOutcome& o : out)
+    if (o.run.experiment == e) r.push_back(&o);
+  return r;
+}
+
+const InteractionOutcome* find(const std::vector<InteractionOutcome>& out, const std::string& name) {
+  for (const InteractionOutcome& o : out)
+    if (o.run.name == name) return &o;
+  return nullptr;
+}
+
+// The first item's measures (every shipped scenario has one).
+const InteractionItemMetrics* item(const InteractionOutcome& o) {
+  if (!o.result.interaction || o.result.interaction->items.empty()) return nullptr;
+  return &o.result.interaction->items.front();
+}
+
+std::string faults_text(std::uint32_t f) {
+  if (f == 0) return "none";
+  std::string s = fmt("0x%x", f);
+  if (f & kFaultSensorOutOfRange) s.append(" (speed/range)");
+  if (f & kFaultSensorNonFinite) s.append(" (non-finite state)");
+  return s;
+}
+
+void table(std::ostream& md, const std::vector<const InteractionOutcome*>& runs) {
+  md << "| run | controller | peak contact force N | impulse N·s | contact s | release s | energy ½φᵀK_tφ at release J "
+        "| max abs(q_d − q) at release mrad | max abs(q_d − q) after release mrad | overshoot after release mrad | settling after release s | peak τ_m after release N·m "
+        "| peak q̇ after release rad/s | peak point speed after release m/s | faults |\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const InteractionOutcome* o : runs) {
+    const auto& im = o->result.interaction;
+    const InteractionItemMetrics* it = item(*o);
+    double e_r = 0.0;
+    if (im)
+      for (const auto& j : im->joints) e_r = std::max(e_r, std::abs(j.error_at_release_rad));
+    md << "| `" << o->run.name << "` | " << o->run.label << " | " << (it ? num(it->peak_force_N) : "—") << " | "
+       << (it ? num(it->impulse_Ns) : "—") << " | "
+       << (it && it->contact_start_s ? num(*it->contact_start_s) + "–" + opt(it->contact_end_s) : "—") << " | "
+       << (im ? opt(im->release_time_s) : "—") << " | " << (im ? opt(im->transmission_energy_at_release_J) : "—")
+       << " | " << (im && im->release_time_s ? num(e_r * 1e3) : "—") << " | "
+       << (im ? opt(im->peak_error_after_release_rad, 1e3) : "—") << " | "
+       << (im ? opt(im->overshoot_after_release_rad, 1e3) : "—") << " | "
+       << (im ? (im->release_time_s && !im->settling_time_after_release_s ? std::string("never")
+                                                                          : opt(im->settling_time_after_release_s))
+              : "—")
+       << " | " << (im ? opt(im->peak_tau_m_after_release) : "—") << " | " << (im ? opt(im->peak_dq_after_release) : "—")
+       << " | " << (im ? opt(im->peak_point_speed_after_release) : "—") << " | " << faults_text(o->result.sim.faults)
+       << " |\n";
+  }
+  md << "\n";
+}
+
+// Largest |τ_m| over the whole run and all joints.
+double peak_tau(const InteractionOutcome& o) {
+  double m = 0.0;
+  for (const auto& j : o.result.metrics.joints) m = std::max(m, j.peak_tau_m);
+  return m;
+}
+
+// PSMC against PID after the release of one experiment, in words, from the numbers.
+std::string psmc_vs_pid(const std::vector<InteractionOutcome>& out, const std::string& exp) {
+  const InteractionOutcome* pid = find(out, exp + "_pid");
+  const InteractionOutcome* ps = find(out, exp + "_psmc");
+  const InteractionOutcome* pd = find(out, exp + "_pd");
+  if (!pid || !ps || !pid->result.interaction || !ps->result.interaction) return "";
+  const auto& a = *pid->result.interaction;
+  const auto& b = *ps->result.interaction;
+  std::string s = "**" + exp + ":** ";
+  if (pid->result.sim.faults || ps->result.sim.faults) {
+    s.append("the cascade's torque loop faulted (PID ").append(faults_text(pid->result.sim.faults));
+    s.append(", PSMC ").append(faults_text(ps->result.sim.faults)).append("), so the position loop never got to matter: ");
+  }
+  const double os_a = a.overshoot_after_release_rad.value_or(0.0), os_b = b.overshoot_after_release_rad.value_or(0.0);
+  s.append("overshoot after release PID " + num(os_a * 1e3) + " mrad, PSMC " + num(os_b * 1e3) + " mrad");
+  if (pd && pd->result.interaction)
+    s.append(" (PD without integral " + num(pd->result.interaction->overshoot_after_release_rad.value_or(0.0) * 1e3) +
+             " mrad)");
+  s.append("; largest error after release PID " + opt(a.peak_error_after_release_rad, 1e3) + " mrad, PSMC " +
+           opt(b.peak_error_after_release_rad, 1e3) + " mrad");
+  s.append("; settling after release PID " + (a.settling_time_after_release_s ? num(*a.settling_time_after_release_s) + " s" : std::string("never")) +
+           ", PSMC " + (b.settling_time_after_release_s ? num(*b.settling_time_after_release_s) + " s" : std::string("never")));
+  const InteractionItemMetrics* ia = item(*pid);
+  const InteractionItemMetrics* ib = item(*ps);
+  if (ia && ib)
+    s.append("; peak contact force PID " + num(ia->peak_force_N) + " N, PSMC " + num(ib->peak_force_N) + " N; impulse PID " +
+             num(ia->impulse_Ns) + " N·s, PSMC " + num(ib->impulse_Ns) + " N·s");
+  // three criteria, each "better" when PSMC's value is below 0.8 of PID's
+  std::vector<std::string> better;
+  if (os_b < 0.8 * os_a) better.push_back("overshoot");
+  if (b.peak_error_after_release_rad.value_or(0.0) < 0.8 * a.peak_error_after_release_rad.value_or(0.0))
+    better.push_back("largest error");
+  if (b.settling_time_after_release_s &&
+      (!a.settling_time_after_release_s || *b.settling_time_after_release_s < 0.8 * *a.settling_time_after_release_s))
+    better.push_back("settling");
+  s.append(". Verdict (PSMC better than PID by more than 20 % on overshoot, largest error, settling): ");
+  if (pid->result.sim.faults || ps->result.sim.faults) {
+    s.append("not decided by the position loop.");
+  } else if (better.size() == 3) {
+    s.append("PSMC helps on all three.");
+  } else if (!better.empty()) {
+    std::string which;
+    for (const auto& w : better) which.append(which.empty() ? "" : ", ").append(w);
+    s.append("PSMC helps in part (" + which + " only).");
+  } else {
+    s.append("PSMC does not help here.");
+  }
+  return s;
+}
+
+// DIR/NAME_force.csv: t, then ‖F‖ of each interaction item at every sample.
+void write_force_csv(const std::string& path, const ScenarioResult& r) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw InputError(path, "", "cannot open for writing");
+  std::string line = "t";
+  const auto& items = r.interaction ? r.interaction->items : std::vector<InteractionItemMetrics>{};
+  for (std::size_t i = 0; i < items.size(); ++i) line.append(",force").append(std::to_string(i + 1));
+  line.push_back('\n');
+  std::fputs(line.c_str(), f);
+  const long N = r.sim.trace.samples();
+  for (long n = 0; n < N; ++n) {
+    line = fmt("%.6g", static_cast<double>(n) * r.sim.trace.T);
+    for (const auto& it : items) line.append(fmt(",%.9g", it.force_N[static_cast<std::size_t>(n)]));
+    line.push_back('\n');
+    std::fputs(line.c_str(), f);
+  }
+  if (std::fclose(f) != 0) throw InputError(path, "", "write failed");
+}
+
+// "2000 N/m, 100 N·s/m" of the first item of a run's scenario.
+std::string stiffness_text(const std::vector<InteractionOutcome>& out, const std::string& name) {
+  const InteractionOutcome* o = find(out, name);
+  if (!o || o->scenario.interaction.items.empty()) return "see the scenario file";
+  const Interaction& it = o->scenario.interaction.items.front();
+  return num(it.stiffness) + " N/m, " + num(it.damping) + " N·s/m";
+}
+
+}  // namespace
+
+const std::vector<InteractionRun>& interaction_runs() {
+  static const std::vector<InteractionRun> runs = [] {
+    std::vector<InteractionRun> r;
+    for (const char* e : {"wall", "push", "clamp"}) {
+      const std::string exp = e;
+      auto add = [&](const char* suffix, const char* label, std::vector<std::string> ov) {
+        std::string name = exp;
+        name.append("_").append(suffix);
+        ov.insert(ov.begin(), "name=" + name);
+        r.push_back({name, exp, label, std::move(ov)});
+      };
+      add("pd", "PD", {"controller.kind=pd", "controller.K_I=0"});
+      add("pid", "PID", {"controller.kind=pd"});
+      add("psmc", "PSMC λ=0.1", {"controller.kind=psmc", "controller.lambda=0.1"});
+      add("tomei", "Tomei", {"controller.kind=tomei"});
+    }
+    return r;
+  }();
+  return runs;
+}
+
+std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir) {
+  ensure_directory(dir);
+  std::vector<InteractionOutcome> out;
+  const auto& runs = interaction_runs();
+  out.reserve(runs.size());
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const InteractionRun& r = runs[i];
+    std::fprintf(stderr, "[interaction %zu/%zu] %-12s ", i + 1, runs.size(), r.name.c_str());
+    InteractionOutcome o{r, load_scenario(scenarios_dir() + "/" + r.experiment + ".yaml", r.overrides), {}};
+    o.result = run_scenario(o.scenario);
+    write_csv(dir + "/" + r.name + ".csv", o.result.sim.log);
+    write_force_csv(dir + "/" + r.name + "_force.csv", o.result);
+    std::fprintf(stderr, "%s, %.1f ms%s\n", o.result.sim.controller.c_str(), o.result.sim.wall_time_s * 1e3,
+                 o.result.sim.faults ? ", controller fault latched" : "");
+    out.push_back(std::move(o));
+  }
+  std::vector<const ScenarioResult*> res;
+  for (const InteractionOutcome& o : out) res.push_back(&o.result);
+  write_metrics_json(dir + "/metrics.json", res);
+  return out;
+}
+
+int run_interaction_plot_tool(const std::string& python, const std::string& dir) {
+  const std::string cmd =
+      shell_quote(python) + " " + shell_quote(tools_dir() + "/plot_interaction.py") + " " + shell_quote(dir);
+  return std::system(cmd.c_str());
+}
+
+void write_interaction_section(std::ostream& md, const std::vector<InteractionOutcome>& out, const std::string& subdir,
+                               bool figures_drawn, const std::string& figures_note) {
+  md << "## 6. Interaction: a wall, a push, a clamp (issue 5)\n\n"
+     << "The paper argues for PSMC in unintended physical contact but only emulates contact by a jump in the reference. "
+        "Here the contact itself is simulated (docs/interaction.md): a force on a point of the forearm, τ_ext = Jᵀ F, "
+        "from a penalty wall, a force pulse or a stiff spring-damper clamp. Each scenario runs with PD (K_I = 0), PID "
+        "(the same PD with the scenario's K_I, saturated at Γ, no anti-wind-up), PSMC λ = 0.1 with the same K_P, K_I, "
+        "K_D and Γ, and Tomei. Files: `" << subdir << "/NAME.csv`, `" << subdir << "/metrics.json` (with an "
+        "\"interaction\" object per run).\n\n"
+     << "- `wall`: joint 1 ramps 0 → 0.9 rad; the forearm tip meets a wall (" << stiffness_text(out, "wall_pd")
+     << ") at about 0.6 rad and is held; at 2.5 s the reference returns to 0.3 rad. Release = the end of the contact.\n"
+     << "- `push`: holding shoulder 0.4 rad, elbow 0.8 rad, a 60 N half-sine push of 0.2 s on the middle of the forearm "
+        "(sideways). Release = the end of the pulse.\n"
+     << "- `clamp`: the middle of the forearm is held (" << stiffness_text(out, "clamp_pd")
+     << ") from 0.8 s to 2.5 s while joint 1 is commanded +0.4 rad; then released.\n\n";
+  if (figures_drawn)
+    md << "![Interaction runs](" << subdir << "/fig_interaction.png)\n\n*Interaction runs: joint 1 position and "
+          "reference (push: joint 2), contact force, motor torque of the same joint, clipped at ±80 N·m*\n\n";
+  else
+    md << "*(" << subdir << "/fig_interaction.png not drawn: " << figures_note << ")*\n\n";
+  md << "Release metrics are on the controller samples from the release on; the settling band is "
+     << num((out.empty() || !out.front().result.interaction ? 0.01 : out.front().result.interaction->settle_band_rad) * 1e3)
+     << " mrad on every joint; overshoot is past the moving target, in the direction of the error at release "
+        "(null on joints whose error at release is inside the band). Faults: the controller's latched fault bits "
+        "(docs/controllers.md); after a fault it sends only gravity compensation and damping.\n\n";
+  for (const char* e : {"wall", "push", "clamp"}) {
+    md << "### " << e << "\n\n";
+    table(md, of_experiment(out, e));
+  }
+  md << "### What the numbers say\n\n";
+  for (const char* e : {"wall", "push", "clamp"}) {
+    const std::string s = psmc_vs_pid(out, e);
+    if (!s.empty()) md << "- " << s << "\n";
+  }
+  // the torque loop under a blocked link: eq. 31's FL term against B (docs/controllers.md)
+  if (const InteractionOutcome* c = find(out, "clamp_psmc")) {
+    const Model& m = c->scenario.model;
+    Data d(m);
+    const Eigen::VectorXd q0 = c->scenario.x0.head(m.k);
+    const Eigen::MatrixXd& M = crba(m, d, q0);
+    std::string joints;
+    for (int j = 0; j < m.k; ++j)
+      if (M(j, j) < m.B(j)) {
+        if (!joints.empty()) joints.append(", ");
+        joints.append(fmt("joint %d (M = %.3g < B = %.3g kg·m²)", j + 1, M(j, j), m.B(j)));
+      }
+    int faulted = 0, cascade = 0;
+    for (const InteractionOutcome& o : out)
+      if (o.run.experiment == "clamp" && o.run.name != "clamp_tomei") {
+        ++cascade;
+        faulted += o.result.sim.faults != 0;
+      }
+    md << "- **The torque loop against a held link.** With the link held, the feedback-linearisation term "
+          "B M⁻¹(q̄)(τ_t − g) of eq. 31 is no longer matched by the link's motion, and the motor sees the effective "
+          "stiffness (B⁻¹ − M⁻¹)K_t, negative where M_ii < B_i. At the clamp pose that is "
+       << (joints.empty() ? std::string("no joint") : joints) << ". Measured: " << faulted << " of " << cascade
+       << " cascade runs (PD, PID, PSMC) latched a fault while clamped (peak |τ_m| PD " << num(find(out, "clamp_pd") ? peak_tau(*find(out, "clamp_pd")) : NAN)
+       << ", PSMC " << num(peak_tau(*c)) << " N·m against Γ ≤ 30 N·m; Tomei, which has no torque loop, "
+       << num(find(out, "clamp_tomei") ? peak_tau(*find(out, "clamp_tomei")) : NAN)
+       << " N·m). This is the torque loop, not the position loop: PSMC's proxy cannot prevent it.\n";
+  }
+  md << "\n";
+}
+
+}  // namespace psmc::io

@@ -1,0 +1,113 @@
+// The plant of spec §1 integrated by MuJoCo (docs/mujoco.md, "The MuJoCo plant").
+#include "psmc/sim/mujoco_plant.hpp"
+
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+#include "psmc/dynamics/flexible_joint.hpp"
+#include "psmc/errors.hpp"
+
+namespace psmc {
+
+namespace {
+
+// The plant whose advance() is running on this thread (null otherwise).
+thread_local MujocoPlant* t_active = nullptr;
+// The passive callback that was installed before ours (chained, normally null).
+mjfGeneric g_previous_passive = nullptr;
+
+// MuJoCo's passive-force callback: τ_ext of the active plant, at every stage of every step.
+void passive_callback(const mjModel* m, mjData* d) {
+  if (g_previous_passive) g_previous_passive(m, d);
+  if (t_active && t_active->handle().data == d) t_active->apply_external_torque();
+}
+
+// Installs passive_callback once per process (chaining whatever was there).
+void install_passive_callback() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    g_previous_passive = mjcb_passive;
+    mjcb_passive = passive_callback;
+  });
+}
+
+// MuJoCo's count of bad qpos, qvel, qacc and ctrl so far (it resets or zeroes them and goes on).
+int bad_state_warnings(const mjData* d) {
+  return d->warning[mjWARN_BADQPOS].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQACC].number +
+         d->warning[mjWARN_BADCTRL].number;
+}
+
+// Sets t_active for the duration of one advance(), also on exceptions.
+struct ActiveGuard {
+  MujocoPlant* previous;
+  explicit ActiveGuard(MujocoPlant* p) : previous(t_active) { t_active = p; }
+  ~ActiveGuard() { t_active = previous; }
+  ActiveGuard(const ActiveGuard&) = delete;
+  ActiveGuard& operator=(const ActiveGuard&) = delete;
+};
+
+// MJCF options of the plant: the caller's, with the step of the sample split.
+sim::MjcfOptions plant_options(sim::MjcfOptions mjcf, double T, int substeps) {
+  if (!(T > 0.0) || !std::isfinite(T)) throw InputError("", "T", "the sample period must be > 0");
+  if (substeps < 1) throw InputError("", "substeps", "must be >= 1");
+  mjcf.timestep = T / substeps;
+  return mjcf;
+}
+
+}  // namespace
+
+MujocoPlant::MujocoPlant(const Model& model, double T, int substeps, const sim::MjcfOptions& mjcf)
+    : model_(&model), mj_(model, plant_options(mjcf, T, substeps)), substeps_(substeps),
+      x_stage_(Eigen::VectorXd::Zero(4 * model.k)), tau_ext_(Eigen::VectorXd::Zero(model.k)) {
+  install_passive_callback();
+}
+
+void MujocoPlant::apply_external_torque() {
+  if (!tau_ext_fn_ || hook_error_) return;
+  mj_.get_state(x_stage_);
+  try {
+    tau_ext_fn_(mj_.data->time, x_stage_, tau_ext_);
+  } catch (...) {
+    // exceptions must not cross MuJoCo's C frames: keep it for advance()
+    hook_error_ = std::current_exception();
+    return;
+  }
+  const int k = model_->k;
+  for (int i = 0; i < k; ++i) mj_.data->qfrc_passive[mj_.index.q_dof[i]] += tau_ext_[i];
+}
+
+void MujocoPlant::advance(double t0, double T, const VecRef& tau_m, Eigen::VectorXd& x) {
+  mjModel* m = mj_.model;
+  mjData* d = mj_.data;
+  m->opt.timestep = T / substeps_;
+  mj_.set_state(x);
+  mj_.set_ctrl(tau_m);
+  d->time = t0;
+  // MuJoCo resets mjData when a state goes bad (and zeroes a bad ctrl); its warning counters tell us
+  const int bad0 = bad_state_warnings(d);
+  {
+    ActiveGuard guard(this);
+    for (int s = 0; s < substeps_; ++s) mj_step(m, d);
+  }
+  if (hook_error_) {
+    const std::exception_ptr e = hook_error_;
+    hook_error_ = nullptr;
+    std::rethrow_exception(e);
+  }
+  const int bad1 = bad_state_warnings(d);
+  if (bad1 != bad0) {
+    x.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
+  mj_.get_state(x);
+}
+
+void MujocoPlant::transmission(const VecRef& x, Eigen::Ref<Eigen::VectorXd> out) const {
+  const int k = model_->k;
+  transmission_torque(*model_, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k), x.segment(3 * k, k), out);
+}
+
+}  // namespace psmc
