@@ -38,7 +38,7 @@ SAN_BUILD ?= build-sanitize
 FUZZ_SECONDS ?= 10
 
 $(SAN_BUILD)/CMakeCache.txt:
-	CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=Debug \
+	CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DPSMC_SANITIZE=ON -DPSMC_CHECKED=ON -DPSMC_FUZZ=ON -DPSMC_BUILD_BENCH=OFF
 
 .PHONY: test-sanitize fuzz fuzz-build

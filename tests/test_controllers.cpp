@@ -130,7 +130,9 @@ TEST(Controllers, Deterministic) {
       sample(*a, n * 1e-3, sa, r, za, dza, oa);
       sample(*b, n * 1e-3, sb, r, zb, dzb, ob);
       ASSERT_EQ(std::memcmp(oa.tau_m.data(), ob.tau_m.data(), sizeof(double) * robot().k), 0) << a->name();
-      ASSERT_EQ(std::memcmp(dza.data(), dzb.data(), sizeof(double) * dza.size()), 0) << a->name();
+      if (dza.size() > 0) {
+        ASSERT_EQ(std::memcmp(dza.data(), dzb.data(), sizeof(double) * dza.size()), 0) << a->name();
+      }
     }
   }
 }

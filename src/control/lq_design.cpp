@@ -301,6 +301,8 @@ LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, 
 
 LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, const LqWeights& w) {
   const Index k = K_t.size();
+  // no joints: nothing to weight (the general overload reports the sizes)
+  if (k == 0) return design_lq(K_t, D_t, B, MatrixXd(), MatrixXd(), w.mu);
   // Q = diag(q_phi I_k, q_dphi I_k, q_tauI I_k) [3k×3k], R = r I_k [k×k].
   MatrixXd Q = MatrixXd::Zero(3 * k, 3 * k);
   Q.diagonal().segment(0, k).setConstant(w.q_phi);
