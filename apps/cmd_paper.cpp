@@ -61,7 +61,7 @@ void add_paper_command(CLI::App& app) {
     ctx.interaction = &inter;
     ctx.interaction_figures_note = ctx.figures_note;
     if (const auto py = io::find_plot_python()) {
-      const int rc = io::run_interaction_plot_tool(*py, dir + "/interaction");
+      const int rc = io::run_plot_tool(*py, dir + "/interaction", "plot_interaction.py");
       ctx.interaction_figures_drawn = rc == 0;
       if (rc != 0) ctx.interaction_figures_note = "tools/plot_interaction.py failed (exit status " + std::to_string(rc) + ")";
     }

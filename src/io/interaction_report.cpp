@@ -10,31 +10,11 @@
 #include "psmc/io/report.hpp"
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
+#include "psmc/io/text_format.hpp"
 
 namespace psmc::io {
 
 namespace {
-
-template <class... A>
-std::string fmt(const char* f, A... a) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, f, a...);
-  return buf;
-}
-
-std::string num(double v) {
-  if (!std::isfinite(v)) return "—";
-  if (std::abs(v) >= 100.0) return fmt("%.0f", v);
-  return fmt("%.3g", v);
-}
-std::string opt(const std::optional<double>& v, double scale = 1.0) { return v ? num(*v * scale) : "—"; }
-
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q.append(c == '\'' ? std::string("'\\''") : std::string(1, c));
-  q.push_back('\'');
-  return q;
-}
 
 std::vector<const InteractionOutcome*> of_experiment(const std::vector<InteractionOutcome>& out, const std::string& e) {
   std::vector<const InteractionOutcome*> r;
@@ -218,12 +198,6 @@ std::vector<InteractionOutcome> run_interaction_experiments(const std::string& d
   for (const InteractionOutcome& o : out) res.push_back(&o.result);
   write_metrics_json(dir + "/metrics.json", res);
   return out;
-}
-
-int run_interaction_plot_tool(const std::string& python, const std::string& dir) {
-  const std::string cmd =
-      shell_quote(python) + " " + shell_quote(tools_dir() + "/plot_interaction.py") + " " + shell_quote(dir);
-  return std::system(cmd.c_str());
 }
 
 void write_interaction_section(std::ostream& md, const std::vector<InteractionOutcome>& out, const std::string& subdir,

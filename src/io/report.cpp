@@ -12,33 +12,11 @@
 #include "psmc/errors.hpp"
 #include "psmc/io/interaction_report.hpp"
 #include "psmc/io/paths.hpp"
+#include "psmc/io/text_format.hpp"
 
 namespace psmc::io {
 
 namespace {
-
-// Single-quoted for /bin/sh.
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-// printf-style formatting into a std::string.
-template <class... A>
-std::string fmt(const char* f, A... a) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, f, a...);
-  return buf;
-}
-
-std::string num(double v) {
-  if (!std::isfinite(v)) return "—";
-  if (std::abs(v) >= 100.0) return fmt("%.0f", v);
-  return fmt("%.3g", v);
-}
-std::string opt(const std::optional<double>& v) { return v ? num(*v) : "—"; }
-std::string opt(const std::optional<int>& v) { return v ? std::to_string(*v) : "—"; }
 
 // "200, 200, 100, 100"
 std::string list(const Eigen::VectorXd& v) {
@@ -242,8 +220,8 @@ std::optional<std::string> find_plot_python() {
   return std::nullopt;
 }
 
-int run_plot_tool(const std::string& python, const std::string& dir) {
-  const std::string cmd = shell_quote(python) + " " + shell_quote(tools_dir() + "/plot_paper.py") + " " + shell_quote(dir);
+int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script) {
+  const std::string cmd = shell_quote(python) + " " + shell_quote(tools_dir() + "/" + script) + " " + shell_quote(dir);
   return std::system(cmd.c_str());
 }
 

@@ -33,7 +33,6 @@ struct InteractionOutcome {
 std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir);
 
 /// Runs `PYTHON tools_dir()/plot_interaction.py DIR`; returns its exit status.
-int run_interaction_plot_tool(const std::string& python, const std::string& dir);
 
 /// The "interaction" section of report.md: what runs, the figure (subdir/fig_interaction.png
 /// when figures_drawn), the comparison table and what the numbers say.

@@ -23,8 +23,9 @@ std::string tools_dir();
 /// PATH; std::nullopt if neither can.
 std::optional<std::string> find_plot_python();
 
-/// Runs `PYTHON tools_dir()/plot_paper.py DIR`; returns its exit status (0 = figures drawn).
-int run_plot_tool(const std::string& python, const std::string& dir);
+/// Runs `PYTHON tools_dir()/SCRIPT DIR` (plot_paper.py, plot_interaction.py); returns its exit
+/// status (0 = figures drawn).
+int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script = "plot_paper.py");
 
 /// The figures `psmc paper` draws, without extension (.png and .svg exist for each).
 const std::vector<std::string>& paper_figure_names();
