@@ -7,8 +7,6 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
-# -O2: as fast as -O3 on this code (measured by the benchmarks) and much quicker to build
-set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Release flags" FORCE)
 
 option(PSMC_BUILD_TESTS "Build the unit tests" ON)
 option(PSMC_BUILD_BENCH "Build the benchmarks" ON)
