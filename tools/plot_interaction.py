@@ -10,7 +10,6 @@ interaction loads most (with the reference), the contact force, and that joint's
 Torques are clipped to +-80 N m so that a diverging torque loop does not flatten the others
 (the table of report.md has the true peaks). Exit status 0 on success.
 """
-import csv
 import os
 import sys
 
@@ -19,23 +18,14 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from psmc_csv import read_csv  # noqa: E402
+
 EXPERIMENTS = [("wall", 1, "wall: arm into a wall, reference returns at 2.5 s"),
                ("push", 2, "push: 60 N half-sine on the forearm at 1.0 s"),
                ("clamp", 1, "clamp: forearm held 0.8-2.5 s")]
 STYLES = [("pd", "PD", "black", "-"), ("pid", "PID", "tab:orange", "--"),
           ("psmc", "PSMC λ=0.1 (same K_I)", "tab:blue", "-"), ("tomei", "Tomei", "tab:gray", ":")]
 TAU_CLIP = 80.0
-
-
-def read_csv(path):
-    with open(path, newline="") as f:
-        rows = csv.reader(f)
-        header = next(rows)
-        cols = [[] for _ in header]
-        for row in rows:
-            for c, v in zip(cols, row):
-                c.append(float(v))
-    return dict(zip(header, cols))
 
 
 def decimate(data, every=4):

@@ -10,7 +10,6 @@ controller, styled after the paper's captions (reference red; PD solid with squa
 lambda = 0.1 solid with stars, 0.5 dash-dot with triangles, 1.0 dashed with circles). Tomei,
 which the paper does not show, is dotted with crosses. Exit status 0 on success.
 """
-import csv
 import os
 import sys
 
@@ -18,6 +17,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+from psmc_csv import read_csv  # noqa: E402
 
 # controller suffix of the run name -> (label, colour, line style, marker)
 STYLES = [
@@ -30,18 +31,6 @@ STYLES = [
 JOINT_NAMES = ["joint 1 (shoulder flexion)", "joint 2 (shoulder abduction)",
                "joint 3 (upper-arm rotation)", "joint 4 (elbow flexion)"]
 MARKERS_PER_LINE = 10
-
-
-def read_csv(path):
-    """Column name -> list of floats."""
-    with open(path, newline="") as f:
-        rows = csv.reader(f)
-        header = next(rows)
-        cols = [[] for _ in header]
-        for row in rows:
-            for c, v in zip(cols, row):
-                c.append(float(v))
-    return dict(zip(header, cols))
 
 
 def joints_of(data):
