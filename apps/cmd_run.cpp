@@ -1,6 +1,7 @@
 // psmc run SCENARIO.yaml [--out DIR] [--force] [--set key=value ...]: one closed-loop run, its
 // CSV log and metrics.json (each written to a temporary name and renamed when complete), and a
 // short summary on stdout.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -37,16 +38,20 @@ void add_run_command(CLI::App& app) {
     const std::string dir = o->out.empty() ? "out/" + sc.name : o->out;
     // refuse a bad --out before spending time on the simulation
     io::prepare_output_directory(dir, {sc.name + ".csv"}, o->force);
-    const ScenarioResult res = run_scenario(sc);
+    // metrics on the fly, no per-sample trace: memory does not grow with the run length
+    Scenario run_sc = sc;
+    run_sc.sim.keep_trace = false;
+    const ScenarioResult res = run_scenario(run_sc);
     io::write_csv(dir + "/" + sc.name + ".csv", res.sim.log);
     io::write_metrics_json(dir + "/metrics.json", {&res});
+    // plant and integrator: the MuJoCo plant steps with MuJoCo's RK4 at T / substeps
+    const std::string integ = sc.sim.integrator.method == Integrator::rk4
+                                  ? "rk4 x" + std::to_string(sc.sim.integrator.substeps)
+                                  : std::string("dopri5");
+    const std::string plant = (sc.sim.plant == PlantKind::mujoco ? "MuJoCo plant, " : "own plant, ") + integ;
     std::printf("%s: %s, %d joints, %.3g s at T = %g ms (%ld samples), %s, wall %.1f ms\n", sc.name.c_str(),
                 res.sim.controller.c_str(), sc.model.k, sc.sim.duration, sc.controller.T * 1e3,
-                res.sim.trace.samples(),
-                sc.sim.integrator.method == Integrator::rk4
-                    ? ("rk4 x" + std::to_string(sc.sim.integrator.substeps)).c_str()
-                    : "dopri5",
-                res.sim.wall_time_s * 1e3);
+                std::lround(sc.sim.duration / sc.controller.T) + 1, plant.c_str(), res.sim.wall_time_s * 1e3);
     std::printf("%-6s %14s %13s %13s %12s\n", "joint", "rms_error_rad", "overshoot_%", "settling_s", "peak_tau_m");
     for (std::size_t j = 0; j < res.metrics.joints.size(); ++j) {
       const JointMetrics& m = res.metrics.joints[j];

@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <type_traits>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -20,6 +21,7 @@
 #include <kdl/jntspaceinertiamatrix.hpp>
 
 #include "../tests/kdl_chain.hpp"
+#include "psmc/dynamics/cholesky.hpp"
 #include "psmc/dynamics/equivalent_position.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
@@ -217,6 +219,39 @@ void BM_KDL_GravityJacobianFD(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_KDL_GravityJacobianFD);
+
+// ---------------------------------------------------------------------------------------------
+// Cholesky factor + solve of M(q) (k×k): ours (psmc::SmallCholesky) ↔ Eigen::LLT<MatrixXd>
+
+template <class Chol>
+void cholesky_bench(benchmark::State& st, Chol& chol) {
+  const psmc::Model& m = robot();
+  psmc::Data d(m);
+  State s(m.k);
+  const Eigen::MatrixXd M = psmc::crba(m, d, s.q);
+  Eigen::MatrixXd A = M;
+  Eigen::VectorXd b(m.k);
+  long n = 0;
+  for (auto _ : st) {
+    A(0, 0) = M(0, 0) * (1.0 + 1e-9 * static_cast<double>(n++ & 7));
+    b = s.tau;
+    chol.compute(A);
+    if constexpr (std::is_same_v<Chol, psmc::SmallCholesky>) chol.solve_in_place(b);
+    else chol.solveInPlace(b);
+    benchmark::DoNotOptimize(b.data());
+    benchmark::ClobberMemory();
+  }
+}
+void BM_Cholesky_Small(benchmark::State& st) {
+  psmc::SmallCholesky chol(robot().k);
+  cholesky_bench(st, chol);
+}
+BENCHMARK(BM_Cholesky_Small);
+void BM_Cholesky_EigenLLT(benchmark::State& st) {
+  Eigen::LLT<Eigen::MatrixXd> chol(robot().k);
+  cholesky_bench(st, chol);
+}
+BENCHMARK(BM_Cholesky_EigenLLT);
 
 // ---------------------------------------------------------------------------------------------
 // Forward dynamics

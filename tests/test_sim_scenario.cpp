@@ -41,6 +41,11 @@ TEST(SimScenario, MalformedScenariosNameTheKey) {
   expect_rejected("duration: 1\nreference: {csv: missing.csv}\n", {"reference.csv", "not found"});
   expect_rejected("duration: 1\nreference: {all: {type: step, time: 0.1}}\n", {"reference.all", "size"});
   expect_rejected("duration: 1\nreference: {all: {type: wave}}\n", {"reference.all.type", "wave"});
+  // infinite reference values are refused (they would only surface as a controller fault)
+  expect_rejected("duration: 1\nreference: {all: {type: step, time: 0.1, size: .inf}}\n", {"reference.all.size", "finite"});
+  expect_rejected("duration: 1\nreference: {all: {type: sine, amplitude: -.inf, frequency: 1}}\n", {"amplitude", "finite"});
+  expect_rejected("duration: 1\nreference: {all: {type: piecewise, levels: [[0.5, .inf]]}}\n", {"levels", "finite"});
+  expect_rejected("duration: 1\nreference: {all: .inf}\n", {"reference.all", "finite"});
   expect_rejected("duration: 1\nintegrator: euler\n", {"integrator", "rk4 or dopri5"});
   expect_rejected("duration: 1\nsubsteps: 0\n", {"substeps"});
   expect_rejected("duration: 1\nmodel: {B: [1, 2, 3]}\n", {"model.B", "expected 4"});
@@ -141,6 +146,46 @@ TEST(SimScenario, LogRowsFollowTheOutputRate) {
   EXPECT_DOUBLE_EQ(r.sim.log.at(20, 0), 0.2);
   EXPECT_EQ(r.sim.log.at(10, SimLog::column(2, 0)), 0.5);  // q_d3 at t = 0.1 s: the step is on
   EXPECT_EQ(r.sim.log.at(10, SimLog::column(0, 1)), r.sim.trace.q(100, 0));
+}
+
+// Two metric results field by field (exact: same samples, same arithmetic).
+void expect_same_metrics(const RunMetrics& a, const RunMetrics& b) {
+  ASSERT_EQ(a.joints.size(), b.joints.size());
+  EXPECT_EQ(a.nr_iterations_max, b.nr_iterations_max);
+  for (std::size_t j = 0; j < a.joints.size(); ++j) {
+    const JointMetrics &x = a.joints[j], &y = b.joints[j];
+    EXPECT_EQ(x.rms_error_rad, y.rms_error_rad);
+    EXPECT_EQ(x.peak_tau_m, y.peak_tau_m);
+    EXPECT_EQ(x.peak_dtau_m, y.peak_dtau_m);
+    EXPECT_EQ(x.overshoot_pct, y.overshoot_pct);
+    EXPECT_EQ(x.rise_time_s, y.rise_time_s);
+    EXPECT_EQ(x.settling_time_s, y.settling_time_s);
+    EXPECT_EQ(x.peak_dq_after_event, y.peak_dq_after_event);
+    EXPECT_EQ(x.dq_sign_changes_after_event, y.dq_sign_changes_after_event);
+  }
+}
+
+TEST(SimScenario, StreamedRunKeepsNoTraceAndGivesTheSameResults) {
+  // metrics on the fly equal the metrics of the stored trace (every sample 0..N was fed), and a
+  // run without trace and with its log streamed to a sink gives the same metrics and rows
+  const Scenario sc = io::load_scenario(kScenarios + "/step.yaml", {"duration=2.5", "output.every=7"});
+  const ScenarioResult full = run_scenario(sc);
+  ASSERT_EQ(full.sim.trace.samples(), 2501);
+  expect_same_metrics(full.metrics, compute_metrics(full.sim.trace, sc.metrics));
+  for (const JointMetrics& m : full.metrics.joints) ASSERT_TRUE(m.overshoot_pct && m.rise_time_s && m.settling_time_s);
+  Scenario lean = sc;
+  std::vector<double> rows;
+  lean.sim.keep_trace = false;
+  lean.sim.log_sink = [&](const double* row, int cols) { rows.insert(rows.end(), row, row + cols); };
+  const ScenarioResult streamed = run_scenario(lean);
+  EXPECT_EQ(streamed.sim.trace.samples(), 0);
+  EXPECT_EQ(streamed.sim.log.rows, 0);
+  EXPECT_TRUE(streamed.sim.log.values.empty());
+  expect_same_metrics(full.metrics, streamed.metrics);
+  EXPECT_EQ(streamed.sim.non_finite_samples, 0);
+  ASSERT_EQ(rows.size(), full.sim.log.values.size());
+  EXPECT_EQ(std::memcmp(rows.data(), full.sim.log.values.data(), rows.size() * sizeof(double)), 0);
+  EXPECT_EQ(full.sim.log.rows, 2500 / 7 + 1);
 }
 
 TEST(SimScenario, CliRunWritesTheCsvAndMetrics) {

@@ -2,6 +2,8 @@
 // synthetic signals with hand-computed answers.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -40,6 +42,36 @@ TEST(SimReference, StepTakesEffectAtTheRoundedSample) {
   EXPECT_EQ(r.q_d[0], 0.0);
   EXPECT_EQ(ref.first_step_time(), 0.1004);
   EXPECT_EQ(ref.jump_at(0.1004, 1e-3)[0], 0.5);
+}
+
+TEST(SimReference, SampledScheduleAgreesWithTheTerms) {
+  // many steps (some on half samples, some on the same sample, unsorted) plus smooth terms:
+  // the binary-searched schedule of sampled(T) gives the term-by-term values
+  std::mt19937_64 rng(83);
+  for (double T : {1e-3, 5e-4, 2.5e-4, 1e-2}) {
+    std::vector<ReferenceTerm> terms{ReferenceTerm::sine(0.2, 0.7, 0.3), ReferenceTerm::ramp(0.05, 0.4, 0.3),
+                                     ReferenceTerm::constant(-0.1)};
+    for (int i = 0; i < 60; ++i) {
+      const double t_e = i % 5 == 0 ? (static_cast<double>(i) + 0.5) * T
+                                    : std::uniform_real_distribution<>(0.0, 500.0 * T)(rng);
+      terms.push_back(ReferenceTerm::step(t_e, std::uniform_real_distribution<>(-1.0, 1.0)(rng)));
+    }
+    terms.push_back(ReferenceTerm::step(terms[5].time, 0.125));  // a second step on the same sample
+    const auto ref = one_joint(terms);
+    const ReferenceTrajectory sampled = ref.sampled(T);
+    Reference a(1), b(1);
+    for (long n = 0; n <= 520; ++n) {
+      ref.at_sample(n, T, a);
+      sampled.at_sample(n, T, b);
+      // the same steps are active: equal up to the order of the additions
+      ASSERT_NEAR(a.q_d[0], b.q_d[0], 1e-12) << "T = " << T << ", n = " << n;
+      ASSERT_EQ(a.dq_d[0], b.dq_d[0]);
+    }
+    // at another period the schedule is not used: the terms decide
+    ref.at_sample(77, 2.0 * T, a);
+    sampled.at_sample(77, 2.0 * T, b);
+    EXPECT_EQ(a.q_d[0], b.q_d[0]);
+  }
 }
 
 TEST(SimReference, SineAndItsDerivative) {

@@ -308,7 +308,7 @@ class CascadeController final : public ControllerBase {
     crba(model_, dyn_, qd_.qbar);
     dyn_.M_llt.compute(dyn_.M);
     tmp_ = out.tau_t - qd_.dyn.g;
-    dyn_.M_llt.solveInPlace(tmp_);
+    dyn_.M_llt.solve_in_place(tmp_);
     out.tau_m.array() = out.tau_r.array() + (model_.D_m - params_.D_a).array() * s.dtheta.array() +
                         model_.B.array() * (tmp_.array() - lq_.K_tauI.array() * out.tau_I.array() -
                                             lq_.K_phi.array() * phi_.array() - lq_.K_dphi.array() * dphi_.array());

@@ -17,9 +17,10 @@ void require_size(Eigen::Index k, Eigen::Index n, const char* what) {
                 ", expected " + std::to_string(k));
 }
 
-// "joint j: NAME = VALUE, expected WHAT" for an InputError message.
+// "joint j+1: NAME = VALUE, expected WHAT" for an InputError message (joints counted from 1, as
+// in the model and controller messages).
 std::string joint_message(Eigen::Index j, const char* name, double value, const char* expected) {
-  return "joint " + std::to_string(j) + ": " + name + " = " + std::to_string(value) +
+  return "joint " + std::to_string(j + 1) + ": " + name + " = " + std::to_string(value) +
          ", expected " + expected;
 }
 

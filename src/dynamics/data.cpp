@@ -28,7 +28,7 @@ Data::Data(const Model& model)
       ddtheta(Eigen::VectorXd::Zero(model.k)),
       tau_t(Eigen::VectorXd::Zero(model.k)),
       tmp(Eigen::VectorXd::Zero(model.k)) {
-  // Factor once so the LLT's internal storage is sized.
+  // a valid factor from the start (M = I)
   M_llt.compute(M);
 }
 

@@ -37,8 +37,7 @@ bool factor_J_U(const Model& model, QbarData& qd) {
   gravity_jacobian_at_last(model, qd.dyn);
   qd.J_U = qd.dyn.dgdq;
   qd.J_U.diagonal() += model.K_t;
-  qd.J_llt.compute(qd.J_U);
-  return qd.J_llt.info() == Eigen::Success;
+  return qd.J_llt.compute(qd.J_U);
 }
 
 }  // namespace
@@ -55,7 +54,8 @@ bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const Vec
     if (qd.iterations >= opt.r_max) break;
     if (!factor_J_U(model, qd)) break;
     // Newton step (eq. 7): q̄_j = q̄_{j−1} − J_U^{-1} r
-    qd.step = qd.J_llt.solve(qd.residual);
+    qd.step = qd.residual;
+    qd.J_llt.solve_in_place(qd.step);
     qd.qbar -= qd.step;
     ++qd.iterations;
     r_norm = residual_at(model, qd, theta);
@@ -68,7 +68,7 @@ bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const Vec
   // q̄̇ = J_U^{-1}(q̄) K_t θ̇   (eq. 9), with J_U at the returned q̄
   if (!factor_J_U(model, qd)) qd.converged = false;
   qd.dqbar.array() = model.K_t.array() * dtheta.array();
-  qd.J_llt.solveInPlace(qd.dqbar);
+  qd.J_llt.solve_in_place(qd.dqbar);
   if (!std::isfinite(qd.residual_norm) || !qd.dqbar.allFinite()) qd.converged = false;
   return qd.converged;
 }

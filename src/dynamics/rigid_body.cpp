@@ -4,26 +4,31 @@
 #include "psmc/dynamics/rigid_body.hpp"
 
 #include <Eigen/Geometry>
+#include <cmath>
 
 namespace psmc {
 
 namespace {
 
-// Rotation about unit axis s by angle q (Rodrigues).
+// Rotation about unit axis s by angle q (Rodrigues); about a coordinate axis (the usual URDF
+// joint) written out directly.
 inline Eigen::Matrix3d axis_rotation(const Eigen::Vector3d& s, double q) {
-  return Eigen::AngleAxisd(q, s).toRotationMatrix();
+  const double c = std::cos(q), sn = std::sin(q);
+  Eigen::Matrix3d R;
+  if (s.x() == 1.0 && s.y() == 0.0 && s.z() == 0.0) R << 1, 0, 0, 0, c, -sn, 0, sn, c;
+  else if (s.x() == 0.0 && s.y() == 1.0 && s.z() == 0.0) R << c, 0, sn, 0, 1, 0, -sn, 0, c;
+  else if (s.x() == 0.0 && s.y() == 0.0 && s.z() == 1.0) R << c, -sn, 0, sn, c, 0, 0, 0, 1;
+  else R = Eigen::AngleAxisd(q, s).toRotationMatrix();
+  return R;
 }
 
-// Skew-symmetric matrix S(x) with S(x) y = x × y.
-inline Eigen::Matrix3d skew(const Eigen::Vector3d& x) {
-  Eigen::Matrix3d S;
-  S << 0.0, -x.z(), x.y(), x.z(), 0.0, -x.x(), -x.y(), x.x(), 0.0;
-  return S;
-}
-
-// Joint rotations only: data.R[i] = R0_i · Rot(s_i, q_i).
+// Joint rotations only: data.R[i] = R0_i · Rot(s_i, q_i) (the product skipped when R0_i = I).
 inline void joint_rotations(const Model& model, Data& data, const VecRef& q) {
-  for (int i = 0; i < model.k; ++i) data.R[i].noalias() = model.links[i].R0 * axis_rotation(model.links[i].axis, q[i]);
+  for (int i = 0; i < model.k; ++i) {
+    const Link& L = model.links[i];
+    if (L.R0 == Eigen::Matrix3d::Identity()) data.R[i] = axis_rotation(L.axis, q[i]);
+    else data.R[i].noalias() = L.R0 * axis_rotation(L.axis, q[i]);
+  }
 }
 
 }  // namespace
@@ -44,10 +49,11 @@ void forward_kinematics(const Model& model, Data& data, const VecRef& q) {
   }
 }
 
-const Eigen::VectorXd& rnea(const Model& model, Data& data, const VecRef& q, const VecRef& dq, const VecRef& ddq,
-                            bool with_gravity) {
+namespace {
+
+// The RNEA recursions on the joint rotations already in data.R (data.tau = M q̈ + c + g).
+void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const VecRef& ddq, bool with_gravity) {
   const int k = model.k;
-  joint_rotations(model, data, q);
   // Base: gravity enters as an upward acceleration of the base (a_{-1} = −g0).
   Eigen::Vector3d w_p = Eigen::Vector3d::Zero(), dw_p = Eigen::Vector3d::Zero();
   Eigen::Vector3d a_p = with_gravity ? Eigen::Vector3d(-model.gravity) : Eigen::Vector3d::Zero();
@@ -81,36 +87,33 @@ const Eigen::VectorXd& rnea(const Model& model, Data& data, const VecRef& q, con
     }
     data.tau[i] = data.n[i].dot(L.axis);
   }
-  return data.tau;
 }
 
-const Eigen::VectorXd& nonlinear_effects(const Model& model, Data& data, const VecRef& q, const VecRef& dq) {
-  data.tmp.setZero();
-  rnea(model, data, q, dq, data.tmp, true);
-  data.nle = data.tau;
-  return data.nle;
-}
-
-const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q) {
+// The CRBA on the joint rotations already in data.R (data.M = M(q)).
+void crba_at_rotations(const Model& model, Data& data) {
   const int k = model.k;
-  joint_rotations(model, data, q);
   // Composite bodies from the tip: mass m, first moment h = m c, inertia about the origin I_o.
   for (int i = k - 1; i >= 0; --i) {
     const Link& L = model.links[i];
+    // parallel axis, with S(a)S(b) = b aᵀ − (a·b) I: I_o = I_c − m S(c)² = I_c + m (|c|² I − c cᵀ)
     data.mc[i] = L.mass;
     data.hc[i] = L.mass * L.com;
-    data.Ic[i] = L.inertia - L.mass * skew(L.com) * skew(L.com);
+    data.Ic[i] = L.inertia - L.mass * L.com * L.com.transpose();
+    data.Ic[i].diagonal().array() += L.mass * L.com.squaredNorm();
     if (i + 1 < k) {
-      // child composite into this frame: rotate, then shift from the child origin p to this origin
+      // child composite into this frame: rotate, then shift from the child origin p to this origin:
+      // I += R I_child Rᵀ − m S(p)² − S(p)S(h) − S(h)S(p) = … + m(|p|² I − p pᵀ) + 2(p·h) I − h pᵀ − p hᵀ
       const Eigen::Vector3d& p = model.links[i + 1].p0;
       const Eigen::Matrix3d& Rc = data.R[i + 1];
       const double m = data.mc[i + 1];
       const Eigen::Vector3d h = Rc * data.hc[i + 1];
-      const Eigen::Matrix3d I_p = Rc * data.Ic[i + 1] * Rc.transpose();
-      const Eigen::Matrix3d Sp = skew(p), Sh = skew(h);
+      Eigen::Matrix3d I_p;
+      I_p.noalias() = Rc * data.Ic[i + 1] * Rc.transpose();
+      I_p.noalias() -= m * p * p.transpose() + h * p.transpose() + p * h.transpose();
+      I_p.diagonal().array() += m * p.squaredNorm() + 2.0 * p.dot(h);
       data.mc[i] += m;
       data.hc[i] += h + m * p;
-      data.Ic[i] += I_p - m * Sp * Sp - Sp * Sh - Sh * Sp;
+      data.Ic[i] += I_p;
     }
   }
   for (int i = 0; i < k; ++i) {
@@ -127,6 +130,27 @@ const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q) {
       data.M(i, j) = data.M(j, i) = model.links[j].axis.dot(n);
     }
   }
+}
+
+}  // namespace
+
+const Eigen::VectorXd& rnea(const Model& model, Data& data, const VecRef& q, const VecRef& dq, const VecRef& ddq,
+                            bool with_gravity) {
+  joint_rotations(model, data, q);
+  rnea_at_rotations(model, data, dq, ddq, with_gravity);
+  return data.tau;
+}
+
+const Eigen::VectorXd& nonlinear_effects(const Model& model, Data& data, const VecRef& q, const VecRef& dq) {
+  data.tmp.setZero();
+  rnea(model, data, q, dq, data.tmp, true);
+  data.nle = data.tau;
+  return data.nle;
+}
+
+const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q) {
+  joint_rotations(model, data, q);
+  crba_at_rotations(model, data);
   return data.M;
 }
 
@@ -166,11 +190,15 @@ void gravity_jacobian_at_last(const Model& model, Data& data) {
 
 const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
                                         const VecRef& tau) {
-  nonlinear_effects(model, data, q, dq);
-  crba(model, data, q);
+  // one set of joint rotations for both recursions
+  joint_rotations(model, data, q);
+  data.tmp.setZero();
+  rnea_at_rotations(model, data, dq, data.tmp, true);
+  data.nle = data.tau;
+  crba_at_rotations(model, data);
   data.M_llt.compute(data.M);
   data.ddq = tau - data.nle;
-  data.M_llt.solveInPlace(data.ddq);
+  data.M_llt.solve_in_place(data.ddq);
   return data.ddq;
 }
 

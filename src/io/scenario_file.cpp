@@ -68,11 +68,12 @@ Model parse_model(const YamlCursor& root, const std::string& base_dir) {
 
 // ---- reference ----------------------------------------------------------------------------
 
-double opt_double(const YamlCursor& c, const char* key, double def) { return c.has(key) ? c[key].as_double() : def; }
+// reference values must be finite (an infinite step or amplitude would only surface as a fault)
+double opt_finite(const YamlCursor& c, const char* key, double def) { return c.has(key) ? c[key].as_finite() : def; }
 
 void parse_term(const YamlCursor& c, std::vector<ReferenceTerm>& out) {
   if (c.node.IsDefined() && c.node.IsScalar()) {
-    out.push_back(ReferenceTerm::constant(c.as_double()));
+    out.push_back(ReferenceTerm::constant(c.as_finite()));
     return;
   }
   if (!c.node.IsDefined() || !c.node.IsMap())
@@ -80,34 +81,35 @@ void parse_term(const YamlCursor& c, std::vector<ReferenceTerm>& out) {
   const std::string type = c.required("type").as_string();
   if (type == "constant") {
     c.only_keys({"type", "value"});
-    out.push_back(ReferenceTerm::constant(c.required("value").as_double()));
+    out.push_back(ReferenceTerm::constant(c.required("value").as_finite()));
   } else if (type == "step") {
     c.only_keys({"type", "time", "size"});
-    const double t = c.required("time").as_double();
+    const double t = c.required("time").as_finite();
     if (t < 0) c["time"].fail("must be >= 0");
-    out.push_back(ReferenceTerm::step(t, c.required("size").as_double()));
+    out.push_back(ReferenceTerm::step(t, c.required("size").as_finite()));
   } else if (type == "ramp") {
     c.only_keys({"type", "start", "slope", "end"});
-    const double t0 = opt_double(c, "start", 0.0);
-    const double t1 = opt_double(c, "end", 1e300);
+    const double t0 = opt_finite(c, "start", 0.0);
+    const double t1 = c.has("end") ? c["end"].as_double() : 1e300;  // .inf: never ends
     if (t1 < t0) c["end"].fail("must be >= start");
-    out.push_back(ReferenceTerm::ramp(t0, c.required("slope").as_double(), t1));
+    out.push_back(ReferenceTerm::ramp(t0, c.required("slope").as_finite(), t1));
   } else if (type == "sine") {
     c.only_keys({"type", "amplitude", "frequency", "phase", "start"});
-    const double f = c.required("frequency").as_double();
-    if (!(f >= 0) || !std::isfinite(f)) c["frequency"].fail("must be a finite value >= 0");
-    out.push_back(ReferenceTerm::sine(c.required("amplitude").as_double(), f, opt_double(c, "phase", 0.0),
-                                      opt_double(c, "start", 0.0)));
+    const double f = c.required("frequency").as_finite();
+    if (!(f >= 0)) c["frequency"].fail("must be a finite value >= 0");
+    out.push_back(ReferenceTerm::sine(c.required("amplitude").as_finite(), f, opt_finite(c, "phase", 0.0),
+                                      opt_finite(c, "start", 0.0)));
   } else if (type == "piecewise") {
     // piecewise constant: `value` until the first time, then each level from its time on
     c.only_keys({"type", "value", "levels"});
-    double prev = opt_double(c, "value", 0.0);
+    double prev = opt_finite(c, "value", 0.0);
     out.push_back(ReferenceTerm::constant(prev));
     const YamlCursor lv = c.required("levels");
     lv.require_sequence();
     double t_prev = -1.0;
     for (std::size_t i = 0; i < lv.node.size(); ++i) {
       const Eigen::VectorXd tv = lv[i].as_vector(2, false);
+      if (!tv.allFinite()) lv[i].fail("expected finite numbers [time, value]");
       if (tv[0] < 0 || tv[0] <= t_prev) lv[i].fail("times must be >= 0 and increasing; expected [time, value]");
       t_prev = tv[0];
       out.push_back(ReferenceTerm::step(tv[0], tv[1] - prev));

@@ -79,6 +79,12 @@ double YamlCursor::as_double() const {
   return v;
 }
 
+double YamlCursor::as_finite() const {
+  const double v = as_double();
+  if (!std::isfinite(v)) fail("expected a finite number, got " + node.Scalar());
+  return v;
+}
+
 int YamlCursor::as_int() const {
   const double v = as_double();
   if (!std::isfinite(v) || v != std::floor(v) || std::fabs(v) > 2e9) fail("expected an integer");

@@ -16,81 +16,102 @@ void SampleTrace::resize(long n_samples, int k) {
   nr_iterations.assign(static_cast<std::size_t>(n_samples), 0);
 }
 
-namespace {
-
-// First time at or after sample n0 where the progress p(n) reaches level (interpolated); < 0 if never.
-double crossing_time(const SampleTrace& tr, int j, double J, long n0, double level) {
-  const long N = tr.samples();
-  auto progress = [&](long n) { return 1.0 - (tr.q_d(n, j) - tr.q(n, j)) / J; };
-  for (long n = n0; n < N; ++n) {
-    const double p = progress(n);
-    if (p >= level) {
-      if (n == n0) return static_cast<double>(n) * tr.T;
-      // linear interpolation between t_{n−1} and t_n
-      const double p0 = progress(n - 1);
-      const double s = (p0 < level && p > p0) ? (level - p0) / (p - p0) : 1.0;
-      return (static_cast<double>(n - 1) + s) * tr.T;
-    }
-  }
-  return -1.0;
+MetricsAccumulator::MetricsAccumulator(const MetricsSpec& spec, double T, int k)
+    : spec_(spec), T_(T), joints_(static_cast<std::size_t>(k)) {
+  has_event_ = spec.event_time >= 0.0;
+  n_e_ = has_event_ ? event_sample(spec.event_time, T) : 0;
+  n_w_end_ = has_event_ ? n_e_ + std::lround(spec.window / T) : 0;
+  for (int j = 0; j < k; ++j) joints_[static_cast<std::size_t>(j)].J = spec.jump.size() > j ? spec.jump[j] : 0.0;
 }
 
-}  // namespace
+void MetricsAccumulator::add(const Eigen::Ref<const Eigen::VectorXd>& q_d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                             const Eigen::Ref<const Eigen::VectorXd>& dq,
+                             const Eigen::Ref<const Eigen::VectorXd>& tau_m, int nr_iterations) {
+  nr_max_ = std::max(nr_max_, nr_iterations);
+  for (std::size_t j = 0; j < joints_.size(); ++j) {
+    const Eigen::Index i = static_cast<Eigen::Index>(j);
+    add_joint(joints_[j], n_, q_d[i], q[i], dq[i], tau_m[i]);
+  }
+  ++n_;
+}
 
-RunMetrics compute_metrics(const SampleTrace& tr, const MetricsSpec& spec) {
-  RunMetrics out;
-  const long N = tr.samples();
-  const int k = tr.k();
-  out.joints.resize(static_cast<std::size_t>(k));
-  for (int v : tr.nr_iterations) out.nr_iterations_max = std::max(out.nr_iterations_max, v);
-  const bool has_event = spec.event_time >= 0.0;
-  const long n_e = has_event ? event_sample(spec.event_time, tr.T) : 0;
-  const long n_w_end = has_event ? std::min(N, n_e + std::lround(spec.window / tr.T)) : 0;
-  for (int j = 0; j < k; ++j) {
-    JointMetrics& m = out.joints[static_cast<std::size_t>(j)];
-    // whole-run metrics
-    double se = 0.0;
-    for (long n = 0; n < N; ++n) {
-      const double e = tr.q_d(n, j) - tr.q(n, j);
-      se += e * e;
-      m.peak_tau_m = std::max(m.peak_tau_m, std::abs(tr.tau_m(n, j)));
-      if (n > 0) m.peak_dtau_m = std::max(m.peak_dtau_m, std::abs(tr.tau_m(n, j) - tr.tau_m(n - 1, j)) / tr.T);
-    }
-    m.rms_error_rad = N > 0 ? std::sqrt(se / static_cast<double>(N)) : 0.0;
-    if (!has_event || n_e >= N) continue;
+void MetricsAccumulator::add_joint(Joint& m, long n, double q_d, double q, double dq, double tau_m) const {
+  // whole-run metrics
+  const double e = q_d - q;
+  m.se += e * e;
+  m.peak_tau = std::max(m.peak_tau, std::abs(tau_m));
+  if (n > 0) m.peak_dtau = std::max(m.peak_dtau, std::abs(tau_m - m.tau_prev) / T_);
+  m.tau_prev = tau_m;
+  if (!has_event_ || n < n_e_) return;
+  const bool in_W = n < n_w_end_;
+  if (in_W) {
     // W-based metrics: peak |q̇| and sign changes outside the deadband
-    double peak = 0.0;
-    int changes = 0, last_sign = 0;
-    for (long n = n_e; n < n_w_end; ++n) {
-      const double v = tr.dq(n, j);
-      peak = std::max(peak, std::abs(v));
-      if (std::abs(v) <= spec.dq_deadband) continue;
-      const int s = v > 0 ? 1 : -1;
-      if (last_sign != 0 && s != last_sign) ++changes;
-      last_sign = s;
+    m.peak_dq = std::max(m.peak_dq, std::abs(dq));
+    if (std::abs(dq) > spec_.dq_deadband) {
+      const int s = dq > 0 ? 1 : -1;
+      if (m.last_sign != 0 && s != m.last_sign) ++m.changes;
+      m.last_sign = s;
     }
-    m.peak_dq_after_event = peak;
-    m.dq_sign_changes_after_event = changes;
-    // J-based metrics
-    const double J = spec.jump.size() > j ? spec.jump[j] : 0.0;
-    if (J == 0.0) continue;
-    const double sgn = J > 0 ? 1.0 : -1.0;
-    double over = 0.0;
-    for (long n = n_e; n < n_w_end; ++n) over = std::max(over, (tr.q(n, j) - tr.q_d(n, j)) * sgn / std::abs(J) * 100.0);
-    m.overshoot_pct = over;
-    const double t10 = crossing_time(tr, j, J, n_e, 0.1);
-    if (t10 >= 0.0) {
-      const long n10 = static_cast<long>(std::floor(t10 / tr.T + 1e-9));
-      const double t90 = crossing_time(tr, j, J, std::max(n_e, n10), 0.9);
-      if (t90 >= 0.0) m.rise_time_s = t90 - t10;
+  }
+  if (m.J == 0.0) return;
+  // J-based metrics
+  const double absJ = std::abs(m.J), sgn = m.J > 0 ? 1.0 : -1.0;
+  if (in_W) m.over = std::max(m.over, (q - q_d) * sgn / absJ * 100.0);
+  if (std::abs(q - q_d) > spec_.settle_band * absJ) m.last_out = n;
+  // progress against the moving reference, p = 1 − (q_d − q)/J; crossings interpolated linearly
+  const double p = 1.0 - (q_d - q) / m.J;
+  auto crossing = [&](long n0, double level) {
+    if (n == n0) return static_cast<double>(n) * T_;
+    const double s = (m.p_prev < level && p > m.p_prev) ? (level - m.p_prev) / (p - m.p_prev) : 1.0;
+    return (static_cast<double>(n - 1) + s) * T_;
+  };
+  if (m.rise == Rise::before_10 && p >= 0.1) {
+    m.t10 = crossing(n_e_, 0.1);
+    // the 90 % search starts at the sample of the 10 % crossing (n − 1 or n)
+    m.n0_90 = std::max(n_e_, static_cast<long>(std::floor(m.t10 / T_ + 1e-9)));
+    m.rise = Rise::before_90;
+    if (m.n0_90 < n && m.p_prev >= 0.9) {
+      m.t90 = static_cast<double>(m.n0_90) * T_;
+      m.rise = Rise::done;
     }
-    long last_out = -1;
-    for (long n = n_e; n < N; ++n)
-      if (std::abs(tr.q(n, j) - tr.q_d(n, j)) > spec.settle_band * std::abs(J)) last_out = n;
-    if (last_out < 0) m.settling_time_s = 0.0;
-    else if (last_out < N - 1) m.settling_time_s = static_cast<double>(last_out + 1 - n_e) * tr.T;
+  }
+  if (m.rise == Rise::before_90 && p >= 0.9) {
+    m.t90 = crossing(m.n0_90, 0.9);
+    m.rise = Rise::done;
+  }
+  m.p_prev = p;
+}
+
+RunMetrics MetricsAccumulator::result() const {
+  RunMetrics out;
+  out.nr_iterations_max = nr_max_;
+  out.joints.resize(joints_.size());
+  const long N = n_;  // number of samples
+  for (std::size_t j = 0; j < joints_.size(); ++j) {
+    const Joint& a = joints_[j];
+    JointMetrics& m = out.joints[j];
+    m.rms_error_rad = N > 0 ? std::sqrt(a.se / static_cast<double>(N)) : 0.0;
+    m.peak_tau_m = a.peak_tau;
+    m.peak_dtau_m = a.peak_dtau;
+    if (!has_event_ || n_e_ >= N) continue;
+    m.peak_dq_after_event = a.peak_dq;
+    m.dq_sign_changes_after_event = a.changes;
+    if (a.J == 0.0) continue;
+    m.overshoot_pct = a.over;
+    if (a.rise == Rise::done) m.rise_time_s = a.t90 - a.t10;
+    // settling: 0 if never outside the band, null if still outside at the final sample
+    if (a.last_out < 0) m.settling_time_s = 0.0;
+    else if (a.last_out < N - 1) m.settling_time_s = static_cast<double>(a.last_out + 1 - n_e_) * T_;
   }
   return out;
+}
+
+RunMetrics compute_metrics(const SampleTrace& tr, const MetricsSpec& spec) {
+  MetricsAccumulator acc(spec, tr.T, tr.k());
+  for (long n = 0; n < tr.samples(); ++n)
+    acc.add(tr.q_d.row(n).transpose(), tr.q.row(n).transpose(), tr.dq.row(n).transpose(), tr.tau_m.row(n).transpose(),
+            tr.nr_iterations[static_cast<std::size_t>(n)]);
+  return acc.result();
 }
 
 }  // namespace psmc

@@ -82,12 +82,45 @@ void interpolate(const ReferenceTable& tab, int column, double t, double& v, dou
 
 }  // namespace
 
+ReferenceTrajectory ReferenceTrajectory::sampled(double T) const {
+  ReferenceTrajectory out = *this;
+  out.schedule_T_ = T;
+  out.schedules_.assign(joints_.size(), StepSchedule{});
+  for (std::size_t j = 0; j < joints_.size(); ++j) {
+    // (sample index, size) of every step, sorted by sample, then the running sums
+    std::vector<std::pair<long, double>> steps;
+    StepSchedule& sch = out.schedules_[j];
+    for (const ReferenceTerm& term : joints_[j].terms) {
+      if (term.kind == ReferenceTerm::Kind::step) steps.emplace_back(event_sample(term.time, T), term.size);
+      else sch.smooth.push_back(term);
+    }
+    std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    double sum = 0.0;
+    for (const auto& [n_e, size] : steps) {
+      sum += size;
+      sch.sample.push_back(n_e);
+      sch.level.push_back(sum);
+    }
+  }
+  return out;
+}
+
 void ReferenceTrajectory::evaluate(long n, double t, double T, Reference& out) const {
+  // steps from the schedule of sampled(T) when it was built for this T
+  const bool scheduled = !schedules_.empty() && T == schedule_T_;
   for (int j = 0; j < k(); ++j) {
     const JointReference& jr = joints_[static_cast<std::size_t>(j)];
     double v = 0.0, dv = 0.0;
     if (jr.column >= 0 && table_) interpolate(*table_, jr.column, t, v, dv);
-    for (const ReferenceTerm& term : jr.terms) {
+    const std::vector<ReferenceTerm>* terms = &jr.terms;
+    if (scheduled) {
+      // sum of the steps with n_e ≤ n: the running sum at the last such step; then the other terms
+      const StepSchedule& sch = schedules_[static_cast<std::size_t>(j)];
+      const auto it = std::upper_bound(sch.sample.begin(), sch.sample.end(), n);
+      if (it != sch.sample.begin()) v += sch.level[static_cast<std::size_t>(it - sch.sample.begin()) - 1];
+      terms = &sch.smooth;
+    }
+    for (const ReferenceTerm& term : *terms) {
       switch (term.kind) {
         case ReferenceTerm::Kind::constant:
           v += term.value;

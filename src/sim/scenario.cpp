@@ -12,6 +12,8 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   auto controller = make_controller(sc.model, sc.controller);
   SimOptions opt = sc.sim;
   opt.T = sc.controller.T;
+  // the interaction metrics are computed from the samples
+  if (!sc.interaction.empty()) opt.keep_trace = true;
   Simulator sim(sc.model, opt);
   // contacts and forces of the scenario (docs/interaction.md), plus the caller's hook
   std::shared_ptr<InteractionModel> inter;
@@ -29,9 +31,8 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   } else if (tau_ext) {
     sim.set_external_torque(tau_ext);
   }
-  out.sim = sim.run(*controller, sc.reference, sc.x0);
-  out.metrics = compute_metrics(out.sim.trace, sc.metrics);
-  out.metrics.wall_time_s = out.sim.wall_time_s;
+  out.sim = sim.run(*controller, sc.reference, sc.x0, sc.metrics);
+  out.metrics = out.sim.metrics;
   if (inter) out.interaction = compute_interaction_metrics(*inter, out.sim.trace);
   return out;
 }

@@ -1,7 +1,9 @@
 // The sampled closed loop (spec §6) and its log.
 #include "psmc/sim/simulation.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <vector>
 
 #include "psmc/errors.hpp"
 #include "psmc/sim/mujoco_plant.hpp"
@@ -51,28 +53,36 @@ void Simulator::set_external_torque(ExternalTorque f) {
 
 namespace {
 
-// Records sample n: the trace row and (every log_every samples) a log row.
+// Records sample n: the metrics, the trace row (keep_trace) and every log_every samples a log
+// row (into the log, or handed to the sink).
 struct Recorder {
   const Model& model;
   SimResult& res;
-  int log_every;
+  const SimOptions& opt;
+  MetricsAccumulator metrics;
   Eigen::VectorXd tau_t;  // [k] scratch
+  std::vector<double> row;  // [1 + 10k] log row handed to the sink
 
   void record(long n, double t, const Eigen::VectorXd& x, const Reference& r, const Command& c) {
     const int k = model.k;
-    SampleTrace& tr = res.trace;
-    tr.q_d.row(n) = r.q_d.transpose();
-    tr.q.row(n) = x.segment(0, k).transpose();
-    tr.dq.row(n) = x.segment(2 * k, k).transpose();
-    tr.tau_m.row(n) = c.tau_m.transpose();
-    tr.nr_iterations[static_cast<std::size_t>(n)] = c.nr_iterations;
-    if (n % log_every != 0) return;
+    const auto q = x.segment(0, k), dq = x.segment(2 * k, k);
+    metrics.add(r.q_d, q, dq, c.tau_m, c.nr_iterations);
+    if (!(r.q_d.allFinite() && q.allFinite() && dq.allFinite() && c.tau_m.allFinite())) ++res.non_finite_samples;
+    if (opt.keep_trace) {
+      SampleTrace& tr = res.trace;
+      tr.q_d.row(n) = r.q_d.transpose();
+      tr.q.row(n) = q.transpose();
+      tr.dq.row(n) = dq.transpose();
+      tr.tau_m.row(n) = c.tau_m.transpose();
+      tr.nr_iterations[static_cast<std::size_t>(n)] = c.nr_iterations;
+    }
+    if (n % opt.log_every != 0) return;
     // τ_t of the plant state (eq. 5)
-    transmission_torque(model, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k), x.segment(3 * k, k), tau_t);
-    double* row = res.log.values.data() + (n / log_every) * res.log.cols();
-    row[0] = t;
+    transmission_torque(model, q, x.segment(k, k), dq, x.segment(3 * k, k), tau_t);
+    double* v0 = opt.log_sink ? row.data() : res.log.values.data() + (n / opt.log_every) * res.log.cols();
+    v0[0] = t;
     for (int j = 0; j < k; ++j) {
-      double* v = row + 1 + 10 * j;
+      double* v = v0 + 1 + 10 * j;
       v[0] = r.q_d[j];
       v[1] = x[j];
       v[2] = x[2 * k + j];
@@ -84,18 +94,21 @@ struct Recorder {
       v[8] = tau_t[j];
       v[9] = c.tau_m[j];
     }
+    if (opt.log_sink) opt.log_sink(v0, res.log.cols());
   }
 };
 
 }  // namespace
 
-SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref, const VecRef& x0) {
+SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_in, const VecRef& x0,
+                         const MetricsSpec& metrics) {
   const Model& model = *model_;
   const int k = model.k;
   if (controller.k() != k) throw InputError("", "controller", "controller has " + std::to_string(controller.k()) +
                                                                  " joints, the model " + std::to_string(k));
-  if (ref.k() != k) throw InputError("", "reference", "expected " + std::to_string(k) + " joint references, got " +
-                                                          std::to_string(ref.k()));
+  if (ref_in.k() != k)
+    throw InputError("", "reference",
+                     "expected " + std::to_string(k) + " joint references, got " + std::to_string(ref_in.k()));
   if (x0.size() != 4 * k) throw InputError("", "initial", "state must have 4k = " + std::to_string(4 * k) + " entries");
   const int nz = controller.continuous_state_size();
   if (nz > 0 && !opt_.sensors.ideal())
@@ -109,11 +122,14 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref,
   SimResult res;
   res.controller = controller.name();
   res.trace.T = T;
-  res.trace.resize(N + 1, k);
+  res.trace.resize(opt_.keep_trace ? N + 1 : 0, k);
   res.log.k = k;
-  res.log.rows = N / opt_.log_every + 1;
+  res.log.rows = opt_.log_sink ? 0 : N / opt_.log_every + 1;
   res.log.values.assign(static_cast<std::size_t>(res.log.rows * res.log.cols()), 0.0);
-  Recorder rec{model, res, opt_.log_every, Eigen::VectorXd::Zero(k)};
+  Recorder rec{model, res, opt_, MetricsAccumulator(metrics, T, k), Eigen::VectorXd::Zero(k),
+               std::vector<double>(static_cast<std::size_t>(res.log.cols()), 0.0)};
+  // the steps of the reference in a schedule for this T (binary search per sample)
+  const ReferenceTrajectory ref = ref_in.sampled(T);
   Sensors s(k);
   Reference r(k);
   Command cmd(k);
@@ -179,7 +195,9 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref,
   res.x_final = x;
   res.faults = controller.faults();
   res.integrator_steps = method == Integrator::dopri5 ? dp.steps : 0;
-  for (int v : res.trace.nr_iterations) res.nr_iterations_max = std::max(res.nr_iterations_max, v);
+  res.metrics = rec.metrics.result();
+  res.metrics.wall_time_s = res.wall_time_s;
+  res.nr_iterations_max = res.metrics.nr_iterations_max;
   return res;
 }
 

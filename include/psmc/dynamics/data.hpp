@@ -1,10 +1,10 @@
 #pragma once
 // Workspace of the dynamics algorithms (Model/Data split): every buffer an algorithm
 // needs, sized once from the model. After construction no algorithm allocates.
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <vector>
 
+#include "psmc/dynamics/cholesky.hpp"
 #include "psmc/model/model.hpp"
 
 namespace psmc {
@@ -32,7 +32,7 @@ struct Data {
   Eigen::MatrixXd dgdq;    ///< [k×k] ∂g/∂q (symmetric)
   Eigen::MatrixXd M;       ///< [k×k] link inertia matrix M(q)
   Eigen::VectorXd nle;     ///< [k] c(q, q̇) + g(q)
-  Eigen::LLT<Eigen::MatrixXd> M_llt;  ///< Cholesky of M (forward dynamics)
+  SmallCholesky M_llt;     ///< Cholesky of M (forward dynamics)
   Eigen::VectorXd ddq;     ///< [k] link acceleration q̈
   Eigen::VectorXd ddtheta; ///< [k] motor acceleration θ̈
   Eigen::VectorXd tau_t;   ///< [k] transmission torque τ_t = K_t φ + D_t φ̇

@@ -23,7 +23,7 @@ struct QbarData {
   Eigen::VectorXd residual;   ///< [k] g(q̄) − K_t (θ − q̄) at the returned q̄
   Eigen::VectorXd step;       ///< [k] last Newton step
   Eigen::MatrixXd J_U;        ///< [k×k] K_t + ∂g/∂q at q̄  (eq. 8)
-  Eigen::LLT<Eigen::MatrixXd> J_llt;
+  SmallCholesky J_llt;        ///< Cholesky of J_U
   int iterations = 0;         ///< Newton steps taken by the last call
   double residual_norm = 0.0; ///< ‖residual‖∞ [N m]
   bool converged = false;     ///< false if r_max was reached or J_U was not positive definite

@@ -36,7 +36,8 @@ struct YamlCursor {
   /// Throws if the key is missing.
   YamlCursor required(const std::string& key) const;
 
-  double as_double() const;        ///< a finite number
+  double as_double() const;        ///< a number; ±infinity as .inf / -.inf (limits), NaN rejected
+  double as_finite() const;        ///< a finite number (infinity rejected too)
   int as_int() const;              ///< an integer
   bool as_bool() const;
   std::string as_string() const;   ///< a scalar

@@ -47,6 +47,49 @@ struct RunMetrics {
   double wall_time_s = 0.0;          ///< wall-clock time of the simulation loop (no I/O)
 };
 
+/// Spec §9 computed on the fly, one controller sample at a time, in O(k) memory: the
+/// simulator feeds every sample n = 0..N to it, so a run of any length (the one-hour soak)
+/// keeps no per-sample trace. Same definitions as compute_metrics() below (which feeds a
+/// stored trace through it). add() does not allocate.
+class MetricsAccumulator {
+ public:
+  MetricsAccumulator() = default;
+  /// For k joints sampled at period T [s]; spec.jump may be empty (no jump on any joint).
+  MetricsAccumulator(const MetricsSpec& spec, double T, int k);
+  /// Sample n = samples(): q_d, q, q̇, τ_m [k] each, and its Newton–Raphson step count.
+  void add(const Eigen::Ref<const Eigen::VectorXd>& q_d, const Eigen::Ref<const Eigen::VectorXd>& q,
+           const Eigen::Ref<const Eigen::VectorXd>& dq, const Eigen::Ref<const Eigen::VectorXd>& tau_m,
+           int nr_iterations);
+  long samples() const { return n_; }
+  /// The metrics of the samples added so far (the last one added is the final sample N).
+  RunMetrics result() const;
+
+ private:
+  /// Rise-time search of one joint: 10 % crossing, then 90 % crossing (spec §9).
+  enum class Rise { before_10, before_90, done };
+  struct Joint {
+    double J = 0.0;             // jump (0: the J-based metrics are null)
+    double se = 0.0;            // Σ (q_d − q)²
+    double peak_tau = 0.0, peak_dtau = 0.0, tau_prev = 0.0;
+    double peak_dq = 0.0;       // max_W |q̇|
+    int changes = 0, last_sign = 0;
+    double over = 0.0;          // max_W (q − q_d) sgn(J)/|J|·100
+    Rise rise = Rise::before_10;
+    long n0_90 = 0;             // first sample of the 90 % search
+    double t10 = 0.0, t90 = -1.0;
+    double p_prev = 0.0;        // progress at the previous sample
+    long last_out = -1;         // last sample n ≥ n_e outside the settling band
+  };
+  void add_joint(Joint& jm, long n, double q_d, double q, double dq, double tau_m) const;
+  MetricsSpec spec_;
+  double T_ = 1e-3;
+  bool has_event_ = false;
+  long n_e_ = 0, n_w_end_ = 0;  // event sample, end of W (exclusive, before clipping to N + 1)
+  long n_ = 0;                  // samples added
+  int nr_max_ = 0;
+  std::vector<Joint> joints_;   // [k]
+};
+
 /// Spec §9 on the samples. The event sample is n_e = round(t_e / T); W holds the samples
 /// n_e ≤ n < n_e + round(window / T). The progress of a jump is measured against the
 /// moving reference: p(n) = 1 − (q_d(n) − q(n)) / J, so a constant pre-event reference gives

@@ -69,6 +69,11 @@ class ReferenceTrajectory {
   /// Table: linear interpolation, q̇_d = slope of the segment containing t (right-continuous),
   /// ends held constant with q̇_d = 0. No allocation.
   void evaluate(long n, double t, double T, Reference& out) const;
+  /// A copy for sample period T with the steps of each joint in a sorted schedule (sample
+  /// index, running sum), so evaluate() at that T finds the active steps by binary search
+  /// instead of visiting every step term (the soak has ~100 per joint). Same values as this
+  /// trajectory; allocates (call before a run's loop).
+  ReferenceTrajectory sampled(double T) const;
   /// Sample form of spec §6: evaluate(n, n T, T).
   void at_sample(long n, double T, Reference& out) const { evaluate(n, static_cast<double>(n) * T, T, out); }
 
@@ -78,8 +83,17 @@ class ReferenceTrajectory {
   Eigen::VectorXd jump_at(double t_e, double T) const;
 
  private:
+  /// Terms of one joint for the period of sampled(): the steps as sample indices (ascending)
+  /// with running sums, and the other terms.
+  struct StepSchedule {
+    std::vector<ReferenceTerm> smooth;  ///< every term that is not a step
+    std::vector<long> sample;   ///< [s] n_e of each step, ascending
+    std::vector<double> level;  ///< [s] sum of the sizes of steps 0..i
+  };
   std::vector<JointReference> joints_;
   std::shared_ptr<const ReferenceTable> table_;
+  std::vector<StepSchedule> schedules_;  ///< [k] set by sampled(); empty: steps evaluated term by term
+  double schedule_T_ = 0.0;              ///< T of schedules_
 };
 
 /// Sample index of an event time: n_e = round(t_e / T) (spec §6).

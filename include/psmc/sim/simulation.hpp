@@ -12,6 +12,7 @@
 // = PlantKind::mujoco): the loop is the same, only the call that advances x over a sample differs.
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -41,6 +42,14 @@ struct SimOptions {
   /// Obstacles for interaction runs go in mujoco.extra_worldbody (with mujoco.contacts = true);
   /// `psmc export-mjcf --scenario` writes the same model.
   sim::MjcfOptions mujoco;
+  /// Keep every sample in SimResult::trace ([N+1] rows, ~130 bytes per sample for k = 4): for
+  /// plots and analyses that need the samples. false: no trace (memory independent of the
+  /// run length; the metrics are computed on the fly either way).
+  bool keep_trace = true;
+  /// Where the logged rows go: empty (default) keeps them in SimResult::log; set, each row
+  /// [1 + 10k] is handed to it as soon as it is computed and SimResult::log stays empty (a long
+  /// run streamed to a file). Called from the loop: it may allocate or throw (the run stops).
+  std::function<void(const double* row, int cols)> log_sink;
 };
 
 /// Logged rows, row-major [rows × (1 + 10k)]: t, then per joint i
@@ -60,11 +69,13 @@ std::vector<std::string> log_columns(int k);
 
 struct SimResult {
   std::string controller;      ///< controller.name()
-  SimLog log;
-  SampleTrace trace;           ///< every sample (metrics)
+  SimLog log;                  ///< logged rows (empty when SimOptions::log_sink is set)
+  SampleTrace trace;           ///< every sample (SimOptions::keep_trace; else 0 rows)
+  RunMetrics metrics;          ///< spec §9 on every sample (wall_time_s set), for the MetricsSpec given to run()
   Eigen::VectorXd x_final;     ///< [4k] plant state at t_N
   double wall_time_s = 0.0;    ///< the loop only (allocation of the result before, metrics after)
-  int nr_iterations_max = 0;
+  int nr_iterations_max = 0;   ///< largest Newton–Raphson step count of any sample
+  long non_finite_samples = 0; ///< samples with a non-finite q_d, q, q̇ or τ_m (0 in a healthy run)
   std::uint32_t faults = 0;    ///< controller fault bits latched at the end
   long integrator_steps = 0;   ///< dopri5 accepted steps (0 for RK4)
 };
@@ -86,9 +97,11 @@ class Simulator {
   const SimOptions& options() const { return opt_; }
 
   /// Runs the closed loop from x0 [4k]; resets the controller first (controller.reset with
-  /// the sensors at t = 0). Throws InputError if ref.k() or x0 do not match the model, or
-  /// the continuous form is combined with non-ideal sensors or the MuJoCo plant.
-  SimResult run(Controller& controller, const ReferenceTrajectory& ref, const VecRef& x0);
+  /// the sensors at t = 0). The metrics of `metrics` are computed on every sample as it is
+  /// produced. Throws InputError if ref.k() or x0 do not match the model, or the continuous
+  /// form is combined with non-ideal sensors or the MuJoCo plant.
+  SimResult run(Controller& controller, const ReferenceTrajectory& ref, const VecRef& x0,
+                const MetricsSpec& metrics = {});
 
  private:
   const Model* model_;
