@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -41,7 +42,10 @@ int main(int argc, char** argv) {
       ++log_rows;
       if (!std::all_of(row, row + cols, [](double v) { return std::isfinite(v); })) ++log_non_finite;
     };
+    const std::clock_t cpu0 = std::clock();
     const psmc::ScenarioResult res = psmc::run_scenario(sc);
+    // process CPU time as well: on a loaded machine the wall time overstates the cost
+    const double cpu_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
     const int r_max = sc.controller.qbar.r_max;
     const int nr_max = res.sim.nr_iterations_max;
     const long samples = std::lround(sc.sim.duration / sc.controller.T) + 1;
@@ -49,6 +53,7 @@ int main(int argc, char** argv) {
     const double speed = sim_s / res.sim.wall_time_s;
     std::printf("soak: %s, %.0f s simulated (%ld samples) in %.2f s wall: %.0fx real time\n", res.sim.controller.c_str(),
                 sim_s, samples, res.sim.wall_time_s, speed);
+    std::printf("  CPU time %.2f s (scenario run incl. LQ design): %.0fx real time\n", cpu_s, sim_s / cpu_s);
     std::printf("  non-finite values: %ld of %ld log rows, %ld of %ld samples (q_d, q, dq, tau_m)\n", log_non_finite,
                 log_rows, res.sim.non_finite_samples, samples);
     std::printf("  Newton-Raphson iterations: max %d (r_max %d)\n", nr_max, r_max);
