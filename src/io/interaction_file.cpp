@@ -145,14 +145,6 @@ InteractionSpec parse_interaction(const YamlCursor& c, const Model& model, doubl
 
 namespace psmc::io {
 
-namespace {
-void opt_num(JsonWriter& w, const char* key, const std::optional<double>& v) {
-  w.key(key);
-  if (v) w.value(*v);
-  else w.null();
-}
-}  // namespace
-
 void write_interaction_metrics(JsonWriter& w, const InteractionMetrics& m) {
   w.begin_object();
   w.key("items").begin_array();
@@ -162,22 +154,22 @@ void write_interaction_metrics(JsonWriter& w, const InteractionMetrics& m) {
     w.field("type", to_string(it.kind));
     w.field("peak_force_N", it.peak_force_N);
     w.field("impulse_Ns", it.impulse_Ns);
-    opt_num(w, "contact_start_s", it.contact_start_s);
-    opt_num(w, "contact_end_s", it.contact_end_s);
+    w.field("contact_start_s", it.contact_start_s);
+    w.field("contact_end_s", it.contact_end_s);
     w.field("peak_penetration_m", it.peak_penetration_m);
     w.end_object();
   }
   w.end_array();
   w.field("settle_band_rad", m.settle_band_rad);
-  opt_num(w, "release_time_s", m.release_time_s);
-  opt_num(w, "transmission_energy_at_release_J", m.transmission_energy_at_release_J);
+  w.field("release_time_s", m.release_time_s);
+  w.field("transmission_energy_at_release_J", m.transmission_energy_at_release_J);
   w.field("peak_transmission_energy_J", m.peak_transmission_energy_J);
-  opt_num(w, "peak_point_speed_after_release", m.peak_point_speed_after_release);
-  opt_num(w, "peak_dq_after_release", m.peak_dq_after_release);
-  opt_num(w, "peak_tau_m_after_release", m.peak_tau_m_after_release);
-  opt_num(w, "peak_error_after_release_rad", m.peak_error_after_release_rad);
-  opt_num(w, "overshoot_after_release_rad", m.overshoot_after_release_rad);
-  opt_num(w, "settling_time_after_release_s", m.settling_time_after_release_s);
+  w.field("peak_point_speed_after_release", m.peak_point_speed_after_release);
+  w.field("peak_dq_after_release", m.peak_dq_after_release);
+  w.field("peak_tau_m_after_release", m.peak_tau_m_after_release);
+  w.field("peak_error_after_release_rad", m.peak_error_after_release_rad);
+  w.field("overshoot_after_release_rad", m.overshoot_after_release_rad);
+  w.field("settling_time_after_release_s", m.settling_time_after_release_s);
   w.key("joints").begin_array();
   for (std::size_t j = 0; j < m.joints.size(); ++j) {
     const InteractionJointMetrics& jm = m.joints[j];
@@ -187,8 +179,8 @@ void write_interaction_metrics(JsonWriter& w, const InteractionMetrics& m) {
     w.field("peak_error_after_release_rad", jm.peak_error_after_release_rad);
     w.field("peak_dq_after_release", jm.peak_dq_after_release);
     w.field("peak_tau_m_after_release", jm.peak_tau_m_after_release);
-    opt_num(w, "overshoot_after_release_rad", jm.overshoot_after_release_rad);
-    opt_num(w, "settling_time_after_release_s", jm.settling_time_after_release_s);
+    w.field("overshoot_after_release_rad", jm.overshoot_after_release_rad);
+    w.field("settling_time_after_release_s", jm.settling_time_after_release_s);
     w.end_object();
   }
   w.end_array();

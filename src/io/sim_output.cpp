@@ -112,15 +112,6 @@ void write_csv(std::FILE* f, const SimLog& log) {
   }
 }
 
-namespace {
-template <class T>
-void opt_field(JsonWriter& w, const char* key, const std::optional<T>& v) {
-  w.key(key);
-  if (v) w.value(*v);
-  else w.null();
-}
-}  // namespace
-
 void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
                        const InteractionMetrics* interaction) {
   w.begin_object();
@@ -130,14 +121,14 @@ void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& co
     const JointMetrics& jm = m.joints[j];
     w.begin_object();
     w.field("joint", static_cast<int>(j + 1));
-    opt_field(w, "overshoot_pct", jm.overshoot_pct);
-    opt_field(w, "rise_time_s", jm.rise_time_s);
-    opt_field(w, "settling_time_s", jm.settling_time_s);
+    w.field("overshoot_pct", jm.overshoot_pct);
+    w.field("rise_time_s", jm.rise_time_s);
+    w.field("settling_time_s", jm.settling_time_s);
     w.field("rms_error_rad", jm.rms_error_rad);
     w.field("peak_tau_m", jm.peak_tau_m);
     w.field("peak_dtau_m", jm.peak_dtau_m);
-    opt_field(w, "peak_dq_after_event", jm.peak_dq_after_event);
-    opt_field(w, "dq_sign_changes_after_event", jm.dq_sign_changes_after_event);
+    w.field("peak_dq_after_event", jm.peak_dq_after_event);
+    w.field("dq_sign_changes_after_event", jm.dq_sign_changes_after_event);
     w.end_object();
   }
   w.end_array();

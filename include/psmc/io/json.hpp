@@ -2,6 +2,7 @@
 // A small streaming JSON writer (objects, arrays, numbers, strings, null) for CLI output
 // and metrics files. Non-finite numbers are written as null (JSON has no NaN).
 #include <Eigen/Core>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -23,6 +24,9 @@ class JsonWriter {
   JsonWriter& value(const std::string& v);
   JsonWriter& value(const char* v) { return value(std::string(v)); }
   JsonWriter& null();
+  /// The number (or other value) held, or null when empty (a metric that is undefined).
+  template <class T>
+  JsonWriter& value(const std::optional<T>& v) { return v ? value(*v) : null(); }
   JsonWriter& value(const Eigen::VectorXd& v);   ///< array of numbers
   JsonWriter& value(const Eigen::MatrixXd& m);   ///< array of rows
   template <class T>
