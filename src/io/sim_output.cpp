@@ -38,10 +38,55 @@ void commit_file(const std::string& tmp, const std::string& path) {
   }
 }
 
-void write_file_atomically(const std::string& path, const std::function<void(std::FILE*)>& write) {
-  const std::string tmp = temporary_path(path);
+namespace {
+
+// Opens the temporary of PATH for writing; throws InputError naming PATH on failure.
+std::FILE* open_temporary(const std::string& tmp, const std::string& path) {
   std::FILE* f = std::fopen(tmp.c_str(), "w");
   if (!f) throw InputError(path, "", std::string("cannot open for writing: ") + std::strerror(errno));
+  return f;
+}
+
+// Flushes, fsyncs and closes F (the temporary TMP of PATH) and renames it to PATH. On any
+// failure TMP is removed and InputError naming PATH is thrown; F is closed in every case.
+void finish_file(std::FILE* f, const std::string& tmp, const std::string& path) {
+  // every byte must have reached the disk before the file gets its final name
+  const bool ok = std::fflush(f) == 0 && !std::ferror(f) && ::fsync(::fileno(f)) == 0;
+  const int err = errno;
+  if (std::fclose(f) != 0 || !ok) {
+    const int e = ok ? errno : err;
+    std::remove(tmp.c_str());
+    throw InputError(path, "", std::string("write failed: ") + std::strerror(e));
+  }
+  commit_file(tmp, path);
+}
+
+// The CSV header of a k-joint log: log_columns(k) joined by ',', then '\n'.
+std::string csv_header(int k) {
+  const auto cols = log_columns(k);
+  std::string line;
+  for (std::size_t c = 0; c < cols.size(); ++c) line.append(c ? "," : "").append(cols[c]);
+  line += '\n';
+  return line;
+}
+
+// Appends one CSV row to LINE: COLS values as the shortest decimal that reads back to the same
+// double (std::to_chars), ',' between them, '\n' at the end. The one row format of every log.
+void append_csv_row(std::string& line, const double* values, int cols) {
+  char buf[32];
+  for (int c = 0; c < cols; ++c) {
+    if (c) line += ',';
+    const auto res = std::to_chars(buf, buf + sizeof buf, values[c]);
+    line.append(buf, res.ptr);
+  }
+  line += '\n';
+}
+
+}  // namespace
+
+void write_file_atomically(const std::string& path, const std::function<void(std::FILE*)>& write) {
+  const std::string tmp = temporary_path(path);
+  std::FILE* f = open_temporary(tmp, path);
   try {
     write(f);
   } catch (...) {
@@ -50,14 +95,11 @@ void write_file_atomically(const std::string& path, const std::function<void(std
     std::remove(tmp.c_str());
     throw;
   }
-  // every byte must have reached the disk before the file gets its final name
-  const bool ok = std::fflush(f) == 0 && !std::ferror(f) && ::fsync(::fileno(f)) == 0;
-  const int err = errno;
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    throw InputError(path, "", std::string("write failed: ") + std::strerror(ok ? errno : err));
-  }
-  commit_file(tmp, path);
+  finish_file(f, tmp, path);
+}
+
+void write_text_atomically(const std::string& path, const std::string& text) {
+  write_file_atomically(path, [&text](std::FILE* f) { std::fwrite(text.data(), 1, text.size(), f); });
 }
 
 void prepare_output_directory(const std::string& dir, const std::vector<std::string>& files, bool force) {
@@ -92,24 +134,75 @@ void write_csv(const std::string& path, const SimLog& log) {
 }
 
 void write_csv(std::FILE* f, const SimLog& log) {
-  const auto cols = log_columns(log.k);
+  std::fputs(csv_header(log.k).c_str(), f);
   std::string line;
-  for (std::size_t c = 0; c < cols.size(); ++c) line += (c ? "," : "") + cols[c];
-  line += '\n';
-  std::fputs(line.c_str(), f);
-  // shortest decimal that reads back to the same double
-  char buf[32];
   const int nc = log.cols();
   for (long r = 0; r < log.rows; ++r) {
     line.clear();
-    for (int c = 0; c < nc; ++c) {
-      if (c) line += ',';
-      const auto res = std::to_chars(buf, buf + sizeof buf, log.at(r, c));
-      line.append(buf, res.ptr);
-    }
-    line += '\n';
+    append_csv_row(line, log.values.data() + r * nc, nc);
     std::fputs(line.c_str(), f);
   }
+}
+
+CsvLogStream::CsvLogStream(const std::string& path, int k)
+    : path_(path), tmp_(temporary_path(path)), k_(k) {
+  if (k < 0) throw InputError(path_, "", "a log needs k >= 0 joints, got " + std::to_string(k));
+  f_ = open_temporary(tmp_, path_);
+  line_.reserve(static_cast<std::size_t>(cols()) * 25 + 1);  // 24 characters at most per value, and ','
+  if (std::fputs(csv_header(k_).c_str(), f_) == EOF) fail("write failed");
+}
+
+CsvLogStream::~CsvLogStream() { abandon(); }
+
+CsvLogStream::CsvLogStream(CsvLogStream&& o) noexcept
+    : path_(std::move(o.path_)), tmp_(std::move(o.tmp_)), f_(o.f_), k_(o.k_), rows_(o.rows_), line_(std::move(o.line_)) {
+  o.f_ = nullptr;
+}
+
+CsvLogStream& CsvLogStream::operator=(CsvLogStream&& o) noexcept {
+  if (this != &o) {
+    abandon();
+    path_ = std::move(o.path_);
+    tmp_ = std::move(o.tmp_);
+    f_ = o.f_;
+    k_ = o.k_;
+    rows_ = o.rows_;
+    line_ = std::move(o.line_);
+    o.f_ = nullptr;
+  }
+  return *this;
+}
+
+void CsvLogStream::abandon() noexcept {
+  if (!f_) return;
+  std::fclose(f_);
+  std::remove(tmp_.c_str());
+  f_ = nullptr;
+}
+
+void CsvLogStream::fail(const std::string& what) {
+  const int e = errno;
+  abandon();
+  throw InputError(path_, "", what + ": " + std::strerror(e));
+}
+
+void CsvLogStream::row(const double* values, int n) {
+  if (!f_) throw InputError(path_, "", "log row after the log was committed or abandoned");
+  if (n != cols())
+    throw InputError(path_, "", "log row of " + std::to_string(n) + " values; a log of " + std::to_string(k_) +
+                                    " joints has " + std::to_string(cols()) + " columns");
+  line_.clear();
+  append_csv_row(line_, values, n);
+  // a failed write (disk full) stops the run here rather than at the end of a long run
+  if (std::fputs(line_.c_str(), f_) == EOF) fail("write failed");
+  ++rows_;
+}
+
+void CsvLogStream::commit() {
+  if (!f_) throw InputError(path_, "", "log committed twice, or after a failed write");
+  std::FILE* f = f_;
+  f_ = nullptr;  // finish_file closes it, and removes the temporary on failure
+  finish_file(f, tmp_, path_);
 }
 
 void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
@@ -154,8 +247,7 @@ void write_metrics_json(const std::string& path, const std::vector<const Scenari
   w.end_object();
   w.end_object();
   out << "\n";
-  const std::string text = out.str();
-  write_file_atomically(path, [&text](std::FILE* f) { std::fwrite(text.data(), 1, text.size(), f); });
+  write_text_atomically(path, out.str());
 }
 
 }  // namespace psmc::io

@@ -20,6 +20,49 @@ void write_csv(const std::string& path, const SimLog& log);
 /// The same CSV into an open stream (the caller checks for errors).
 void write_csv(std::FILE* f, const SimLog& log);
 
+/// Streams a run's log to PATH without holding it in memory, byte for byte what
+/// write_csv(PATH, log) writes for the same rows: the header (log_columns(k)) at construction,
+/// one line per row(), and the file under its final name only after commit(). Until then the
+/// lines go to temporary_path(PATH); a stream destroyed or moved-over uncommitted (an
+/// exception, an abandoned run) removes its temporary and leaves PATH as it was. The temporary
+/// is unique per process, not per stream: one writer per PATH at a time.
+class CsvLogStream {
+ public:
+  /// Opens temporary_path(PATH) and writes the header of a K-joint log. Throws InputError
+  /// naming PATH if the temporary cannot be created (missing or unwritable directory) or K < 0.
+  CsvLogStream(const std::string& path, int k);
+  ~CsvLogStream();
+  CsvLogStream(CsvLogStream&& other) noexcept;
+  CsvLogStream& operator=(CsvLogStream&& other) noexcept;
+  CsvLogStream(const CsvLogStream&) = delete;
+  CsvLogStream& operator=(const CsvLogStream&) = delete;
+
+  /// Appends one row: COLS = 1 + 10k values in SimLog's column order (t, then per joint qd q dq
+  /// theta dtheta qbar p tau_r tau_t tau_m), shortest round-trip decimals. Throws InputError
+  /// naming PATH if COLS is not 1 + 10k (the stream stays usable), after commit(), or when the
+  /// write fails (e.g. the disk is full; the temporary is then removed and the stream is dead),
+  /// so that a long run stops at the failure rather than at its end.
+  void row(const double* values, int cols);
+  /// Flushes, fsyncs and renames the temporary to PATH (atomic on one file system). Throws
+  /// InputError naming PATH if that fails (the temporary is removed) or if already committed.
+  void commit();
+
+  const std::string& path() const { return path_; }
+  int k() const { return k_; }
+  int cols() const { return 1 + 10 * k_; }
+  long rows() const { return rows_; }  ///< rows written so far
+  bool is_open() const { return f_ != nullptr; }  ///< neither committed nor failed
+
+ private:
+  void abandon() noexcept;                     // closes and removes the temporary
+  [[noreturn]] void fail(const std::string& what);  // abandon, then InputError with errno's text
+  std::string path_, tmp_;
+  std::FILE* f_ = nullptr;
+  int k_ = 0;
+  long rows_ = 0;
+  std::string line_;  // one row's text, reused
+};
+
 /// One run's metrics as a JSON object: {"controller", "joints": [{"joint": i, spec §9 keys…}],
 /// "nr_iterations_max", "wall_time_s"}; null where a metric is undefined. With interaction
 /// metrics the object also holds "interaction": {...} (docs/interaction.md).
@@ -42,6 +85,8 @@ void ensure_directory(const std::string& dir);
 /// or writing, syncing or renaming fails, the temporary is removed, PATH is left as it was
 /// and the error propagates (InputError naming PATH for I/O failures).
 void write_file_atomically(const std::string& path, const std::function<void(std::FILE*)>& write);
+/// write_file_atomically with TEXT as the whole content (metrics.json, report.md).
+void write_text_atomically(const std::string& path, const std::string& text);
 /// The temporary name used for PATH (same directory, hidden, unique per process).
 std::string temporary_path(const std::string& path);
 /// Renames a finished temporary to PATH (atomic on one file system); on failure removes the
