@@ -26,8 +26,10 @@ void add_paper_command(CLI::App& app) {
     const std::string& dir = *out;
     const std::vector<PaperRun>& runs = paper_runs();
     // refuse a bad --out (a file, unwritable, another run's results) before any run
-    std::vector<std::string> files = {"report.md", "interaction/metrics.json"};
+    std::vector<std::string> files = {"report.md", "interaction/metrics.json", "interaction/fig_interaction.png"};
     for (const PaperRun& r : runs) files.push_back(r.name + ".csv");
+    for (const std::string& f : io::paper_figure_names())
+      for (const char* ext : {".png", ".svg"}) files.push_back(f + ext);
     io::prepare_output_directory(dir, files, *force);
     std::vector<PaperOutcome> outcomes;
     outcomes.reserve(runs.size());
@@ -57,7 +59,12 @@ void add_paper_command(CLI::App& app) {
     } else {
       ctx.figures_note = "no Python interpreter with matplotlib was found (tried /usr/bin/python3 and python3)";
     }
-    if (!ctx.figures_drawn) std::fprintf(stderr, "warning: no figures: %s\n", ctx.figures_note.c_str());
+    if (!ctx.figures_drawn) {
+      std::fprintf(stderr, "warning: no figures: %s\n", ctx.figures_note.c_str());
+      // figures of an earlier run (--force) would not show these logs
+      for (const std::string& f : io::paper_figure_names())
+        for (const char* ext : {".png", ".svg"}) std::remove((dir + "/" + f + ext).c_str());
+    }
     ctx.interaction = &inter;
     ctx.interaction_figures_note = ctx.figures_note;
     if (const auto py = io::find_plot_python()) {
@@ -65,18 +72,12 @@ void add_paper_command(CLI::App& app) {
       ctx.interaction_figures_drawn = rc == 0;
       if (rc != 0) ctx.interaction_figures_note = "tools/plot_interaction.py failed (exit status " + std::to_string(rc) + ")";
     }
+    if (!ctx.interaction_figures_drawn) std::remove((dir + "/interaction/fig_interaction.png").c_str());
 
     const std::vector<Claim> claims = assess_claims(outcomes);
     ctx.total_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    // the report too is written under a temporary name and renamed when complete
-    const std::string report = dir + "/report.md", report_tmp = io::temporary_path(report);
-    try {
-      io::write_paper_report(report_tmp, outcomes, claims, ctx);
-    } catch (...) {
-      std::remove(report_tmp.c_str());
-      throw;
-    }
-    io::commit_file(report_tmp, report);
+    // every file above and the report are written atomically (io::write_file_atomically)
+    io::write_paper_report(dir + "/report.md", outcomes, claims, ctx);
     std::printf("%s", io::paper_summary(outcomes, claims).c_str());
     std::printf("wrote %s/{%zu CSV logs, metrics.json, report.md%s} in %.2f s\n", dir.c_str(), runs.size(),
                 ctx.figures_drawn ? ", figures" : "", ctx.total_wall_s);

@@ -18,7 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from psmc_csv import read_csv  # noqa: E402
+from psmc_csv import read_csv, save_figure  # noqa: E402
 
 EXPERIMENTS = [("wall", 1, "wall: arm into a wall, reference returns at 2.5 s"),
                ("push", 2, "push: 60 N half-sine on the forearm at 1.0 s"),
@@ -68,7 +68,7 @@ def main(argv):
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="upper center", ncol=len(labels), frameon=False, fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
-    fig.savefig(os.path.join(directory, "fig_interaction.png"), dpi=100)
+    save_figure(fig, os.path.join(directory, "fig_interaction.png"), dpi=100)
     plt.close(fig)
     return 0
 

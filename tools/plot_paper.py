@@ -18,7 +18,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from psmc_csv import read_csv  # noqa: E402
+from psmc_csv import read_csv, save_figure  # noqa: E402
 
 # controller suffix of the run name -> (label, colour, line style, marker)
 STYLES = [
@@ -84,7 +84,7 @@ def figure(runs, signal, ylabel, title, with_reference, xlim, out_base, inset=No
     fig.suptitle(title, y=1.04, fontsize=12)
     fig.tight_layout(rect=(0, 0, 1, 0.97))
     for ext in ("png", "svg"):
-        fig.savefig(f"{out_base}.{ext}", dpi=130, bbox_inches="tight")
+        save_figure(fig, f"{out_base}.{ext}", dpi=130, bbox_inches="tight")
     plt.close(fig)
 
 

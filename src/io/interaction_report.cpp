@@ -128,25 +128,6 @@ std::string psmc_vs_pid(const std::vector<InteractionOutcome>& out, const std::s
   return s;
 }
 
-// DIR/NAME_force.csv: t, then ‖F‖ of each interaction item at every sample.
-void write_force_csv(const std::string& path, const ScenarioResult& r) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw InputError(path, "", "cannot open for writing");
-  std::string line = "t";
-  const auto& items = r.interaction ? r.interaction->items : std::vector<InteractionItemMetrics>{};
-  for (std::size_t i = 0; i < items.size(); ++i) line.append(",force").append(std::to_string(i + 1));
-  line.push_back('\n');
-  std::fputs(line.c_str(), f);
-  const long N = r.sim.trace.samples();
-  for (long n = 0; n < N; ++n) {
-    line = fmt("%.6g", static_cast<double>(n) * r.sim.trace.T);
-    for (const auto& it : items) line.append(fmt(",%.9g", it.force_N[static_cast<std::size_t>(n)]));
-    line.push_back('\n');
-    std::fputs(line.c_str(), f);
-  }
-  if (std::fclose(f) != 0) throw InputError(path, "", "write failed");
-}
-
 // "2000 N/m, 100 N·s/m" of the first item of a run's scenario.
 std::string stiffness_text(const std::vector<InteractionOutcome>& out, const std::string& name) {
   const InteractionOutcome* o = find(out, name);
@@ -156,6 +137,24 @@ std::string stiffness_text(const std::vector<InteractionOutcome>& out, const std
 }
 
 }  // namespace
+
+void write_force_csv(const std::string& path, const ScenarioResult& r) {
+  static const std::vector<InteractionItemMetrics> none;
+  const auto& items = r.interaction ? r.interaction->items : none;  // a reference, not a copy
+  write_file_atomically(path, [&](std::FILE* f) {
+    std::string line = "t";
+    for (std::size_t i = 0; i < items.size(); ++i) line.append(",force").append(std::to_string(i + 1));
+    line.push_back('\n');
+    std::fputs(line.c_str(), f);
+    const long N = r.sim.trace.samples();
+    for (long n = 0; n < N; ++n) {
+      line = fmt("%.6g", static_cast<double>(n) * r.sim.trace.T);
+      for (const auto& it : items) line.append(fmt(",%.9g", it.force_N[static_cast<std::size_t>(n)]));
+      line.push_back('\n');
+      std::fputs(line.c_str(), f);
+    }
+  });
+}
 
 const std::vector<InteractionRun>& interaction_runs() {
   static const std::vector<InteractionRun> runs = [] {

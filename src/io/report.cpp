@@ -12,6 +12,7 @@
 #include "psmc/errors.hpp"
 #include "psmc/io/interaction_report.hpp"
 #include "psmc/io/paths.hpp"
+#include "psmc/io/sim_output.hpp"
 #include "psmc/io/text_format.hpp"
 
 namespace psmc::io {
@@ -274,11 +275,8 @@ void write_paper_report(const std::string& path, const std::vector<PaperOutcome>
   md << "\nSimulation total " << num(sim_total * 1e3) << " ms; the whole `psmc paper` (files and figures included) "
      << fmt("%.2f", ctx.total_wall_s) << " s.\n";
 
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw InputError(path, "", "cannot open for writing");
-  const std::string text = md.str();
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) throw InputError(path, "", "write failed");
+  // under a temporary name, renamed when complete (issue 6: safe outputs)
+  write_text_atomically(path, md.str());
 }
 
 std::string paper_summary(const std::vector<PaperOutcome>& outcomes, const std::vector<Claim>& claims) {

@@ -28,11 +28,14 @@ struct InteractionOutcome {
   ScenarioResult result;
 };
 
-/// Runs every interaction run from scenarios_dir(), writes DIR/NAME.csv and DIR/metrics.json
-/// (dir is created). Progress on stderr.
+/// Runs every interaction run from scenarios_dir(), writes DIR/NAME.csv, DIR/NAME_force.csv
+/// and DIR/metrics.json (dir is created), each atomically. Progress on stderr.
 std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir);
 
-/// Runs `PYTHON tools_dir()/plot_interaction.py DIR`; returns its exit status.
+/// PATH (DIR/NAME_force.csv): header `t,force1,…`, then per sample t (%.6g) and ‖F‖ of each
+/// interaction item (%.9g, N); only `t` without interactions. Written atomically
+/// (io::write_file_atomically); throws InputError naming PATH if it cannot be written.
+void write_force_csv(const std::string& path, const ScenarioResult& r);
 
 /// The "interaction" section of report.md: what runs, the figure (subdir/fig_interaction.png
 /// when figures_drawn), the comparison table and what the numbers say.

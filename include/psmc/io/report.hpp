@@ -46,8 +46,9 @@ struct ReportContext {
 
 /// Writes DIR/report.md: the setup (which values are the paper's and which reconstructed), the
 /// interpretation choices of the spec, a metrics table per experiment, the figures, the verdict
-/// on each claim and the discussion of spec §3 property (v). Throws InputError if the file
-/// cannot be written.
+/// on each claim and the discussion of spec §3 property (v). Written atomically
+/// (io::write_file_atomically): PATH appears only complete, and a failure leaves an earlier
+/// PATH as it was and no temporary. Throws InputError naming PATH if it cannot be written.
 void write_paper_report(const std::string& path, const std::vector<PaperOutcome>& outcomes,
                         const std::vector<Claim>& claims, const ReportContext& ctx);
 
