@@ -1,6 +1,8 @@
 // The file side of `psmc paper`: paths, the plotting tool, report.md and the summary table.
 #include "psmc/io/report.hpp"
 
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -223,7 +225,11 @@ std::optional<std::string> find_plot_python() {
 
 int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script) {
   const std::string cmd = shell_quote(python) + " " + shell_quote(tools_dir() + "/" + script) + " " + shell_quote(dir);
-  return std::system(cmd.c_str());
+  // system() returns a wait status: the tool's exit code, or 128 + signal as a shell reports it
+  const int st = std::system(cmd.c_str());
+  if (st == -1) return -1;
+  if (WIFEXITED(st)) return WEXITSTATUS(st);
+  return WIFSIGNALED(st) ? 128 + WTERMSIG(st) : -1;
 }
 
 const std::vector<std::string>& paper_figure_names() {

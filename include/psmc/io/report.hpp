@@ -24,7 +24,7 @@ std::string tools_dir();
 std::optional<std::string> find_plot_python();
 
 /// Runs `PYTHON tools_dir()/SCRIPT DIR` (plot_paper.py, plot_interaction.py); returns its exit
-/// status (0 = figures drawn).
+/// code (0 = figures drawn), 128 + N if signal N ended it, -1 if it could not be started.
 int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script = "plot_paper.py");
 
 /// The figures `psmc paper` draws, without extension (.png and .svg exist for each).
