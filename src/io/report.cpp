@@ -1,6 +1,8 @@
 // The file side of `psmc paper`: paths, the plotting tool, report.md and the summary table.
 #include "psmc/io/report.hpp"
 
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +14,7 @@
 #include "psmc/errors.hpp"
 #include "psmc/io/interaction_report.hpp"
 #include "psmc/io/paths.hpp"
+#include "psmc/io/sim_output.hpp"
 #include "psmc/io/text_format.hpp"
 
 namespace psmc::io {
@@ -222,7 +225,11 @@ std::optional<std::string> find_plot_python() {
 
 int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script) {
   const std::string cmd = shell_quote(python) + " " + shell_quote(tools_dir() + "/" + script) + " " + shell_quote(dir);
-  return std::system(cmd.c_str());
+  // system() returns a wait status: the tool's exit code, or 128 + signal as a shell reports it
+  const int st = std::system(cmd.c_str());
+  if (st == -1) return -1;
+  if (WIFEXITED(st)) return WEXITSTATUS(st);
+  return WIFSIGNALED(st) ? 128 + WTERMSIG(st) : -1;
 }
 
 const std::vector<std::string>& paper_figure_names() {
@@ -274,11 +281,8 @@ void write_paper_report(const std::string& path, const std::vector<PaperOutcome>
   md << "\nSimulation total " << num(sim_total * 1e3) << " ms; the whole `psmc paper` (files and figures included) "
      << fmt("%.2f", ctx.total_wall_s) << " s.\n";
 
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw InputError(path, "", "cannot open for writing");
-  const std::string text = md.str();
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) throw InputError(path, "", "write failed");
+  // under a temporary name, renamed when complete (issue 6: safe outputs)
+  write_text_atomically(path, md.str());
 }
 
 std::string paper_summary(const std::vector<PaperOutcome>& outcomes, const std::vector<Claim>& claims) {

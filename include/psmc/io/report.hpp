@@ -24,7 +24,7 @@ std::string tools_dir();
 std::optional<std::string> find_plot_python();
 
 /// Runs `PYTHON tools_dir()/SCRIPT DIR` (plot_paper.py, plot_interaction.py); returns its exit
-/// status (0 = figures drawn).
+/// code (0 = figures drawn), 128 + N if signal N ended it, -1 if it could not be started.
 int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script = "plot_paper.py");
 
 /// The figures `psmc paper` draws, without extension (.png and .svg exist for each).
@@ -46,8 +46,9 @@ struct ReportContext {
 
 /// Writes DIR/report.md: the setup (which values are the paper's and which reconstructed), the
 /// interpretation choices of the spec, a metrics table per experiment, the figures, the verdict
-/// on each claim and the discussion of spec §3 property (v). Throws InputError if the file
-/// cannot be written.
+/// on each claim and the discussion of spec §3 property (v). Written atomically
+/// (io::write_file_atomically): PATH appears only complete, and a failure leaves an earlier
+/// PATH as it was and no temporary. Throws InputError naming PATH if it cannot be written.
 void write_paper_report(const std::string& path, const std::vector<PaperOutcome>& outcomes,
                         const std::vector<Claim>& claims, const ReportContext& ctx);
 
