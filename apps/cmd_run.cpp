@@ -38,11 +38,14 @@ void add_run_command(CLI::App& app) {
     const std::string dir = o->out.empty() ? "out/" + sc.name : o->out;
     // refuse a bad --out before spending time on the simulation
     io::prepare_output_directory(dir, {sc.name + ".csv"}, o->force);
-    // metrics on the fly, no per-sample trace: memory does not grow with the run length
+    // metrics on the fly, no per-sample trace, the log streamed to the CSV's temporary as it is
+    // produced (renamed when the run is complete): memory does not grow with the run length
+    io::CsvLogStream csv(dir + "/" + sc.name + ".csv", sc.model.k);
     Scenario run_sc = sc;
     run_sc.sim.keep_trace = false;
+    run_sc.sim.log_sink = [&csv](const double* row, int cols) { csv.row(row, cols); };
     const ScenarioResult res = run_scenario(run_sc);
-    io::write_csv(dir + "/" + sc.name + ".csv", res.sim.log);
+    csv.commit();
     io::write_metrics_json(dir + "/metrics.json", {&res});
     // plant and integrator: the MuJoCo plant steps with MuJoCo's RK4 at T / substeps
     const std::string integ = sc.sim.integrator.method == Integrator::rk4
@@ -72,7 +75,12 @@ void add_run_command(CLI::App& app) {
                   fmt(im.peak_tau_m_after_release, "%.4g").c_str(),
                   fmt(im.transmission_energy_at_release_J, "%.3g").c_str());
     }
-    if (res.sim.faults != 0) std::printf("controller faults latched: 0x%x\n", res.sim.faults);
+    if (res.sim.faults != 0) {
+      std::printf("controller faults latched: 0x%x (", res.sim.faults);
+      const std::vector<std::string> names = fault_names(res.sim.faults);
+      for (std::size_t i = 0; i < names.size(); ++i) std::printf("%s%s", i ? ", " : "", names[i].c_str());
+      std::printf("); the controller held its safe state from the first fault on (docs/errors.md)\n");
+    }
     std::printf("wrote %s/%s.csv and %s/metrics.json\n", dir.c_str(), sc.name.c_str(), dir.c_str());
   });
 }

@@ -523,6 +523,8 @@ TEST(SafeOutputs, RenameFailureRemovesTheTemporary) {
   } catch (const psmc::InputError& e) {
     EXPECT_EQ(e.file, blocked.string());
     EXPECT_NE(std::string(e.what()).find("cannot move the finished file into place"), std::string::npos) << e.what();
+    // the reason is the rename's (not the clean-up's "Success")
+    EXPECT_EQ(std::string(e.what()).find("Success"), std::string::npos) << e.what();
   }
   EXPECT_TRUE(fs::is_directory(blocked / "inside"));
   EXPECT_EQ(entries(d), 1);

@@ -203,8 +203,21 @@ TEST(SimScenario, CliRunWritesTheCsvAndMetrics) {
   const std::string json((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
   for (const char* key : {"\"runs\"", "\"short\"", "overshoot_pct", "rise_time_s", "settling_time_s", "rms_error_rad",
                           "peak_tau_m", "peak_dtau_m", "peak_dq_after_event", "dq_sign_changes_after_event",
-                          "nr_iterations_max", "wall_time_s"})
+                          "nr_iterations_max", "wall_time_s", "\"faults\": 0", "\"fault_names\": []",
+                          "\"non_finite_samples\": 0"})
     EXPECT_NE(json.find(key), std::string::npos) << key;
+  // the CSV streamed during the run has the bytes io::write_csv gives for the same run in memory
+  {
+    const Scenario sc = io::load_scenario(kScenarios + "/step.yaml", {"duration=0.5", "name=short"});
+    const ScenarioResult r = run_scenario(sc);
+    const auto mem = dir / "in_memory.csv";
+    io::write_csv(mem.string(), r.sim.log);
+    std::ifstream a(dir / "short.csv", std::ios::binary), b(mem, std::ios::binary);
+    const std::string sa((std::istreambuf_iterator<char>(a)), std::istreambuf_iterator<char>());
+    const std::string sb((std::istreambuf_iterator<char>(b)), std::istreambuf_iterator<char>());
+    EXPECT_GT(sa.size(), 1000u);
+    EXPECT_EQ(sa, sb);
+  }
   // bad input: exit status 2, message on stderr names the key
   const std::string bad = std::string(PSMC_CLI) + " run " + kScenarios + "/step.yaml --set duration=-1 2>/dev/null";
   EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 2);

@@ -3,12 +3,22 @@
 // configure = constructor (validates, designs, allocates); reset; update (noexcept, no allocation).
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "psmc/control/controller.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 
 namespace psmc {
+
+std::vector<std::string> fault_names(std::uint32_t faults) {
+  static const char* names[] = {"sensor_non_finite", "sensor_out_of_range", "reference_non_finite",
+                                "qbar_not_converged", "output_non_finite"};
+  std::vector<std::string> out;
+  for (std::uint32_t b = 0; b < 32; ++b)
+    if (faults & (1u << b)) out.push_back(b < 5 ? names[b] : "unknown_bit_" + std::to_string(b));
+  return out;
+}
 
 Command::Command(int k)
     : tau_m(Eigen::VectorXd::Zero(k)),

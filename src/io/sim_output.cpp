@@ -33,8 +33,11 @@ void commit_file(const std::string& tmp, const std::string& path) {
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
-    std::filesystem::remove(tmp, ec);
-    throw InputError(path, "", "cannot move the finished file into place: " + ec.message());
+    // report the rename's error, not the clean-up's
+    const std::string why = ec.message();
+    std::error_code ec_rm;
+    std::filesystem::remove(tmp, ec_rm);
+    throw InputError(path, "", "cannot move the finished file into place: " + why);
   }
 }
 
@@ -226,6 +229,12 @@ void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& co
   }
   w.end_array();
   w.field("nr_iterations_max", m.nr_iterations_max);
+  // latched controller faults (bit mask and names) and non-finite samples: 0 / [] in a healthy run
+  w.field("faults", static_cast<long>(m.faults));
+  w.key("fault_names").begin_array();
+  for (const std::string& f : fault_names(m.faults)) w.value(f);
+  w.end_array();
+  w.field("non_finite_samples", m.non_finite_samples);
   w.field("wall_time_s", m.wall_time_s);
   if (interaction) {
     w.key("interaction");

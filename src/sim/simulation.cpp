@@ -197,6 +197,8 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
   res.integrator_steps = method == Integrator::dopri5 ? dp.steps : 0;
   res.metrics = rec.metrics.result();
   res.metrics.wall_time_s = res.wall_time_s;
+  res.metrics.faults = res.faults;
+  res.metrics.non_finite_samples = res.non_finite_samples;
   res.nr_iterations_max = res.metrics.nr_iterations_max;
   return res;
 }

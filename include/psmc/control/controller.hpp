@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/control/psmc_law.hpp"
@@ -38,6 +39,11 @@ enum Fault : std::uint32_t {
   kFaultQbarNotConverged = 1u << 3,   ///< Newton–Raphson did not converge within r_max (spec §2)
   kFaultOutputNonFinite = 1u << 4,    ///< the computed torque was not finite (never sent)
 };
+
+/// Names of the set fault bits in bit order ("sensor_non_finite", "sensor_out_of_range",
+/// "reference_non_finite", "qbar_not_converged", "output_non_finite"; "unknown_bit_N" for
+/// others); empty when no bit is set. Used in metrics.json and the CLI summary.
+std::vector<std::string> fault_names(std::uint32_t faults);
 
 /// One sample's output: the motor torque and the internals worth logging. All [k].
 struct Command {

@@ -2,6 +2,7 @@
 // Metrics of spec §9, per joint and per run, computed on every controller sample (not only
 // the logged rows).
 #include <Eigen/Core>
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -44,6 +45,8 @@ struct JointMetrics {
 struct RunMetrics {
   std::vector<JointMetrics> joints;  ///< [k]
   int nr_iterations_max = 0;         ///< largest Newton–Raphson iteration count of the run
+  std::uint32_t faults = 0;          ///< controller fault bits latched at the end of the run (Fault)
+  long non_finite_samples = 0;       ///< samples with a non-finite q_d, q, q̇ or τ_m
   double wall_time_s = 0.0;          ///< wall-clock time of the simulation loop (no I/O)
 };
 
