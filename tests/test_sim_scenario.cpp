@@ -59,6 +59,24 @@ TEST(SimScenario, MalformedScenariosNameTheKey) {
   expect_rejected("duration: 1\n", {"duration"}, {"duration=-2"});
 }
 
+TEST(SimScenario, EmptyFileAndDirectoryAreNamedAsSuch) {
+  const auto dir = std::filesystem::temp_directory_path() / "psmc_test_empty";
+  std::filesystem::create_directories(dir);
+  const auto empty = dir / "empty.yaml";
+  std::ofstream(empty) << "\n  \n";
+  for (const auto& [path, needle] : {std::pair{empty.string(), "the file is empty"},
+                                     std::pair{dir.string(), "is a directory"}}) {
+    try {
+      io::load_scenario(path);
+      ADD_FAILURE() << "accepted " << path;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.file, path);
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+
 TEST(SimScenario, PaperScenariosParseWithTheirEvents) {
   const Scenario step = io::load_scenario(kScenarios + "/step.yaml");
   EXPECT_EQ(step.name, "step");
