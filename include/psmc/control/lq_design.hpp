@@ -31,6 +31,10 @@ struct LqDesign {
   Eigen::VectorXcd eigenvalues;  ///< [3k] spectrum of Ā − F̄K (all real parts < −μ)
   /// ‖(Ā+μI)ᵀP + P(Ā+μI) + Q − P F̄ R⁻¹ F̄ᵀ P‖_F / max(1, ‖Q‖_F)
   double residual = 0;
+  /// Scaled residual ‖Res‖_F / (‖Q‖_F + 2‖(Ā+μI)ᵀP‖_F + ‖P F̄ R⁻¹ F̄ᵀ P‖_F) ≤ 1e-9 (the
+  /// acceptance test, see CareSolution)
+  double scaled_residual = 0;
+  int newton_steps = 0;  ///< Newton refinement steps applied to SB02OD's solution
   /// Largest |entry| of K outside the diagonals of its three k×k blocks (0 for decoupled joints).
   double max_off_diagonal = 0;
   double mu = 1;  ///< degree of stability used
@@ -39,12 +43,14 @@ struct LqDesign {
 /// LQ design of the torque loop with degree of stability μ, eq. (29)–(30), general weights.
 /// Model (spec §5, eq. 22–27): Ǩ = B⁻¹K_t, Ď = B⁻¹D_t, A = [[0, I], [−Ǩ, −Ď]], F = [0; I],
 /// C = [K_t, D_t]; Ā = [[A, 0], [−C, 0]], F̄ = [F; 0]. Solves the CARE for (Ā + μI, F̄, Q, R)
-/// on the full 3k-state system and checks every eigenvalue of Ā − F̄K has real part < −μ.
+/// on the full 3k-state system (solve_care: balancing, SB02OD, Newton refinement, scaled
+/// residual ≤ 1e-9) and checks every eigenvalue of Ā − F̄K has real part < −μ.
 /// K_t, D_t, B: [k] diagonals (K_t > 0, B > 0); Q: [3k×3k] symmetric PSD; R: [k×k]
 /// symmetric PD; mu ≥ 0. Throws DesignError (message names the reason) on bad sizes,
 /// non-finite input, B ≤ 0 or K_t < 0, Q not PSD, R not PD, (Ā+μI, F̄) not stabilisable
-/// (e.g. a joint with K_t = 0), (Q^{1/2}, Ā+μI) not detectable, solver failure, or a
-/// closed-loop eigenvalue with real part ≥ −μ.
+/// (e.g. a joint with K_t = 0), (Q^{1/2}, Ā+μI) not detectable, solver failure, an
+/// inaccurate or non-stabilising solution, or a closed-loop eigenvalue with real part ≥ −μ;
+/// the messages of the Riccati stage end with the actuator set (K_t, D_t, B, mu).
 LqDesign design_lq(const Eigen::VectorXd& K_t, const Eigen::VectorXd& D_t, const Eigen::VectorXd& B,
                    const Eigen::MatrixXd& Q, const Eigen::MatrixXd& R, double mu);
 
@@ -53,17 +59,26 @@ LqDesign design_lq(const Eigen::VectorXd& K_t, const Eigen::VectorXd& D_t, const
                    const LqWeights& w = {});
 
 /// Stabilising solution of the continuous algebraic Riccati equation
-///   AᵀP + PA − P G R⁻¹ Gᵀ P + Q = 0
-/// and its relative residual ‖AᵀP + PA − P G R⁻¹ Gᵀ P + Q‖_F / max(1, ‖Q‖_F).
+///   Res(P) = AᵀP + PA − P G R⁻¹ Gᵀ P + Q = 0
+/// and two measures of its residual.
 struct CareSolution {
   Eigen::MatrixXd P;  ///< [n×n] symmetric, A − G R⁻¹GᵀP Hurwitz
-  double residual;    ///< relative Frobenius residual (see above)
+  /// ‖Res(P)‖_F / max(1, ‖Q‖_F) (reported; depends on the units of the states)
+  double residual = 0;
+  /// ‖Res(P)‖_F / (‖Q‖_F + 2‖AᵀP‖_F + ‖P G R⁻¹ Gᵀ P‖_F): P solves exactly a CARE whose terms
+  /// are perturbed by this fraction of their size; accepted when ≤ 1e-9
+  double scaled_residual = 0;
+  int newton_steps = 0;  ///< Newton refinement steps applied to SB02OD's solution (≤ 8)
 };
 
-/// Solves the CARE above with SLICOT's SB02OD (generalized Schur / deflating subspaces).
-/// A: [n×n], G: [n×m], Q: [n×n] symmetric PSD, R: [m×m] symmetric PD. Checks (PBH on the
-/// eigenvalues of A with Re ≥ 0) that (A, G) is stabilisable and (Q^{1/2}, A) detectable.
-/// Throws DesignError on any violated precondition or when SB02OD reports INFO ≠ 0.
+/// Solves the CARE above. A: [n×n], G: [n×m], Q: [n×n] symmetric PSD, R: [m×m] symmetric PD.
+/// Checks that (A, G) is stabilisable and (Q^{1/2}, A) detectable (controllability staircase
+/// of the balanced pair, SLICOT TB01ID + AB01ND: every uncontrollable, resp. unobservable,
+/// mode must have Re λ < −1e-8‖Ã‖_F); solves with SLICOT's SB02OD (generalized Schur /
+/// deflating subspaces) on the balanced data; refines with at most 8 Newton (Kleinman) steps
+/// (Lyapunov solves by SB03MD) until the scaled residual stops halving; accepts P only if the
+/// scaled residual is ≤ 1e-9 and A − G R⁻¹GᵀP is Hurwitz. Throws DesignError on any violated
+/// precondition, when SB02OD reports INFO ≠ 0, or when the result fails either test.
 CareSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G, const Eigen::MatrixXd& Q,
                         const Eigen::MatrixXd& R);
 
