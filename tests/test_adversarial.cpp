@@ -29,6 +29,7 @@
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "tolerances.hpp"
 
 using namespace psmc;
 using Kind = ControllerParams::Kind;
@@ -469,11 +470,10 @@ double log_uniform(std::mt19937_64& g, double lo, double hi) {
   return lo * std::pow(hi / lo, std::uniform_real_distribution<double>(0.0, 1.0)(g));
 }
 
-/// A random valid actuator set for k in [1, 6]: B > 0, K_t = B ω_n² > 0 with the transmission's
-/// natural frequency ω_n in [3, 150] rad/s (compact4: 18–32), D_t = 2 ζ B ω_n with damping ratio
-/// ζ in [0, 0.5] (underdamped, as series-elastic transmissions are); default weights when
-/// `random_weights` is false. The family is bounded because the design fails on stiffer or more
-/// damped actuators: see the DISABLED_ reproducers at the end of the file.
+/// A random valid actuator set for k in [1, 6]: B > 0 in [1e-4, 10] kg m², K_t = B ω_n² > 0 with
+/// the transmission's natural frequency ω_n in [1, 5000] rad/s (compact4: 18–32), D_t = 2 ζ B ω_n
+/// with damping ratio ζ in [0, 2] (under- to overdamped); default weights when `random_weights`
+/// is false.
 struct ActuatorSet {
   Eigen::VectorXd K_t, D_t, B;
   LqWeights w;
@@ -486,10 +486,10 @@ ActuatorSet random_valid(std::mt19937_64& g, bool random_weights = true) {
   a.D_t.resize(k);
   a.B.resize(k);
   for (int i = 0; i < k; ++i) {
-    a.B[i] = log_uniform(g, 1e-2, 2.0);
-    const double omega = log_uniform(g, 3.0, 150.0);
+    a.B[i] = log_uniform(g, 1e-4, 10.0);
+    const double omega = log_uniform(g, 1.0, 5000.0);
     a.K_t[i] = a.B[i] * omega * omega;
-    a.D_t[i] = (g() % 5 == 0) ? 0.0 : 2.0 * log_uniform(g, 1e-3, 0.5) * a.B[i] * omega;
+    a.D_t[i] = (g() % 5 == 0) ? 0.0 : 2.0 * log_uniform(g, 1e-3, 2.0) * a.B[i] * omega;
   }
   a.w.mu = (g() % 5 == 0) ? 0.0 : log_uniform(g, 1e-2, 5.0);
   if (!random_weights) return a;
@@ -500,10 +500,27 @@ ActuatorSet random_valid(std::mt19937_64& g, bool random_weights = true) {
   return a;
 }
 
+/// Independent check of a design: the scaled residual of eq. (30), recomputed here from Ā, F̄,
+/// P and the weights, ‖Res‖_F / (‖Q‖_F + 2‖(Ā+μI)ᵀP‖_F + ‖P F̄ R⁻¹ F̄ᵀ P‖_F), and the same
+/// residual relative to ‖Q‖_F.
+void lq_residuals(const ActuatorSet& a, const LqDesign& d, double& scaled, double& rel_q) {
+  const int k = static_cast<int>(a.K_t.size());
+  Eigen::VectorXd qd(3 * k);
+  qd << Eigen::VectorXd::Constant(k, a.w.q_phi), Eigen::VectorXd::Constant(k, a.w.q_dphi),
+      Eigen::VectorXd::Constant(k, a.w.q_tauI);
+  const Eigen::MatrixXd Q = qd.asDiagonal();
+  const Eigen::MatrixXd As = d.A_bar + a.w.mu * Eigen::MatrixXd::Identity(3 * k, 3 * k);
+  const Eigen::MatrixXd AtP = As.transpose() * d.P;
+  const Eigen::MatrixXd quad = d.P * d.F_bar * d.F_bar.transpose() * d.P / a.w.r;
+  const Eigen::MatrixXd res = AtP + AtP.transpose() + Q - quad;
+  scaled = res.norm() / (Q.norm() + 2.0 * AtP.norm() + quad.norm());
+  rel_q = res.norm() / std::max(1.0, Q.norm());
+}
+
 TEST(AdversarialLq, RandomValidActuatorSetsAlwaysDesign) {
   std::mt19937_64 g(2024);
-  int designed = 0;
-  double worst_residual[2] = {0, 0}, worst_margin = Lim::infinity();
+  int designed = 0, refined = 0;
+  double worst_scaled = 0, worst_rel_q[2] = {0, 0}, worst_margin = Lim::infinity();
   for (int n = 0; n < 600; ++n) {
     // even sets: the default weights; odd sets: random weights
     const bool random_weights = n % 2 == 1;
@@ -517,6 +534,7 @@ TEST(AdversarialLq, RandomValidActuatorSetsAlwaysDesign) {
       continue;
     }
     ++designed;
+    refined += d.newton_steps > 0;
     // closed-loop spectrum recomputed here from Ā, F̄ and K
     const Eigen::MatrixXd Acl = d.A_bar - d.F_bar * d.K;
     const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(Acl).eigenvalues();
@@ -524,21 +542,17 @@ TEST(AdversarialLq, RandomValidActuatorSetsAlwaysDesign) {
     EXPECT_LT(max_re, -a.w.mu) << "set " << n;
     worst_margin = std::min(worst_margin, -a.w.mu - max_re);
     EXPECT_TRUE(d.K.allFinite() && d.P.allFinite()) << "set " << n;
-    // Riccati residual recomputed here: (Ā+μI)ᵀP + P(Ā+μI) + Q − P F̄ R⁻¹ F̄ᵀ P
-    Eigen::VectorXd qd(3 * k);
-    qd << Eigen::VectorXd::Constant(k, a.w.q_phi), Eigen::VectorXd::Constant(k, a.w.q_dphi),
-        Eigen::VectorXd::Constant(k, a.w.q_tauI);
-    const Eigen::MatrixXd Q = qd.asDiagonal();
-    const Eigen::MatrixXd As = d.A_bar + a.w.mu * Eigen::MatrixXd::Identity(3 * k, 3 * k);
-    const Eigen::MatrixXd res = As.transpose() * d.P + d.P * As + Q - d.P * d.F_bar * d.F_bar.transpose() * d.P / a.w.r;
-    const double rel = res.norm() / std::max(1.0, Q.norm());
-    // default weights: accurate; random weights spanning 10⁵: only "not garbage" (finding below)
-    EXPECT_LT(rel, random_weights ? 1e-1 : 1e-6) << "set " << n << " (k = " << k << ")";
-    worst_residual[random_weights] = std::max(worst_residual[random_weights], rel);
+    // Riccati residual recomputed here: the documented acceptance tolerance holds
+    double scaled = 0, rel_q = 0;
+    lq_residuals(a, d, scaled, rel_q);
+    EXPECT_LE(scaled, tol::riccati_scaled) << "set " << n << " (k = " << k << ")";
+    worst_scaled = std::max(worst_scaled, scaled);
+    worst_rel_q[random_weights] = std::max(worst_rel_q[random_weights], rel_q);
   }
-  std::printf("[adversarial] LQ valid: %d/600 designed, worst relative Riccati residual %.3g (default weights), "
-              "%.3g (random weights), worst margin beyond -mu %.3g\n",
-              designed, worst_residual[0], worst_residual[1], worst_margin);
+  std::printf("[adversarial] LQ valid: %d/600 designed (%d refined by Newton), worst scaled Riccati residual %.3g, "
+              "worst residual relative to ||Q|| %.3g (default weights), %.3g (random weights), worst margin beyond "
+              "-mu %.3g\n",
+              designed, refined, worst_scaled, worst_rel_q[0], worst_rel_q[1], worst_margin);
   EXPECT_EQ(designed, 600);
 }
 
@@ -577,43 +591,67 @@ TEST(AdversarialLq, RandomInvalidActuatorSetsAlwaysThrowDesignError) {
 
 // ---- Findings kept as reproducers (enable with --gtest_also_run_disabled_tests) --------
 
-// Finding: design_lq reports "not stabilisable" for valid stiff, light actuators (transmission
-// natural frequency ω_n = √(K_t/B) above about 400 rad/s), e.g. K_t = 1000 N m/rad, B = 0.005
-// kg m² (ω_n ≈ 447 rad/s). Every joint with K_t > 0 and B > 0 is controllable; the PBH test of
-// src/control/lq_design.cpp (pbh_defect) compares σ_min with 1e-8 × ‖[Ā F̄]‖_F, a threshold that
-// grows with K_t/B while σ_min at the integrator mode does not.
-TEST(AdversarialFindings, DISABLED_StiffLightActuatorIsStabilisable) {
-  for (double omega : {400.0, 600.0, 1000.0, 2000.0}) {
-    const double B = 0.005;
-    const Eigen::VectorXd K_t = Eigen::VectorXd::Constant(1, B * omega * omega), D_t = Eigen::VectorXd::Constant(1, 0.5),
-                          Bv = Eigen::VectorXd::Constant(1, B);
-    for (double mu : {0.0, 0.1, 1.0})
-      for (double q_tauI : {0.1, 10.0, 1000.0}) {
-        LqWeights w;
-        w.mu = mu;
-        w.q_tauI = q_tauI;
-        EXPECT_NO_THROW(design_lq(K_t, D_t, Bv, w)) << "omega_n " << omega << " mu " << mu << " q_tauI " << q_tauI;
-      }
-  }
+// Finding (fixed): design_lq reported "not stabilisable" for valid stiff, light actuators
+// (ω_n = √(K_t/B) above about 400 rad/s), e.g. K_t = 1000 N m/rad, B = 0.005 kg m². Every joint
+// with K_t > 0 and B > 0 is controllable; the old PBH test compared σ_min with 1e-8 × ‖[Ā F̄]‖_F,
+// a threshold that grows with K_t/B while σ_min at the integrator mode (≈ B) does not. The
+// check is now the controllability staircase of the balanced pair (lq_design.cpp). Each set
+// must design, with the residual and the degree of stability recomputed here.
+TEST(AdversarialFindings, StiffLightActuatorIsStabilisable) {
+  for (double omega : {400.0, 600.0, 1000.0, 2000.0, 5000.0})
+    for (double B : {1e-4, 0.005, 10.0}) {
+      ActuatorSet a;
+      a.B = Eigen::VectorXd::Constant(1, B);
+      a.K_t = Eigen::VectorXd::Constant(1, B * omega * omega);
+      a.D_t = Eigen::VectorXd::Constant(1, 0.5);
+      for (double mu : {0.0, 0.1, 1.0})
+        for (double q_tauI : {0.1, 10.0, 1000.0}) {
+          a.w = LqWeights{};
+          a.w.mu = mu;
+          a.w.q_tauI = q_tauI;
+          LqDesign d;
+          try {
+            d = design_lq(a.K_t, a.D_t, a.B, a.w);
+          } catch (const DesignError& e) {
+            ADD_FAILURE() << "omega_n " << omega << " B " << B << " mu " << mu << " q_tauI " << q_tauI << ": " << e.what();
+            continue;
+          }
+          double scaled = 0, rel_q = 0;
+          lq_residuals(a, d, scaled, rel_q);
+          EXPECT_LE(scaled, tol::riccati_scaled) << "omega_n " << omega << " B " << B;
+          const double max_re = Eigen::EigenSolver<Eigen::MatrixXd>(d.A_bar - d.F_bar * d.K).eigenvalues().real().maxCoeff();
+          EXPECT_LT(max_re, -mu) << "omega_n " << omega << " B " << B << " mu " << mu;
+        }
+    }
 }
 
-// Finding: design_lq returns silently with a Riccati residual of 0.13 (relative) for soft,
-// heavily damped joints (Ď = D_t/B ≈ 640 and 1090 1/s), with the default weights: the result is
-// not checked against its own residual (src/control/lq_design.cpp, design_lq / solve_care).
-// Found by the random sets above before their damping ratio was bounded.
-TEST(AdversarialFindings, DISABLED_DesignIsAccurateOrThrows) {
-  Eigen::VectorXd K_t(3), D_t(3), B(3);
-  K_t << 2.5770986291297699, 0.91502436900222028, 71.617851212082613;
-  D_t << 6.9631117181155879, 19.756649815759797, 0.0;
-  B << 0.010890372124596093, 0.0180595034355308, 0.41159104152079534;
-  LqWeights w;
-  w.mu = 1.2008326194723207;
-  try {
-    const LqDesign d = design_lq(K_t, D_t, B, w);
-    EXPECT_LT(d.residual, 1e-6);
-  } catch (const DesignError&) {
-    SUCCEED();  // refusing is acceptable, returning an inaccurate design is not
-  }
+// Finding (fixed): design_lq returned silently with a Riccati residual of 0.13 relative to ‖Q‖
+// for soft, heavily damped joints (Ď = D_t/B ≈ 640 and 1090 1/s; the slow pole nearly cancels the
+// zero of τ_t, so ‖P‖ ≈ 7e9), with the default weights. The problem is well posed (stabilisable,
+// detectable), so the design must now succeed accurately: SB02OD on balanced data, then Newton
+// refinement, and the result is only accepted with a scaled residual ≤ 1e-9 (otherwise
+// design_lq throws; see SolveCare.NearlyUncontrollablePairIsAccurateOrThrows).
+TEST(AdversarialFindings, DesignIsAccurateOrThrows) {
+  ActuatorSet a;
+  a.K_t.resize(3);
+  a.D_t.resize(3);
+  a.B.resize(3);
+  a.K_t << 2.5770986291297699, 0.91502436900222028, 71.617851212082613;
+  a.D_t << 6.9631117181155879, 19.756649815759797, 0.0;
+  a.B << 0.010890372124596093, 0.0180595034355308, 0.41159104152079534;
+  a.w.mu = 1.2008326194723207;
+  LqDesign d;
+  ASSERT_NO_THROW(d = design_lq(a.K_t, a.D_t, a.B, a.w));
+  double scaled = 0, rel_q = 0;
+  lq_residuals(a, d, scaled, rel_q);
+  EXPECT_LE(scaled, tol::riccati_scaled);
+  EXPECT_LT(rel_q, 1e-6);
+  EXPECT_LT(d.residual, 1e-6);
+  const double max_re = Eigen::EigenSolver<Eigen::MatrixXd>(d.A_bar - d.F_bar * d.K).eigenvalues().real().maxCoeff();
+  EXPECT_LT(max_re, -a.w.mu);
+  std::printf("[adversarial] soft damped set: residual relative to ||Q|| %.3g, scaled %.3g, %d Newton steps, "
+              "max Re lambda %.6g (-mu = %.6g)\n",
+              rel_q, scaled, d.newton_steps, max_re, -a.w.mu);
 }
 
 // Finding: on the sample whose τ_m is not finite (bit 16, e.g. a PD with q_d = +max, q̇_d = −max,

@@ -77,6 +77,38 @@ MatrixXd hamiltonian_P(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, 
 
 double rel(const MatrixXd& a, const MatrixXd& b) { return (a - b).norm() / std::max(1.0, b.norm()); }
 
+// Scaled CARE residual written out here: ‖Res‖_F / (‖Q‖_F + 2‖AᵀP‖_F + ‖P G R⁻¹ Gᵀ P‖_F) with
+// Res = AᵀP + PA + Q − P G R⁻¹ Gᵀ P.
+double scaled_residual(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, const MatrixXd& R,
+                       const MatrixXd& P) {
+  const MatrixXd AtP = A.transpose() * P;
+  const MatrixXd quad = P * G * R.inverse() * G.transpose() * P;
+  return (AtP + AtP.transpose() + Q - quad).norm() / (Q.norm() + 2.0 * AtP.norm() + quad.norm());
+}
+
+// Independent refinement of a CARE solution: Newton steps A_clᵀΔ + ΔA_cl = −Res(P), solved
+// here as the n²×n² Kronecker system (I ⊗ A_clᵀ + A_clᵀ ⊗ I) vec Δ = −vec Res (small n only).
+MatrixXd newton_refined(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, const MatrixXd& R, MatrixXd P,
+                        int steps) {
+  const Eigen::Index n = A.rows();
+  const MatrixXd S = G * R.inverse() * G.transpose();
+  for (int s = 0; s < steps; ++s) {
+    const MatrixXd res = A.transpose() * P + P * A + Q - P * S * P;
+    const MatrixXd At = (A - S * P).transpose();
+    MatrixXd L = MatrixXd::Zero(n * n, n * n);
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (Eigen::Index i = 0; i < n; ++i)
+        for (Eigen::Index k = 0; k < n; ++k) {
+          L(j * n + i, j * n + k) += At(i, k);  // I ⊗ A_clᵀ
+          L(j * n + i, k * n + i) += At(j, k);  // A_clᵀ ⊗ I
+        }
+    const Eigen::VectorXd dv = L.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(res.data(), n * n));
+    P += Eigen::Map<const MatrixXd>(dv.data(), n, n);
+    P = 0.5 * (P + P.transpose());
+  }
+  return P;
+}
+
 // Runs f, expects a DesignError whose message contains `needle`.
 template <class F>
 void expect_design_error(F&& f, const std::string& needle) {
@@ -237,6 +269,130 @@ TEST(SolveCare, CoupledSystemMatchesHamiltonian) {
   EXPECT_LE(rel(s.P, hamiltonian_P(A, G, Q, R)), psmc::tol::lq_gain_rel);
   const MatrixXd A_cl = A - G * R.llt().solve(G.transpose() * s.P);
   EXPECT_LT(Eigen::EigenSolver<MatrixXd>(A_cl, false).eigenvalues().real().maxCoeff(), 0.0);
+}
+
+// One joint over a grid spanning ω_n = √(K_t/B) from 1 to 5000 rad/s, B from 1e-4 to 10 kg m²,
+// damping ratio 0 to 5 and μ from 0 to 5 (default weights): every set designs, the CARE
+// residual and the degree of stability hold when recomputed here, and K matches an
+// independent solution (Hamiltonian eigenvectors refined by Kronecker-Newton in this file).
+TEST(LqDesign, SingleJointGridMatchesRefinedHamiltonianReference) {
+  const MatrixXd Q = default_Q(1);
+  const MatrixXd R = MatrixXd::Identity(1, 1);
+  MatrixXd G = MatrixXd::Zero(3, 1);
+  G(1, 0) = 1.0;
+  int designed = 0;
+  double worst_scaled = 0, worst_gain = 0, worst_margin = std::numeric_limits<double>::infinity();
+  for (double omega : {1.0, 30.0, 400.0, 1000.0, 5000.0})
+    for (double B : {1e-4, 1e-2, 1.0, 10.0})
+      for (double zeta : {0.0, 0.1, 1.0, 5.0})
+        for (double mu : {0.0, 1.0, 5.0}) {
+          const VectorXd Kt = VectorXd::Constant(1, B * omega * omega);
+          const VectorXd Dt = VectorXd::Constant(1, 2.0 * zeta * B * omega);
+          const VectorXd Bv = VectorXd::Constant(1, B);
+          const std::string set = "omega " + std::to_string(omega) + " B " + std::to_string(B) + " zeta " +
+                                  std::to_string(zeta) + " mu " + std::to_string(mu);
+          psmc::LqDesign d;
+          try {
+            d = psmc::design_lq(Kt, Dt, Bv, Q, R, mu);
+          } catch (const DesignError& e) {
+            ADD_FAILURE() << set << " threw: " << e.what();
+            continue;
+          }
+          ++designed;
+          const MatrixXd A = A_bar_by_hand(Kt, Dt, Bv) + mu * MatrixXd::Identity(3, 3);
+          // residuals recomputed here agree with the reported ones and meet the tolerance
+          const double scaled = scaled_residual(A, G, Q, R, d.P);
+          EXPECT_LE(scaled, psmc::tol::riccati_scaled) << set;
+          // (near the round-off floor both values are noise of a few ulps: absolute slack 1e-14)
+          EXPECT_NEAR(d.scaled_residual, scaled, 1e-3 * scaled + 1e-14) << set;
+          worst_scaled = std::max(worst_scaled, scaled);
+          // degree of stability: Re λ(Ā − F̄K) < −μ
+          const double max_re =
+              Eigen::EigenSolver<MatrixXd>(A_bar_by_hand(Kt, Dt, Bv) - G * d.K, false).eigenvalues().real().maxCoeff();
+          EXPECT_LT(max_re, -mu) << set;
+          worst_margin = std::min(worst_margin, -mu - max_re);
+          // gains against the independent reference
+          const MatrixXd P_ref = newton_refined(A, G, Q, R, hamiltonian_P(A, G, Q, R), 3);
+          EXPECT_LE(scaled_residual(A, G, Q, R, P_ref), psmc::tol::riccati_scaled) << set << " (reference)";
+          const MatrixXd K_ref = R.llt().solve(G.transpose() * P_ref);
+          EXPECT_LE((d.K - K_ref).norm() / K_ref.norm(), psmc::tol::lq_gain_rel) << set;
+          worst_gain = std::max(worst_gain, (d.K - K_ref).norm() / K_ref.norm());
+        }
+  EXPECT_EQ(designed, 240);
+  std::cout << "single-joint grid: " << designed << "/240 designed, worst scaled residual " << worst_scaled
+            << ", worst relative gain difference " << worst_gain << ", worst margin beyond -mu " << worst_margin
+            << "\n";
+}
+
+TEST(LqDesign, ReportsScaledResidualAndRefinement) {
+  // compact4: SB02OD alone is accurate, no refinement needed beyond the round-off floor
+  const psmc::LqDesign d = psmc::design_lq(Kt4(), Dt4(), B4());
+  MatrixXd G = MatrixXd::Zero(12, 4);
+  G.block(4, 0, 4, 4).setIdentity();
+  const MatrixXd A = A_bar_by_hand(Kt4(), Dt4(), B4()) + MatrixXd::Identity(12, 12);
+  const double scaled = scaled_residual(A, G, default_Q(4), MatrixXd::Identity(4, 4), d.P);
+  EXPECT_LE(scaled, psmc::tol::riccati_scaled);
+  EXPECT_NEAR(d.scaled_residual, scaled, 1e-3 * scaled + 1e-14);
+  EXPECT_GE(d.newton_steps, 0);
+  EXPECT_LE(d.newton_steps, 8);
+}
+
+// A = diag(1, 1 + δ), G = [1; 1]: controllable for δ ≠ 0 but nearly uncontrollable as δ → 0
+// (P grows like 1/δ²). solve_care must either return an accurate stabilising P (checked here)
+// or throw a DesignError that says why; for δ = 1e-6 no double-precision P has a scaled
+// residual near 1e-9 (Newton stalls near 4e-7), so it must throw "inaccurate".
+TEST(SolveCare, NearlyUncontrollablePairIsAccurateOrThrows) {
+  const MatrixXd Q = MatrixXd::Identity(2, 2);
+  const MatrixXd R = MatrixXd::Identity(1, 1);
+  const MatrixXd G = MatrixXd::Ones(2, 1);
+  int solved = 0, thrown = 0;
+  for (double delta : {1e-2, 1e-4, 1e-6, 1e-8, 1e-10, 1e-12, 1e-14}) {
+    MatrixXd A = MatrixXd::Zero(2, 2);
+    A(0, 0) = 1.0;
+    A(1, 1) = 1.0 + delta;
+    try {
+      const psmc::CareSolution s = psmc::solve_care(A, G, Q, R);
+      ++solved;
+      EXPECT_LE(scaled_residual(A, G, Q, R, s.P), psmc::tol::riccati_scaled) << delta;
+      const MatrixXd A_cl = A - G * R.llt().solve(G.transpose() * s.P);
+      EXPECT_LT(Eigen::EigenSolver<MatrixXd>(A_cl, false).eigenvalues().real().maxCoeff(), 0.0) << delta;
+      if (delta >= 1e-2) {
+        EXPECT_LE(rel(s.P, newton_refined(A, G, Q, R, hamiltonian_P(A, G, Q, R), 3)), psmc::tol::lq_gain_rel);
+      }
+    } catch (const DesignError& e) {
+      ++thrown;
+      const std::string what = e.what();
+      EXPECT_TRUE(what.find("inaccurate") != std::string::npos || what.find("Riccati solver failure") != std::string::npos ||
+                  what.find("not stabilisable") != std::string::npos)
+          << delta << ": " << what;
+      EXPECT_LT(delta, 1e-4) << "well-posed case rejected: " << what;
+    }
+  }
+  EXPECT_GE(solved, 2);
+  EXPECT_GE(thrown, 1);
+  MatrixXd A = MatrixXd::Zero(2, 2);
+  A(0, 0) = 1.0;
+  A(1, 1) = 1.0 + 1e-6;
+  expect_design_error([&] { psmc::solve_care(A, G, Q, R); }, "Riccati solution is inaccurate: scaled residual");
+}
+
+TEST(LqDesignRejects, ZeroStiffnessNextToStiffLightJoints) {
+  // Neighbours at ω_n = 5000 rad/s with B = 1e-4 do not mask the uncontrollable τ̃_I of the
+  // joint without stiffness, with or without damping on that joint.
+  VectorXd B = VectorXd::Constant(3, 1e-4);
+  VectorXd Kt = B * 5000.0 * 5000.0;
+  Kt(1) = 0.0;
+  for (double d1 : {0.0, 0.3}) {
+    VectorXd Dt = VectorXd::Constant(3, 0.1);
+    Dt(1) = d1;
+    for (double mu : {0.0, 1.0}) {
+      psmc::LqWeights w;
+      w.mu = mu;
+      expect_design_error([&] { psmc::design_lq(Kt, Dt, B, w); }, "not stabilisable");
+      expect_design_error([&] { psmc::design_lq(Kt, Dt, B, w); }, "K_t(1) = 0");
+      expect_design_error([&] { psmc::design_lq(Kt, Dt, B, w); }, "[actuator set K_t = (");
+    }
+  }
 }
 
 TEST(LqDesignRejects, ZeroStiffnessIsNotStabilisable) {

@@ -18,6 +18,7 @@ inline constexpr double qbar_residual = 1e-12;     ///< ‖g(q̄) − K_t(θ −
 inline constexpr double psmc_identity = 1e-9;      ///< discrete PSMC identities (relative to the torque scale)
 inline constexpr double riccati_rel = 1e-9;        ///< Riccati residual relative to ‖Q‖
 inline constexpr double lq_gain_rel = 1e-8;        ///< LQ gains vs an independent Hamiltonian solution
+inline constexpr double riccati_scaled = 1e-9;     ///< scaled CARE residual ‖Res‖/(‖Q‖+2‖AᵀP‖+‖PGR⁻¹GᵀP‖): solve_care's acceptance tolerance
 
 // Simulator (issue 4)
 inline constexpr double rk4_order_ratio_min = 14.0;  ///< RK4 error ratio when halving h (4th order: 16; pre-asymptotic spread)
