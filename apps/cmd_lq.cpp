@@ -40,7 +40,8 @@ void add_lq_command(CLI::App& app) {
       j.value(Eigen::VectorXd(Eigen::Vector2d(d.eigenvalues[i].real(), d.eigenvalues[i].imag())));
     }
     j.end_array();
-    j.field("residual", d.residual).field("mu", d.mu).field("max_off_diagonal", d.max_off_diagonal);
+    j.field("residual", d.residual).field("scaled_residual", d.scaled_residual).field("newton_steps", d.newton_steps);
+    j.field("mu", d.mu).field("max_off_diagonal", d.max_off_diagonal);
     j.end_object();
   });
 }

@@ -589,7 +589,7 @@ TEST(AdversarialLq, RandomInvalidActuatorSetsAlwaysThrowDesignError) {
   std::printf("[adversarial] LQ invalid: 1600 sets (200 per kind) all rejected with DesignError\n");
 }
 
-// ---- Findings kept as reproducers (enable with --gtest_also_run_disabled_tests) --------
+// ---- Findings, fixed: their reproducers stay as regression tests -------------------------
 
 // Finding (fixed): design_lq reported "not stabilisable" for valid stiff, light actuators
 // (ω_n = √(K_t/B) above about 400 rad/s), e.g. K_t = 1000 N m/rad, B = 0.005 kg m². Every joint
