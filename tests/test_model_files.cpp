@@ -109,6 +109,10 @@ TEST(ModelFiles, RejectsBadUrdfContent) {
   // not positive definite
   EXPECT_THAT(load_error(edit(kUrdf, "ixx=\"0.020\"", "ixx=\"-0.020\""), kYaml),
               AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("<inertia>"), HasSubstr("positive definite")));
+  // an unreadable entry: urdfdom reads the whole inertia as 0; the message says so
+  EXPECT_THAT(load_error(edit(kUrdf, "ixx=\"0.020\"", "ixx=\"nan\""), kYaml),
+              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("<inertia>"), HasSubstr("inertia is zero"),
+                    HasSubstr("'nan'")));
   // positive definite but violates I1 + I2 >= I3 (0.001 + 0.001 < 0.02)
   EXPECT_THAT(load_error(edit(kUrdf, "ixx=\"0.020\" ixy=\"0\" ixz=\"0\" iyy=\"0.020\" iyz=\"0\" izz=\"0.004\"",
                               "ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.02\""),

@@ -57,6 +57,11 @@ Body link_body(const urdf::Link& link, const Eigen::Matrix3d& R, const Eigen::Ve
   Eigen::Matrix3d I;
   I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
   if (!I.allFinite()) throw InputError(file, where + " <inertia>", "inertia entries must be finite numbers");
+  // urdfdom turns an unreadable <inertia> (e.g. ixx="nan") into all zeros without a word
+  if (I.isZero(0.0))
+    throw InputError(file, where + " <inertia>",
+                     "inertia is zero: each of ixx, ixy, ixz, iyy, iyz, izz must be a finite number (an unreadable "
+                     "value such as 'nan' reads as 0), and the principal moments positive");
   // principal moments must be positive and satisfy the triangle inequality
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I);
   const Eigen::Vector3d ev = es.eigenvalues();
