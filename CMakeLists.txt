@@ -40,8 +40,15 @@ if(PSMC_SANITIZE)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 endif()
 if(PSMC_FUZZ)
-  # instrument everything for coverage; the harnesses add the libFuzzer main at link time
-  add_compile_options(-fsanitize=fuzzer-no-link)
+  # Coverage instrumentation for libFuzzer only where the harnesses steer: the readers, model
+  # validation and what a parsed file feeds at set-up (LQ design, reference tables). The
+  # numeric code (dynamics, controllers' update, simulation) is left out: its coverage counters
+  # on top of UBSan's checks made the sanitizer test suite ~2.5x slower. The harnesses add
+  # the libFuzzer main at link time (fuzz/CMakeLists.txt).
+  file(GLOB PSMC_FUZZ_COVERED CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/control/lq_design.cpp
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/reference.cpp)
+  set_source_files_properties(${PSMC_FUZZ_COVERED} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 endif()
 
 # The library: every source under src/ (one file per area topic; the layout mirrors include/psmc/).
