@@ -33,30 +33,63 @@ clean:
 
 # --- hardening (issue 6) -------------------------------------------------------------------
 # AddressSanitizer + UndefinedBehaviorSanitizer build of the library and the whole test suite
-# (clang, its own build directory; any report fails the run), plus the libFuzzer harnesses.
+# (clang, its own build directory; any report fails the run), plus the libFuzzer harnesses,
+# which reuse the same build. Kept lean for CI: -O1 and line tables only (enough for
+# file:line in sanitizer stack traces), no benchmarks. The configure step always runs, so the
+# flags below are what an existing build-sanitize/ is built with too.
 SAN_BUILD ?= build-sanitize
+SAN_FLAGS ?= -O1 -gline-tables-only -DNDEBUG
+SAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:check_initialization_order=1:strict_init_order=1 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 FUZZ_SECONDS ?= 10
+FUZZ_HARNESSES = urdf actuators params scenario set csv
+# seed directories besides fuzz/regressions/<harness>/ (the files the tool ships)
+FUZZ_SEEDS_urdf = models
+FUZZ_SEEDS_actuators = models
+FUZZ_SEEDS_params = scenarios
+FUZZ_SEEDS_scenario = scenarios
+FUZZ_SEEDS_set =
+FUZZ_SEEDS_csv = scenarios
+# dictionaries (fuzz/dicts/): the keys, values and syntax each reader knows
+FUZZ_DICT_urdf = fuzz/dicts/urdf.dict
+FUZZ_DICT_actuators = fuzz/dicts/yaml.dict
+FUZZ_DICT_params = fuzz/dicts/yaml.dict
+FUZZ_DICT_scenario = fuzz/dicts/yaml.dict
+FUZZ_DICT_set = fuzz/dicts/yaml.dict
+FUZZ_DICT_csv = fuzz/dicts/csv.dict
+# extra libFuzzer flags, e.g. FUZZ_FLAGS=-runs=100000 or -jobs=2
+FUZZ_FLAGS ?=
+rparen := )
 
-$(SAN_BUILD)/CMakeCache.txt:
-	CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-	  -DPSMC_SANITIZE=ON -DPSMC_CHECKED=ON -DPSMC_FUZZ=ON -DPSMC_BUILD_BENCH=OFF
+.PHONY: san-configure test-sanitize fuzz fuzz-build
+san-configure: deps
+	@mkdir -p $(SAN_BUILD) && CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$(SAN_FLAGS)" -DPSMC_SANITIZE=ON -DPSMC_CHECKED=ON -DPSMC_FUZZ=ON \
+	  -DPSMC_BUILD_BENCH=OFF > $(SAN_BUILD)/configure.log 2>&1 || { cat $(SAN_BUILD)/configure.log; exit 1; }
 
-.PHONY: test-sanitize fuzz fuzz-build
-test-sanitize: deps $(SAN_BUILD)/CMakeCache.txt
+test-sanitize: san-configure
 	cmake --build $(SAN_BUILD) -j$(JOBS) --target psmc_tests psmc_cli
-	cd $(SAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	  ctest --output-on-failure -j$(JOBS) --timeout 900
+	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) --timeout 900
 
-fuzz-build: deps $(SAN_BUILD)/CMakeCache.txt
-	cmake --build $(SAN_BUILD) -j$(JOBS) --target fuzz_urdf fuzz_actuators fuzz_params fuzz_scenario fuzz_set fuzz_csv
+fuzz-build: san-configure
+	cmake --build $(SAN_BUILD) -j$(JOBS) --target $(addprefix fuzz_,$(FUZZ_HARNESSES))
 
-# each harness for FUZZ_SECONDS on a working corpus seeded from fuzz/regressions (new finds go
-# to $(SAN_BUILD)/fuzz/corpus-NAME; crashes to $(SAN_BUILD)/fuzz/crash-*)
+# Each harness for FUZZ_SECONDS on its working corpus $(SAN_BUILD)/fuzz/corpus-NAME (new finds
+# go there), seeded from fuzz/regressions/NAME/ and FUZZ_SEEDS_NAME; the full log is
+# $(SAN_BUILD)/fuzz/NAME.log, crashes are written to $(SAN_BUILD)/fuzz/NAME-crash-*.
+# The fuzzer's own exit status decides: any crash, leak, sanitizer report, timeout or OOM fails
+# (after every harness has run), and its log is shown.
 fuzz: fuzz-build
-	@for h in urdf actuators params scenario set csv; do \
-	  mkdir -p $(SAN_BUILD)/fuzz/corpus-$$h; \
-	  echo "fuzz_$$h: $(FUZZ_SECONDS) s"; \
-	  ./$(SAN_BUILD)/fuzz/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 \
-	    -artifact_prefix=$(SAN_BUILD)/fuzz/ -print_final_stats=1 \
-	    $(SAN_BUILD)/fuzz/corpus-$$h fuzz/regressions/$$h 2>&1 | grep -E "^(stat::number_of_executed_units|==|SUMMARY|Done)" || exit 1; \
-	done
+	@fail=""; for h in $(FUZZ_HARNESSES); do \
+	  dir=$(SAN_BUILD)/fuzz; log=$$dir/$$h.log; mkdir -p $$dir/corpus-$$h; \
+	  case $$h in $(foreach g,$(FUZZ_HARNESSES),$(g)$(rparen) seeds="$(FUZZ_SEEDS_$(g))"; dict="$(FUZZ_DICT_$(g))";;) esac; \
+	  if $(SAN_ENV) ./$$dir/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 \
+	      -artifact_prefix=$$dir/$$h- -print_final_stats=1 $${dict:+-dict=$$dict} $(FUZZ_FLAGS) \
+	      $$dir/corpus-$$h fuzz/regressions/$$h $$seeds > $$log 2>&1; then \
+	    echo "fuzz_$$h: ok, $$(grep -h '^stat::number_of_executed_units' $$log | awk '{s+=$$2} END {print s}') executions in $(FUZZ_SECONDS) s" \
+	      "($$(grep -h '^stat::average_exec_per_sec' $$log | awk '{s+=$$2} END {print s}') exec/s)"; \
+	  else \
+	    echo "fuzz_$$h: FAILED (exit $$?), log $$log:"; tail -n 80 $$log; fail="$$fail $$h"; \
+	  fi; \
+	done; \
+	if [ -n "$$fail" ]; then echo "fuzz: findings in:$$fail (inputs: $(SAN_BUILD)/fuzz/<harness>-crash-*, -leak-*, -timeout-*, -oom-*)"; exit 1; fi

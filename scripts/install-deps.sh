@@ -9,6 +9,7 @@ pkgs=(
   libboost-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib
+  clang libclang-rt-14-dev
 )
 missing=()
 for p in "${pkgs[@]}"; do
