@@ -36,8 +36,13 @@ if(PSMC_WERROR)
   list(APPEND PSMC_WARNINGS -Werror)
 endif()
 if(PSMC_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+  # ASan + UBSan, the first report aborts. UBSan's object-size and pointer-overflow checks are
+  # left to ASan, which catches the out-of-bounds access itself: on Eigen's small functions
+  # these two cost ~40% of the sanitized run time (docs/hardening.md).
+  set(PSMC_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize=object-size,pointer-overflow
+      -fno-sanitize-recover=all)
+  add_compile_options(${PSMC_SANITIZE_FLAGS} -fno-omit-frame-pointer)
+  add_link_options(${PSMC_SANITIZE_FLAGS})
 endif()
 if(PSMC_FUZZ)
   # Coverage instrumentation for libFuzzer only where the harnesses steer: the readers, model
@@ -89,6 +94,11 @@ if(PSMC_BUILD_BENCH)
 endif()
 if(PSMC_FUZZ)
   add_subdirectory(fuzz)
+endif()
+if(PSMC_SANITIZE AND PSMC_BUILD_TESTS)
+  # the sanitizer build (CI) parses GoogleTest, Eigen and yaml-cpp once for all test sources
+  target_precompile_headers(psmc_tests PRIVATE <gtest/gtest.h> <Eigen/Core> <Eigen/Eigenvalues> <Eigen/Geometry>
+                            <yaml-cpp/yaml.h> <filesystem> <fstream> <random> <sstream> <string> <vector>)
 endif()
 
 # Installation: find_package(psmc) → psmc::psmc

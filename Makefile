@@ -42,6 +42,8 @@ SAN_FLAGS ?= -O1 -gline-tables-only -DNDEBUG
 SAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:check_initialization_order=1:strict_init_order=1 \
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 FUZZ_SECONDS ?= 10
+# per-input limit, wall clock: raise it when the machine is loaded or the fuzzer runs niced
+FUZZ_TIMEOUT ?= 10
 FUZZ_HARNESSES = urdf actuators params scenario set csv
 # seed directories besides fuzz/regressions/<harness>/ (the files the tool ships)
 FUZZ_SEEDS_urdf = models
@@ -83,7 +85,7 @@ fuzz: fuzz-build
 	@fail=""; for h in $(FUZZ_HARNESSES); do \
 	  dir=$(SAN_BUILD)/fuzz; log=$$dir/$$h.log; mkdir -p $$dir/corpus-$$h; \
 	  case $$h in $(foreach g,$(FUZZ_HARNESSES),$(g)$(rparen) seeds="$(FUZZ_SEEDS_$(g))"; dict="$(FUZZ_DICT_$(g))";;) esac; \
-	  if $(SAN_ENV) ./$$dir/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 \
+	  if $(SAN_ENV) ./$$dir/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -timeout=$(FUZZ_TIMEOUT) -rss_limit_mb=2048 \
 	      -artifact_prefix=$$dir/$$h- -print_final_stats=1 $${dict:+-dict=$$dict} $(FUZZ_FLAGS) \
 	      $$dir/corpus-$$h fuzz/regressions/$$h $$seeds > $$log 2>&1; then \
 	    echo "fuzz_$$h: ok, $$(grep -h '^stat::number_of_executed_units' $$log | awk '{s+=$$2} END {print s}') executions in $(FUZZ_SECONDS) s" \
