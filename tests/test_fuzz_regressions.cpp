@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <string>
 #include <vector>
 
 #include "../fuzz/fuzz_actuators.cpp"
@@ -46,4 +47,42 @@ TEST(FuzzRegressions, SeedsAreAccepted) {
   const std::string dir = std::string(PSMC_SOURCE_DIR) + "/scenarios";
   EXPECT_NO_THROW(psmc::io::load_scenario(dir + "/step.yaml"));
   EXPECT_NO_THROW(psmc::io::load_default_robot());
+}
+
+// ---- findings of the fuzz campaign (docs/hardening.md), each as a direct check --------------
+
+// Expects parse(text) to throw an InputError that names `file` and contains `words`.
+template <class Parse>
+void expect_input_error(Parse parse, const std::string& text, const std::string& file, const std::string& words) {
+  try {
+    parse(text);
+    ADD_FAILURE() << "accepted: " << text;
+  } catch (const psmc::InputError& e) {
+    EXPECT_EQ(e.file, file) << text;
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not an InputError for " << text << ": " << e.what();
+  }
+}
+
+TEST(FuzzFindings, AKeyThatIsAListOrAMappingIsAnInputError) {
+  // fuzz_params found `? :` (a mapping as a key): yaml-cpp's bad conversion escaped as an
+  // "internal error" without the file; every reader's only_keys now rejects it by name
+  const psmc::Model model = psmc::io::load_default_robot();
+  auto params = [&](const std::string& text) {
+    psmc::io::parse_controller_params(psmc::io::load_yaml_string(text, "p.yaml"), model, psmc::default_params(model));
+  };
+  auto scenario = [&](const std::string& text) {
+    psmc::io::parse_scenario(text, "s.yaml", std::string(PSMC_SOURCE_DIR) + "/scenarios");
+  };
+  for (const std::string text : {"? :\n", "[a, b]: 1\n", "{kind: pd}: 1\n", "kind: pd\n? [lambda]\n: 1\n"})
+    expect_input_error(params, text, "p.yaml", "as a key");
+  auto actuators = [&](const std::string& text) {
+    psmc::Model m = model;
+    psmc::io::parse_actuators(m, text, "a.yaml");
+  };
+  expect_input_error(actuators, "{[]}", "a.yaml", "got a list as a key");  // fuzz_actuators, minimised
+  expect_input_error(actuators, "{}:", "a.yaml", "got a mapping as a key");
+  expect_input_error(scenario, "duration: 1\n[a, b]: 1\n", "s.yaml", "expected a key name, got a list as a key");
+  expect_input_error(scenario, "duration: 1\ncontroller: {{kind: pd}: 1}\n", "s.yaml", "got a mapping as a key");
 }

@@ -43,6 +43,10 @@ void YamlCursor::only_keys(std::initializer_list<const char*> allowed) const {
 void YamlCursor::only_keys(const std::vector<std::string>& allowed) const {
   require_map();
   for (const auto& kv : node) {
+    // a key that is itself a list or a mapping (`[a, b]: 1`, `? {a: 1}`) is rejected, not converted
+    if (!kv.first.IsScalar() && !kv.first.IsNull())
+      YamlCursor{kv.first, file, path}.fail(std::string("expected a key name, got a ") +
+                                             (kv.first.IsSequence() ? "list" : "mapping") + " as a key");
     const std::string key = kv.first.as<std::string>();
     bool ok = false;
     for (const auto& a : allowed) ok = ok || key == a;
