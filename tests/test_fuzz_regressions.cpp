@@ -86,3 +86,23 @@ TEST(FuzzFindings, AKeyThatIsAListOrAMappingIsAnInputError) {
   expect_input_error(scenario, "duration: 1\n[a, b]: 1\n", "s.yaml", "expected a key name, got a list as a key");
   expect_input_error(scenario, "duration: 1\ncontroller: {{kind: pd}: 1}\n", "s.yaml", "got a mapping as a key");
 }
+
+TEST(FuzzFindings, UrdfThatIsNotUtf8TextIsRejectedBeforeTheXmlParser) {
+  // fuzz_urdf found a URDF ending in a UTF-8 lead byte (0xD6): TinyXML 2.6.2 steps over the
+  // two-byte character and reads past the end of the text (an ASan heap-buffer-overflow
+  // when what it read was copied); the reader now rejects such text and says where
+  auto urdf = [](const std::string& text) { psmc::io::parse_urdf_chain(text, "r.urdf"); };
+  const std::string head = "<robot name=\"r\">\n<link name=\"a\"><inertial><mass value=\"1";
+  expect_input_error(urdf, head + "\xd6", "r.urdf", "line 2 has a byte that is not UTF-8 text (byte 57)");
+  expect_input_error(urdf, head + "\xe2\x82", "r.urdf", "not UTF-8");        // 3-byte sequence cut short
+  expect_input_error(urdf, head + "\xc0\xaf\"/>", "r.urdf", "not UTF-8");    // overlong '/'
+  expect_input_error(urdf, head + "\xed\xa0\x80\"/>", "r.urdf", "not UTF-8");  // a UTF-16 surrogate
+  expect_input_error(urdf, head + std::string(1, '\0') + "\"/>", "r.urdf", "a NUL byte (byte 57)");
+  // well-formed multi-byte text still reaches the parser: the error is then urdfdom's, not ours
+  expect_input_error(urdf, head + "\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80", "r.urdf", "not a valid URDF");
+  try {
+    urdf(head + "\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80");
+  } catch (const psmc::InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find("UTF-8"), std::string::npos) << e.what();
+  }
+}

@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -92,9 +93,47 @@ void lump(Body& b, const Body& c) {
   b.com = com;
 }
 
+// Offset of the first byte that is NUL or not part of well-formed UTF-8, npos if there is none.
+// TinyXML 2.6.2 (urdfdom's parser) steps over a multi-byte character by its lead byte alone, so a
+// sequence cut short by the end of the text makes it read past the end (found by fuzz_urdf).
+std::size_t bad_utf8_at(const std::string& s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c == 0) return i;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    }
+    // continuation bytes after the lead byte, and the allowed range of the first one
+    std::size_t n = 0;
+    unsigned char lo = 0x80, hi = 0xBF;
+    if (c >= 0xC2 && c <= 0xDF) n = 1;
+    else if (c == 0xE0) n = 2, lo = 0xA0;
+    else if (c >= 0xE1 && c <= 0xEF) n = 2, hi = c == 0xED ? 0x9F : 0xBF;
+    else if (c == 0xF0) n = 3, lo = 0x90;
+    else if (c >= 0xF1 && c <= 0xF4) n = 3, hi = c == 0xF4 ? 0x8F : 0xBF;
+    else return i;
+    if (i + n >= s.size()) return i;
+    for (std::size_t j = 1; j <= n; ++j) {
+      const auto b = static_cast<unsigned char>(s[i + j]);
+      if (b < (j == 1 ? lo : 0x80) || b > (j == 1 ? hi : 0xBF)) return i;
+    }
+    i += n + 1;
+  }
+  return std::string::npos;
+}
+
 }  // namespace
 
 Model parse_urdf_chain(const std::string& text, const std::string& file) {
+  // only well-formed text reaches the XML parser
+  if (const std::size_t at = bad_utf8_at(text); at != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n');
+    throw InputError(file, "<robot>",
+                     "not a valid URDF: line " + std::to_string(line) + " has " +
+                         (text[at] == '\0' ? std::string("a NUL byte") : "a byte that is not UTF-8 text") +
+                         " (byte " + std::to_string(at + 1) + ")");
+  }
   // urdfdom reports problems through console_bridge; capture them for our message
   static std::mutex mutex;
   std::lock_guard<std::mutex> lock(mutex);
