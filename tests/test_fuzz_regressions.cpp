@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <string>
 #include <vector>
 
 #include "../fuzz/fuzz_actuators.cpp"
@@ -46,4 +47,62 @@ TEST(FuzzRegressions, SeedsAreAccepted) {
   const std::string dir = std::string(PSMC_SOURCE_DIR) + "/scenarios";
   EXPECT_NO_THROW(psmc::io::load_scenario(dir + "/step.yaml"));
   EXPECT_NO_THROW(psmc::io::load_default_robot());
+}
+
+// ---- findings of the fuzz campaign (docs/hardening.md), each as a direct check --------------
+
+// Expects parse(text) to throw an InputError that names `file` and contains `words`.
+template <class Parse>
+void expect_input_error(Parse parse, const std::string& text, const std::string& file, const std::string& words) {
+  try {
+    parse(text);
+    ADD_FAILURE() << "accepted: " << text;
+  } catch (const psmc::InputError& e) {
+    EXPECT_EQ(e.file, file) << text;
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not an InputError for " << text << ": " << e.what();
+  }
+}
+
+TEST(FuzzFindings, AKeyThatIsAListOrAMappingIsAnInputError) {
+  // fuzz_params found `? :` (a mapping as a key): yaml-cpp's bad conversion escaped as an
+  // "internal error" without the file; every reader's only_keys now rejects it by name
+  const psmc::Model model = psmc::io::load_default_robot();
+  auto params = [&](const std::string& text) {
+    psmc::io::parse_controller_params(psmc::io::load_yaml_string(text, "p.yaml"), model, psmc::default_params(model));
+  };
+  auto scenario = [&](const std::string& text) {
+    psmc::io::parse_scenario(text, "s.yaml", std::string(PSMC_SOURCE_DIR) + "/scenarios");
+  };
+  for (const std::string text : {"? :\n", "[a, b]: 1\n", "{kind: pd}: 1\n", "kind: pd\n? [lambda]\n: 1\n"})
+    expect_input_error(params, text, "p.yaml", "as a key");
+  auto actuators = [&](const std::string& text) {
+    psmc::Model m = model;
+    psmc::io::parse_actuators(m, text, "a.yaml");
+  };
+  expect_input_error(actuators, "{[]}", "a.yaml", "got a list as a key");  // fuzz_actuators, minimised
+  expect_input_error(actuators, "{}:", "a.yaml", "got a mapping as a key");
+  expect_input_error(scenario, "duration: 1\n[a, b]: 1\n", "s.yaml", "expected a key name, got a list as a key");
+  expect_input_error(scenario, "duration: 1\ncontroller: {{kind: pd}: 1}\n", "s.yaml", "got a mapping as a key");
+}
+
+TEST(FuzzFindings, UrdfThatIsNotUtf8TextIsRejectedBeforeTheXmlParser) {
+  // fuzz_urdf found a URDF ending in a UTF-8 lead byte (0xD6): TinyXML 2.6.2 steps over the
+  // two-byte character and reads past the end of the text (an ASan heap-buffer-overflow
+  // when what it read was copied); the reader now rejects such text and says where
+  auto urdf = [](const std::string& text) { psmc::io::parse_urdf_chain(text, "r.urdf"); };
+  const std::string head = "<robot name=\"r\">\n<link name=\"a\"><inertial><mass value=\"1";
+  expect_input_error(urdf, head + "\xd6", "r.urdf", "line 2 has a byte that is not UTF-8 text (byte 57)");
+  expect_input_error(urdf, head + "\xe2\x82", "r.urdf", "not UTF-8");        // 3-byte sequence cut short
+  expect_input_error(urdf, head + "\xc0\xaf\"/>", "r.urdf", "not UTF-8");    // overlong '/'
+  expect_input_error(urdf, head + "\xed\xa0\x80\"/>", "r.urdf", "not UTF-8");  // a UTF-16 surrogate
+  expect_input_error(urdf, head + std::string(1, '\0') + "\"/>", "r.urdf", "a NUL byte (byte 57)");
+  // well-formed multi-byte text still reaches the parser: the error is then urdfdom's, not ours
+  expect_input_error(urdf, head + "\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80", "r.urdf", "not a valid URDF");
+  try {
+    urdf(head + "\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80");
+  } catch (const psmc::InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find("UTF-8"), std::string::npos) << e.what();
+  }
 }
