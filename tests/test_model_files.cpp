@@ -3,7 +3,11 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <regex>
 
@@ -71,6 +75,35 @@ TEST(ModelFiles, Compact4LoadsWithSpecValues) {
   // the uniqueness condition holds with margin (max ‖∂g/∂q‖ ≈ 9.7 vs λ_min(K_t) = 103)
   EXPECT_GT(m.J_U_min, 80.0);
   EXPECT_LT(m.max_dgdq_norm, 20.0);
+}
+
+TEST(ModelFiles, DefaultRobotIsCachedButReadAgainWhenItsFilesChange) {
+  // a copy of models/ under PSMC_MODELS_DIR, edited between loads
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("psmc_models_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& text) { std::ofstream(dir / name) << text; };
+  write("compact4.urdf", kUrdf);
+  write("compact4.yaml", kYaml);
+  const char* before = std::getenv("PSMC_MODELS_DIR");
+  const std::string saved = before ? before : "";
+  setenv("PSMC_MODELS_DIR", dir.c_str(), 1);
+  const Model a = io::load_default_robot();
+  const Model b = io::load_default_robot();
+  EXPECT_EQ(a.K_t, b.K_t);
+  EXPECT_EQ(a.source, b.source);
+  EXPECT_EQ(a.source.find(dir.string()), 0u) << a.source;
+  // a changed actuator file is read again, not served from the cache
+  write("compact4.yaml", edit(kYaml, "K_t: 188, D_t: 2.0", "K_t: 250, D_t: 2.0"));
+  EXPECT_EQ(io::load_default_robot().K_t, Eigen::Vector4d(250, 188, 103, 103));
+  // and an invalid one is an error again
+  write("compact4.yaml", edit(kYaml, "K_t: 188, D_t: 2.0", "K_t: -1, D_t: 2.0"));
+  EXPECT_THROW(io::load_default_robot(), Error);
+  write("compact4.yaml", kYaml);
+  EXPECT_EQ(io::load_default_robot().K_t, a.K_t);
+  if (before) setenv("PSMC_MODELS_DIR", saved.c_str(), 1);
+  else unsetenv("PSMC_MODELS_DIR");
+  std::filesystem::remove_all(dir);
+  EXPECT_NE(io::load_default_robot().source, a.source);
 }
 
 TEST(ModelFiles, FixedJointsAreLumpedIntoTheParent) {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -315,6 +316,28 @@ Model load_robot(const std::string& urdf_path, const std::string& actuators_path
   return model;
 }
 
-Model load_default_robot() { return load_robot(default_urdf(), default_actuators()); }
+Model load_default_robot() {
+  // parsed and validated once per process (the uniqueness check alone samples ∂g/∂q at 4096
+  // configurations); read again when the files' path or text changes
+  struct Cached {
+    std::string urdf_path, actuators_path, urdf_text, actuators_text;
+    Model model;
+  };
+  static std::mutex mutex;
+  static std::optional<Cached> cached;
+  const std::string urdf = default_urdf(), actuators = default_actuators();
+  auto text_of = [](const std::string& path) {
+    std::ifstream in(path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  const std::string urdf_text = text_of(urdf), actuators_text = text_of(actuators);
+  std::lock_guard<std::mutex> lock(mutex);
+  if (!cached || cached->urdf_path != urdf || cached->actuators_path != actuators || cached->urdf_text != urdf_text ||
+      cached->actuators_text != actuators_text)
+    cached = Cached{urdf, actuators, urdf_text, actuators_text, load_robot(urdf, actuators)};
+  return cached->model;
+}
 
 }  // namespace psmc::io

@@ -25,7 +25,8 @@ void parse_actuators(Model& model, const std::string& yaml_text, const std::stri
 
 /// URDF + actuators, validated (throws InputError or ModelError).
 Model load_robot(const std::string& urdf_path, const std::string& actuators_path);
-/// The built-in compact4 robot.
+/// The built-in compact4 robot (models_dir()/compact4.{urdf,yaml}), parsed and validated once per
+/// process and again only when those files change.
 Model load_default_robot();
 
 }  // namespace psmc::io
