@@ -24,6 +24,7 @@ find_library(MUJOCO_LIBRARY NAMES mujoco REQUIRED)
 find_package(orocos_kdl REQUIRED)
 find_package(LAPACK REQUIRED)
 find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
+find_library(TINYXML_LIBRARY NAMES tinyxml REQUIRED)  # urdfdom's XML parser (its headers include tinyxml.h)
 
 # Warnings for our own targets only.
 set(PSMC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -66,7 +67,7 @@ target_include_directories(psmc PUBLIC
 target_include_directories(psmc SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
 target_link_libraries(psmc
   PUBLIC Eigen3::Eigen yaml-cpp
-  PRIVATE ${urdfdom_LIBRARIES} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
+  PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
 target_compile_options(psmc PRIVATE ${PSMC_WARNINGS})
 if(PSMC_CHECKED)
   target_compile_definitions(psmc PUBLIC EIGEN_RUNTIME_NO_MALLOC)

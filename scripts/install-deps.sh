@@ -4,7 +4,7 @@
 set -euo pipefail
 pkgs=(
   build-essential cmake pkg-config
-  libeigen3-dev libyaml-cpp-dev libcli11-dev liburdfdom-dev
+  libeigen3-dev libyaml-cpp-dev libcli11-dev liburdfdom-dev libtinyxml-dev
   libmujoco-dev liborocos-kdl-dev libslicot-dev liblapack-dev libblas-dev gfortran
   libboost-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev

@@ -15,7 +15,7 @@ else()
   target_include_directories(psmc_checked SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
   target_link_libraries(psmc_checked
     PUBLIC Eigen3::Eigen yaml-cpp
-    PRIVATE ${urdfdom_LIBRARIES} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
+    PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
   target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PSMC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/psmc")
   target_compile_options(psmc_checked PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})

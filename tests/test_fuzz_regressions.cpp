@@ -106,3 +106,29 @@ TEST(FuzzFindings, UrdfThatIsNotUtf8TextIsRejectedBeforeTheXmlParser) {
     EXPECT_EQ(std::string(e.what()).find("UTF-8"), std::string::npos) << e.what();
   }
 }
+
+TEST(FuzzFindings, UrdfJointsThatDoNotFormATreeAreRejectedBeforeUrdfdom) {
+  // fuzz_urdf found a joint whose child is its own parent: urdfdom links the link to itself
+  // through a shared pointer and leaks it (LeakSanitizer); any loop of joints does the same
+  auto urdf = [](const std::string& text) { psmc::io::parse_urdf_chain(text, "r.urdf"); };
+  auto joint = [](const std::string& name, const std::string& parent, const std::string& child) {
+    return "<joint name=\"" + name + "\" type=\"revolute\"><parent link=\"" + parent + "\"/><child link=\"" + child +
+           "\"/><axis xyz=\"0 0 1\"/><limit effort=\"5\" velocity=\"1\"/></joint>";
+  };
+  const std::string links = "<link name=\"base\"/><link name=\"a\"/><link name=\"b\"/>";
+  auto robot = [&](const std::string& joints) { return "<robot name=\"r\">" + links + joints + "</robot>"; };
+  expect_input_error(urdf, robot(joint("j", "a", "a")), "r.urdf", "link 'a' is both its parent and its child");
+  expect_input_error(urdf, robot(joint("j1", "base", "a") + joint("j2", "a", "b") + joint("j3", "b", "a")), "r.urdf",
+                     "is already the child of another joint");
+  expect_input_error(urdf, robot(joint("j1", "a", "b") + joint("j2", "b", "a")), "r.urdf",
+                     "the joints form a loop through this link");
+  try {
+    urdf(robot(joint("j", "a", "a")));
+  } catch (const psmc::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("<joint name=\"j\">"), std::string::npos) << e.what();
+  }
+  // a tree still reaches urdfdom and the chain reader
+  EXPECT_NO_THROW(urdf("<robot name=\"r\"><link name=\"base\"/><link name=\"a\"><inertial><mass value=\"1\"/>"
+                       "<inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"/></inertial></link>" +
+                       joint("j1", "base", "a") + "</robot>"));
+}

@@ -2,6 +2,7 @@
 #include "psmc/io/robot_files.hpp"
 
 #include <console_bridge/console.h>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <Eigen/Eigenvalues>
@@ -10,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -129,6 +131,43 @@ std::size_t bad_utf8_at(const std::string& s) {
   return std::string::npos;
 }
 
+// The joints' parent → child links must form a tree. A joint whose child is its own parent, or
+// a loop of joints, leaves urdfdom's links owning each other through shared pointers (leaked on
+// every such file, found by fuzz_urdf), so the graph is checked on TinyXML's parse first.
+void check_joint_graph(const std::string& text, const std::string& file) {
+  TiXmlDocument doc;
+  doc.Parse(text.c_str());
+  const TiXmlElement* robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
+  // XML errors and missing elements are left to urdfdom, which names them
+  if (!robot) return;
+  std::map<std::string, std::string> parent_of;  // child link → parent link
+  for (const TiXmlElement* j = robot->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint")) {
+    const TiXmlElement* pe = j->FirstChildElement("parent");
+    const TiXmlElement* ce = j->FirstChildElement("child");
+    const char* parent = pe ? pe->Attribute("link") : nullptr;
+    const char* child = ce ? ce->Attribute("link") : nullptr;
+    if (!parent || !child) continue;
+    const char* name = j->Attribute("name");
+    const std::string where = std::string("<joint name=\"") + (name ? name : "") + "\">";
+    if (std::string(parent) == child)
+      throw InputError(file, where, std::string("link '") + child + "' is both its parent and its child");
+    if (!parent_of.emplace(child, parent).second)
+      throw InputError(file, where,
+                       std::string("link '") + child + "' is already the child of another joint (a URDF is a tree)");
+  }
+  // from each link up through its parents: a loop comes back to it within parent_of.size() steps
+  for (const auto& [child, parent] : parent_of) {
+    std::string at = parent;
+    for (std::size_t n = 0; n < parent_of.size(); ++n) {
+      if (at == child)
+        throw InputError(file, "<link name=\"" + child + "\">", "the joints form a loop through this link (a URDF is a tree)");
+      const auto up = parent_of.find(at);
+      if (up == parent_of.end()) break;
+      at = up->second;
+    }
+  }
+}
+
 }  // namespace
 
 Model parse_urdf_chain(const std::string& text, const std::string& file) {
@@ -140,6 +179,7 @@ Model parse_urdf_chain(const std::string& text, const std::string& file) {
                          (text[at] == '\0' ? std::string("a NUL byte") : "a byte that is not UTF-8 text") +
                          " (byte " + std::to_string(at + 1) + ")");
   }
+  check_joint_graph(text, file);
   // urdfdom reports problems through console_bridge; capture them for our message
   static std::mutex mutex;
   std::lock_guard<std::mutex> lock(mutex);
