@@ -127,6 +127,39 @@ TEST(KdlDynamics, RandomChains) {
   std::printf("random chains: max relative error vs KDL %.3e\n", max_rel);
 }
 
+TEST(KdlDynamics, RandomChainsWithCoordinateAxes) {
+  // joints about ±x, ±y, ±z with no frame rotation (the usual URDF joint; axis_rotation writes
+  // those out) mixed with general joints in one chain
+  double max_rel = 0.0;
+  int special = 0, general = 0;
+  // from 2 joints: a single joint has no Coriolis term to compare (relative error 0/0)
+  for (int k = 2; k <= 7; ++k)
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      psmc::Model model = psmc::test::random_chain(k, 1000 * seed + static_cast<std::uint64_t>(k));
+      std::mt19937_64 rng(seed * 7 + static_cast<std::uint64_t>(k));
+      for (auto& L : model.links) {
+        const auto pick = rng() % 8;
+        if (pick >= 6) continue;  // a general joint (random axis, R0)
+        L.R0.setIdentity();
+        L.axis = Eigen::Vector3d::Unit(static_cast<Eigen::Index>(pick % 3)) * (pick < 3 ? 1.0 : -1.0);
+      }
+      // the new axes change ∂g/∂q: stiffen until the uniqueness bound holds again
+      for (bool ok = false; !ok;) try {
+          psmc::validate_model(model, 64);
+          ok = true;
+        } catch (const psmc::ModelError&) {
+          model.K_t *= 2.0;
+        }
+      for (const auto& L : model.links)
+        (L.R0 == Eigen::Matrix3d::Identity() && L.axis.cwiseAbs().maxCoeff() == 1.0 ? special : general)++;
+      compare_with_kdl(max_rel, model, 20, seed);
+    }
+  EXPECT_GT(special, 60);
+  EXPECT_GT(general, 10);
+  std::printf("coordinate-axis chains: %d such joints, %d general, max relative error vs KDL %.3e\n", special,
+              general, max_rel);
+}
+
 TEST(KdlDynamics, RandomChainWithBaseOffsetUsesFixedSegment) {
   // the first joint off the base origin needs the leading fixed segment; check it is there
   psmc::Model model = psmc::test::random_chain(3, 77);
