@@ -389,7 +389,7 @@ TEST(LqDesignRejects, ZeroStiffnessNextToStiffLightJoints) {
       psmc::LqWeights w;
       w.mu = mu;
       expect_design_error([&] { psmc::design_lq(Kt, Dt, B, w); }, "not stabilisable");
-      expect_design_error([&] { psmc::design_lq(Kt, Dt, B, w); }, "K_t(1) = 0");
+      expect_design_error([&] { psmc::design_lq(Kt, Dt, B, w); }, "[joint 2: K_t = 0");
       expect_design_error([&] { psmc::design_lq(Kt, Dt, B, w); }, "[actuator set K_t = (");
     }
   }
@@ -399,7 +399,7 @@ TEST(LqDesignRejects, ZeroStiffnessIsNotStabilisable) {
   VectorXd Kt = Kt4();
   Kt(2) = 0.0;
   expect_design_error([&] { psmc::design_lq(Kt, Dt4(), B4()); }, "stabilis");
-  expect_design_error([&] { psmc::design_lq(Kt, Dt4(), B4()); }, "K_t(2) = 0");
+  expect_design_error([&] { psmc::design_lq(Kt, Dt4(), B4()); }, "[joint 3: K_t = 0");
   // Also with μ = 0: the uncontrollable mode sits exactly on the imaginary axis.
   psmc::LqWeights w;
   w.mu = 0.0;
@@ -409,13 +409,13 @@ TEST(LqDesignRejects, ZeroStiffnessIsNotStabilisable) {
 TEST(LqDesignRejects, NegativeStiffness) {
   VectorXd Kt = Kt4();
   Kt(0) = -1.0;
-  expect_design_error([&] { psmc::design_lq(Kt, Dt4(), B4()); }, "K_t(0)");
+  expect_design_error([&] { psmc::design_lq(Kt, Dt4(), B4()); }, "joint 1: K_t = -1 must be positive");
 }
 
 TEST(LqDesignRejects, NonPositiveInertia) {
   VectorXd B = B4();
   B(1) = 0.0;
-  expect_design_error([&] { psmc::design_lq(Kt4(), Dt4(), B); }, "B(1)");
+  expect_design_error([&] { psmc::design_lq(Kt4(), Dt4(), B); }, "joint 2: B = 0 must be positive");
   B(1) = -0.5;
   expect_design_error([&] { psmc::design_lq(Kt4(), Dt4(), B); }, "must be positive");
 }

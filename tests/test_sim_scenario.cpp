@@ -10,6 +10,7 @@
 
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
+#include "psmc/sim/scenario.hpp"
 #include "tolerances.hpp"
 
 namespace {
@@ -75,6 +76,20 @@ TEST(SimScenario, EmptyFileAndDirectoryAreNamedAsSuch) {
     }
   }
   std::filesystem::remove_all(dir);
+}
+
+TEST(SimScenario, AnImpossibleLqDesignNamesTheScenarioFile) {
+  // weights that parse but admit no LQ design (μ = 1e15 leaves every mode unstabilisable)
+  const std::string path = kScenarios + "/step.yaml";
+  const Scenario sc = io::load_scenario(path, {"controller.lq.mu=1e15"});
+  try {
+    run_scenario(sc);
+    ADD_FAILURE() << "designed";
+  } catch (const DesignError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(msg.rfind(path + ": controller: design_lq: ", 0), 0u) << msg;
+    EXPECT_NE(msg.find("not stabilisable"), std::string::npos) << msg;
+  }
 }
 
 TEST(SimScenario, PaperScenariosParseWithTheirEvents) {

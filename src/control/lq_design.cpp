@@ -380,11 +380,11 @@ LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, 
   for (Index j = 0; j < k; ++j) {
     // Motor inertia must be positive (Ǩ = B⁻¹K_t, Ď = B⁻¹D_t).
     if (!(B(j) > 0.0))
-      throw DesignError(where + ": B(" + std::to_string(j) + ") = " + fmt(B(j)) +
+      throw DesignError(where + ": joint " + std::to_string(j + 1) + ": B = " + fmt(B(j)) +
                         " must be positive (motor inertia)");
     // Negative stiffness is unphysical; K_t = 0 is left to the stabilisability test below.
     if (K_t(j) < 0.0)
-      throw DesignError(where + ": K_t(" + std::to_string(j) + ") = " + fmt(K_t(j)) +
+      throw DesignError(where + ": joint " + std::to_string(j + 1) + ": K_t = " + fmt(K_t(j)) +
                         " must be positive (transmission stiffness)");
   }
   // The actuator set, for the messages of the Riccati stage.
@@ -417,8 +417,8 @@ LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, 
     const bool unstabilisable = std::string(e.what()).find("not stabilisable") != std::string::npos;
     for (Index j = 0; j < k && unstabilisable; ++j)
       if (K_t(j) == 0.0)
-        hint += " [K_t(" + std::to_string(j) + ") = 0: joint " + std::to_string(j) +
-                " has no stiffness, so its integrated torque error cannot be steered]";
+        hint += " [joint " + std::to_string(j + 1) +
+                ": K_t = 0, no stiffness, so its integrated torque error cannot be steered]";
     throw DesignError(std::string(e.what()) + hint + set);
   }
   d.P = sol.P;

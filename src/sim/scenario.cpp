@@ -1,6 +1,8 @@
 // Running a parsed scenario: controller + closed loop + metrics.
 #include "psmc/sim/scenario.hpp"
 
+#include "psmc/errors.hpp"
+
 #include <cmath>
 #include <memory>
 
@@ -9,7 +11,14 @@ namespace psmc {
 ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   ScenarioResult out;
   out.name = sc.name;
-  auto controller = make_controller(sc.model, sc.controller);
+  std::unique_ptr<Controller> controller;
+  try {
+    controller = make_controller(sc.model, sc.controller);
+  } catch (const DesignError& e) {
+    // the design was asked for by the scenario's controller section: name the file
+    if (sc.file.empty()) throw;
+    throw DesignError(sc.file + ": controller: " + e.what());
+  }
   SimOptions opt = sc.sim;
   opt.T = sc.controller.T;
   // the interaction metrics are computed from the samples
