@@ -79,6 +79,7 @@ fuzz-build: san-configure
 # Each harness for FUZZ_SECONDS on its working corpus $(SAN_BUILD)/fuzz/corpus-NAME (new finds
 # go there), seeded from fuzz/regressions/NAME/ and FUZZ_SEEDS_NAME; the full log is
 # $(SAN_BUILD)/fuzz/NAME.log, crashes are written to $(SAN_BUILD)/fuzz/NAME-crash-*.
+# Executions: libFuzzer's final stats, or in fork mode (FUZZ_FLAGS=-fork=N) its last "#N: cov" line.
 # The fuzzer's own exit status decides: any crash, leak, sanitizer report, timeout or OOM fails
 # (after every harness has run), and its log is shown.
 fuzz: fuzz-build
@@ -88,8 +89,9 @@ fuzz: fuzz-build
 	  if $(SAN_ENV) ./$$dir/fuzz_$$h -max_total_time=$(FUZZ_SECONDS) -timeout=$(FUZZ_TIMEOUT) -rss_limit_mb=2048 \
 	      -artifact_prefix=$$dir/$$h- -print_final_stats=1 $${dict:+-dict=$$dict} $(FUZZ_FLAGS) \
 	      $$dir/corpus-$$h fuzz/regressions/$$h $$seeds > $$log 2>&1; then \
-	    echo "fuzz_$$h: ok, $$(grep -h '^stat::number_of_executed_units' $$log | awk '{s+=$$2} END {print s}') executions in $(FUZZ_SECONDS) s" \
-	      "($$(grep -h '^stat::average_exec_per_sec' $$log | awk '{s+=$$2} END {print s}') exec/s)"; \
+	    n=$$(awk '/^stat::number_of_executed_units/ {s += $$2; st = 1} /^#[0-9]+: cov/ {f = substr($$1, 2) + 0} \
+	      END {print st ? s : f + 0}' $$log); \
+	    echo "fuzz_$$h: ok, $$n executions in $(FUZZ_SECONDS) s ($$((n / $(FUZZ_SECONDS))) exec/s)"; \
 	  else \
 	    echo "fuzz_$$h: FAILED (exit $$?), log $$log:"; tail -n 80 $$log; fail="$$fail $$h"; \
 	  fi; \
