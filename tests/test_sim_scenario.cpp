@@ -60,6 +60,15 @@ TEST(SimScenario, MalformedScenariosNameTheKey) {
   expect_rejected("duration: 1\n", {"duration"}, {"duration=-2"});
 }
 
+TEST(SimScenario, ANameThatCannotNameTheOutputFilesIsRefusedBeforeTheRun) {
+  // 200 bytes are accepted; 201 (or a control character) are refused at parse time
+  const std::string base = "duration: 0.01\nname: ";
+  EXPECT_NO_THROW(io::parse_scenario(base + std::string(io::kMaxScenarioName, 'n') + "\n", "ok.yaml", kScenarios));
+  expect_rejected(base + std::string(io::kMaxScenarioName + 1, 'n') + "\n",
+                  {"name", "expected at most 200 bytes (it names the output files), got 201"});
+  expect_rejected(base + "\"a\\tb\"\n", {"name", "without control characters"});
+}
+
 TEST(SimScenario, EmptyFileAndDirectoryAreNamedAsSuch) {
   const auto dir = std::filesystem::temp_directory_path() / "psmc_test_empty";
   std::filesystem::create_directories(dir);

@@ -1,6 +1,7 @@
 // Scenario files: YAML → Scenario (docs/scenarios.md), with every check done before a run.
 #include "psmc/io/scenario_file.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -204,6 +205,13 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
                              : std::filesystem::path(root.file).stem().string();
   if (sc.name.empty() || sc.name.find_first_of("/\\") != std::string::npos)
     root["name"].fail("expected a non-empty name without path separators");
+  // the name names the output files (NAME.csv, NAME_force.csv and their temporaries), which a
+  // file system limits to 255 bytes: refused here rather than when the run's results are written
+  if (sc.name.size() > kMaxScenarioName)
+    root["name"].fail("expected at most " + std::to_string(kMaxScenarioName) + " bytes (it names the output files), got " +
+                      std::to_string(sc.name.size()));
+  if (std::any_of(sc.name.begin(), sc.name.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20; }))
+    root["name"].fail("expected a name without control characters (it names the output files)");
   if (root.has("description")) sc.description = root["description"].as_string();
   sc.model = parse_model(root, base_dir);
   const int k = sc.model.k;

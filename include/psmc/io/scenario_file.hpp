@@ -2,6 +2,7 @@
 // Scenario files (YAML), documented key by key in docs/scenarios.md. Everything is parsed and
 // validated before anything runs: unknown keys, wrong types, wrong sizes, negative durations,
 // missing files → InputError naming the file and the key.
+#include <cstddef>
 #include <memory>
 #include <optional>
 #include <string>
@@ -11,6 +12,10 @@
 #include "psmc/sim/scenario.hpp"
 
 namespace psmc::io {
+
+/// Longest scenario `name` [bytes]: it names the output files (NAME.csv, NAME_force.csv and
+/// their hidden temporaries), which file systems limit to 255 bytes.
+inline constexpr std::size_t kMaxScenarioName = 200;
 
 /// Reads and validates a scenario. overrides: "dotted.key=value" assignments (the value is
 /// parsed as YAML; numeric path parts index lists, e.g. "reference.2=0.3") applied to the
