@@ -559,3 +559,18 @@ TEST(SafeOutputs, PlotToolReplacesAFigureOnlyWhenComplete) {
   EXPECT_TRUE(temporaries(d).empty());
   fs::remove_all(d);
 }
+
+TEST(SafeOutputs, ForceCsvTimesKeepMicrosecondsOfLongRuns) {
+  // t = n·T printed with 12 significant digits: 1234.567891 s stays distinct from its neighbours
+  // (6 digits made every sample of a run's 1000 s–10000 s stretch read as whole tenths)
+  psmc::ScenarioResult r;
+  r.sim.trace.T = 1234.567891;
+  r.sim.trace.q = Eigen::MatrixXd::Zero(3, 1);
+  const auto path = std::filesystem::temp_directory_path() / ("psmc_force_t_" + std::to_string(getpid()) + ".csv");
+  psmc::io::write_force_csv(path.string(), r);
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), "t\n0\n1234.567891\n2469.135782\n");
+  std::filesystem::remove(path);
+}

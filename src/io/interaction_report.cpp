@@ -148,7 +148,7 @@ void write_force_csv(const std::string& path, const ScenarioResult& r) {
     std::fputs(line.c_str(), f);
     const long N = r.sim.trace.samples();
     for (long n = 0; n < N; ++n) {
-      line = fmt("%.6g", static_cast<double>(n) * r.sim.trace.T);
+      line = fmt("%.12g", static_cast<double>(n) * r.sim.trace.T);  // 1 µs resolution beyond 10⁵ s
       for (const auto& it : items) line.append(fmt(",%.9g", it.force_N[static_cast<std::size_t>(n)]));
       line.push_back('\n');
       std::fputs(line.c_str(), f);
