@@ -276,12 +276,23 @@ Model parse_urdf_chain(const std::string& text, const std::string& file) {
   return model;
 }
 
-Model load_urdf_chain(const std::string& path) {
+namespace {
+
+// The whole file, or nothing if it cannot be opened.
+std::optional<std::string> read_text(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open URDF file");
+  if (!in) return std::nullopt;
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_urdf_chain(ss.str(), path);
+  return ss.str();
+}
+
+}  // namespace
+
+Model load_urdf_chain(const std::string& path) {
+  const std::optional<std::string> text = read_text(path);
+  if (!text) throw InputError(path, "", "cannot open URDF file");
+  return parse_urdf_chain(*text, path);
 }
 
 namespace {
@@ -366,13 +377,8 @@ Model load_default_robot() {
   static std::mutex mutex;
   static std::optional<Cached> cached;
   const std::string urdf = default_urdf(), actuators = default_actuators();
-  auto text_of = [](const std::string& path) {
-    std::ifstream in(path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  const std::string urdf_text = text_of(urdf), actuators_text = text_of(actuators);
+  // an unreadable file reads as "": load_robot then names it
+  const std::string urdf_text = read_text(urdf).value_or(""), actuators_text = read_text(actuators).value_or("");
   std::lock_guard<std::mutex> lock(mutex);
   if (!cached || cached->urdf_path != urdf || cached->actuators_path != actuators || cached->urdf_text != urdf_text ||
       cached->actuators_text != actuators_text)
