@@ -1,10 +1,10 @@
 // Running a parsed scenario: controller + closed loop + metrics.
 #include "psmc/sim/scenario.hpp"
 
-#include "psmc/errors.hpp"
-
 #include <cmath>
 #include <memory>
+
+#include "psmc/errors.hpp"
 
 namespace psmc {
 
