@@ -26,7 +26,7 @@ void add_lq_command(CLI::App& app) {
     w.mu = o->mu;
     w.r = o->r;
     if (!o->q_weights.empty()) {
-      const Eigen::VectorXd q = parse_vector(o->q_weights, 3, "--q-weights");
+      const Eigen::VectorXd q = parse_vector(o->q_weights, 3, "--q-weights", false);
       w.q_phi = q[0];
       w.q_dphi = q[1];
       w.q_tauI = q[2];

@@ -15,8 +15,9 @@ struct RobotOptions {
   Model load() const;
 };
 
-/// Parses "v1,v2,..." into k numbers (throws InputError naming the option).
-Eigen::VectorXd parse_vector(const std::string& text, int k, const std::string& option);
+/// Parses "v1,v2,..." into n numbers, one per joint unless per_joint is false (throws InputError
+/// naming the option).
+Eigen::VectorXd parse_vector(const std::string& text, int n, const std::string& option, bool per_joint = true);
 
 void add_dynamics_command(CLI::App& app);
 void add_lq_command(CLI::App& app);

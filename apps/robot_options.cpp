@@ -17,7 +17,7 @@ Model RobotOptions::load() const {
   return urdf.empty() ? io::load_default_robot() : io::load_robot(urdf, actuators);
 }
 
-Eigen::VectorXd parse_vector(const std::string& text, int k, const std::string& option) {
+Eigen::VectorXd parse_vector(const std::string& text, int n, const std::string& option, bool per_joint) {
   std::vector<double> v;
   std::stringstream ss(text);
   std::string item;
@@ -32,9 +32,10 @@ Eigen::VectorXd parse_vector(const std::string& text, int k, const std::string& 
       throw InputError("", option, "expected comma-separated numbers, got '" + item + "'");
     }
   }
-  if (static_cast<int>(v.size()) != k)
-    throw InputError("", option, "expected " + std::to_string(k) + " values (one per joint), got " + std::to_string(v.size()));
-  return Eigen::Map<Eigen::VectorXd>(v.data(), k);
+  if (static_cast<int>(v.size()) != n)
+    throw InputError("", option, "expected " + std::to_string(n) + " values" + (per_joint ? " (one per joint)" : "") +
+                                     ", got " + std::to_string(v.size()));
+  return Eigen::Map<Eigen::VectorXd>(v.data(), n);
 }
 
 }  // namespace psmc::cli

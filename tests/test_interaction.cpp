@@ -295,7 +295,7 @@ TEST(Interaction, MalformedInteractionsAreRejectedWithTheKey) {
   expect_rejected("  - {type: wall, body: forearm, position: [0, 0, 0], normal: [0, 0, 0], stiffness: 1000}\n",
                   {"interaction[0].normal", "non-zero"});
   expect_rejected("  - {type: wall, body: forearm, position: [0, 0], normal: [1, 0, 0], stiffness: 1000}\n",
-                  {"interaction[0].position"});
+                  {"interaction[0].position", "expected 3 values, got 2"});
   expect_rejected("  - {type: wall, shape: sphere, body: forearm, position: [0, 0, 0], stiffness: 1000}\n",
                   {"interaction[0]", "radius"});
   expect_rejected("  - {type: wall, shape: sphere, body: forearm, position: [0, 0, 0], radius: -1, stiffness: 1000}\n",

@@ -205,7 +205,11 @@ TEST(ModelFiles, CliDynamicsPrintsJsonAndRejectsBadInput) {
   // wrong count → exit status 2 and a message naming the option
   const int rc = std::system((cli + " dynamics --q 0.1,0.2 2> " + out).c_str());
   EXPECT_EQ(WEXITSTATUS(rc), 2);
-  EXPECT_THAT(read(out), AllOf(HasSubstr("--q"), HasSubstr("expected 4 values")));
+  EXPECT_THAT(read(out), AllOf(HasSubstr("--q"), HasSubstr("expected 4 values (one per joint), got 2")));
+  // a list that is not per joint says only the count
+  const int rc3 = std::system((cli + " lq --q-weights 1,2 2> " + out).c_str());
+  EXPECT_EQ(WEXITSTATUS(rc3), 2);
+  EXPECT_THAT(read(out), HasSubstr("--q-weights: expected 3 values, got 2"));
   const int rc2 = std::system((cli + " dynamics --q 0,0,0,0 --urdf /nonexistent.urdf --actuators x.yaml 2> " + out).c_str());
   EXPECT_EQ(WEXITSTATUS(rc2), 2);
   EXPECT_THAT(read(out), AllOf(HasSubstr("/nonexistent.urdf"), HasSubstr("cannot open")));

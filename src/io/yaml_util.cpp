@@ -115,7 +115,9 @@ Eigen::VectorXd YamlCursor::as_vector(int n, bool broadcast) const {
     fail(broadcast ? "expected a number or a list of " + std::to_string(n) + " numbers"
                    : "expected a list of " + std::to_string(n) + " numbers");
   if (static_cast<int>(node.size()) != n)
-    fail("expected " + std::to_string(n) + " values (one per joint), got " + std::to_string(node.size()));
+    // the broadcastable vectors are the per-joint ones; a point or an interval is not
+    fail("expected " + std::to_string(n) + " values" + (broadcast ? " (one per joint)" : "") + ", got " +
+         std::to_string(node.size()));
   Eigen::VectorXd v(n);
   for (int i = 0; i < n; ++i) v[i] = (*this)[static_cast<std::size_t>(i)].as_double();
   return v;
