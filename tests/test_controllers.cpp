@@ -169,7 +169,7 @@ TEST(Controllers, SafeStateOnBadSensorValues) {
         QbarData qd(robot());
         reset_qbar(qd, good.theta);
         solve_qbar(robot(), qd, good.theta, good.dtheta);
-        const Eigen::VectorXd expected_tau = qd.dyn.g - (default_params(robot()).D_a.array() * good.dtheta.array()).matrix();
+        const Eigen::VectorXd expected_tau = qd.g - (default_params(robot()).D_a.array() * good.dtheta.array()).matrix();
         EXPECT_LT((out.tau_m - expected_tau).lpNorm<Eigen::Infinity>(), 1e-6) << c->name();
         // recovers on reset
         c->reset(good);

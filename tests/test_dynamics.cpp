@@ -444,6 +444,38 @@ TEST(EquivalentPosition, ColdStartConvergesQuadratically) {
   std::printf("largest e_{j+1}/e_j^2 observed: %.3g\n", worst_C);
 }
 
+TEST(EquivalentPosition, ReusedFactorGivesTheSameBitsAsAFreshSolve) {
+  // A solver kept across samples reuses g(q̄) and the J_U factor of its last call; a fresh
+  // solver started from the same q̄ evaluates them again. Both must agree to the last bit,
+  // along a moving θ, while θ is held (no Newton step), and after q̄ is edited by hand.
+  for (const psmc::Model& model : {psmc::io::load_default_robot(), psmc::test::random_chain(4, 53)}) {
+    const int k = model.k;
+    std::mt19937_64 rng(59);
+    Eigen::VectorXd theta = rand_vec(rng, k, 1.0), dtheta = rand_vec(rng, k, 1.0);
+    psmc::QbarData kept(model);
+    psmc::reset_qbar(kept, theta);
+    int zero_step_samples = 0;
+    for (int n = 0; n < 400; ++n) {
+      // samples 100–199: θ held; sample 300: q̄ moved by hand (the reuse must not apply)
+      if (n < 100 || n >= 200) theta += 1e-3 * dtheta;
+      if (n == 300) kept.qbar.array() += 1e-4;
+      psmc::QbarData fresh(model);
+      fresh.qbar = kept.qbar;
+      const bool ok_kept = psmc::solve_qbar(model, kept, theta, dtheta);
+      const bool ok_fresh = psmc::solve_qbar(model, fresh, theta, dtheta);
+      ASSERT_EQ(ok_kept, ok_fresh) << model.name << " sample " << n;
+      ASSERT_EQ(kept.iterations, fresh.iterations) << model.name << " sample " << n;
+      ASSERT_TRUE(kept.qbar == fresh.qbar) << model.name << " sample " << n;
+      ASSERT_TRUE(kept.dqbar == fresh.dqbar) << model.name << " sample " << n;
+      ASSERT_TRUE(kept.g == fresh.g) << model.name << " sample " << n;
+      ASSERT_EQ(kept.residual_norm, fresh.residual_norm) << model.name << " sample " << n;
+      if (kept.iterations == 0) ++zero_step_samples;
+    }
+    // the held θ really exercised the path without a Newton step
+    EXPECT_GE(zero_step_samples, 90) << model.name;
+  }
+}
+
 TEST(EquivalentPosition, WarmStartAlongTrajectory) {
   // θ moves at 1 rad/s per joint (signs alternate), sampled at T = 1 ms; warm start from the previous q̄
   const psmc::Model model = psmc::io::load_default_robot();

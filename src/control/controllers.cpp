@@ -126,7 +126,7 @@ class ControllerBase : public Controller {
     g_safe_.setZero();
     // the gravity compensation of the safe state starts from the initial q̄ when it is valid
     if (s.theta.allFinite() && s.dtheta.allFinite() && solve_qbar(model_, qd_, s.theta, s.dtheta, params_.qbar))
-      g_safe_ = qd_.dyn.g;
+      g_safe_ = qd_.g;
     else
       reset_qbar(qd_, s.theta.allFinite() ? s.theta : Eigen::VectorXd::Zero(model_.k));
     reset_state();
@@ -177,7 +177,7 @@ class ControllerBase : public Controller {
 
   Model model_;
   ControllerParams params_;
-  QbarData qd_;            // q̄ solver (its dyn.g holds g(q̄) after a solve)
+  QbarData qd_;            // q̄ solver (its g holds g(q̄) after a solve)
   Data dyn_;               // M(q̄) for the torque loop
   Eigen::VectorXd g_safe_; // [k] last valid g(q̄)
   Eigen::VectorXd tmp_, phi_, dphi_;  // [k] scratch
@@ -298,7 +298,7 @@ class CascadeController final : public ControllerBase {
 
   // τ_r = τ_c + g(q̄) (eq. 19); φ, φ̇ and τ_t = K_t φ + D_t φ̇ (eq. 5) from the measured θ, q.
   void reference_torque(const Sensors& s, Command& out) noexcept {
-    out.tau_r = out.tau_c + qd_.dyn.g;
+    out.tau_r = out.tau_c + qd_.g;
     phi_ = s.theta - s.q;
     dphi_ = s.dtheta - s.dq;
     out.tau_t.array() = model_.K_t.array() * phi_.array() + model_.D_t.array() * dphi_.array();
@@ -309,7 +309,7 @@ class CascadeController final : public ControllerBase {
   void end_sample(const Sensors& s, Command& out) noexcept {
     torque_loop(s, out);
     if (!out.tau_m.allFinite() && latch(kFaultOutputNonFinite)) return safe_state(s, out);
-    g_safe_ = qd_.dyn.g;
+    g_safe_ = qd_.g;
     out.faults = faults_;
   }
 
@@ -317,7 +317,7 @@ class CascadeController final : public ControllerBase {
   void torque_loop(const Sensors& s, Command& out) noexcept {
     crba(model_, dyn_, qd_.qbar);
     dyn_.M_llt.compute(dyn_.M);
-    tmp_ = out.tau_t - qd_.dyn.g;
+    tmp_ = out.tau_t - qd_.g;
     dyn_.M_llt.solve_in_place(tmp_);
     out.tau_m.array() = out.tau_r.array() + (model_.D_m - params_.D_a).array() * s.dtheta.array() +
                         model_.B.array() * (tmp_.array() - lq_.K_tauI.array() * out.tau_I.array() -
@@ -363,7 +363,7 @@ class TomeiController final : public ControllerBase {
     out.tau_t.array() = model_.K_t.array() * (s.theta - s.q).array() + model_.D_t.array() * (s.dtheta - s.dq).array();
     out.tau_I.setZero();
     if (!out.tau_m.allFinite() && latch(kFaultOutputNonFinite)) return safe_state(s, out);
-    if (qd_.converged) g_safe_ = qd_.dyn.g;
+    if (qd_.converged) g_safe_ = qd_.g;
     out.faults = faults_;
   }
 

@@ -1,9 +1,14 @@
 #include "psmc/dynamics/data.hpp"
 
+#include <cmath>
+
 namespace psmc {
 
 Data::Data(const Model& model)
     : k(model.k),
+      axis_index(model.k, -1),
+      axis_sign(model.k, 1.0),
+      R0_identity(model.k, 0),
       R(model.k, Eigen::Matrix3d::Identity()),
       R_w(model.k, Eigen::Matrix3d::Identity()),
       p_w(model.k, Eigen::Vector3d::Zero()),
@@ -30,6 +35,17 @@ Data::Data(const Model& model)
       tmp(Eigen::VectorXd::Zero(model.k)) {
   // a valid factor from the start (M = I)
   M_llt.compute(M);
+  for (int i = 0; i < model.k && i < static_cast<int>(model.links.size()); ++i) {
+    const Link& L = model.links[static_cast<std::size_t>(i)];
+    R0_identity[i] = L.R0 == Eigen::Matrix3d::Identity();
+    // a coordinate axis: exactly one non-zero component, ±1
+    for (int c = 0; c < 3; ++c) {
+      if (std::abs(L.axis[c]) == 1.0 && L.axis.squaredNorm() == 1.0) {
+        axis_index[i] = c;
+        axis_sign[i] = L.axis[c];
+      }
+    }
+  }
 }
 
 }  // namespace psmc

@@ -9,10 +9,12 @@ QbarData::QbarData(const Model& model)
     : dyn(model),
       qbar(Eigen::VectorXd::Zero(model.k)),
       dqbar(Eigen::VectorXd::Zero(model.k)),
+      g(Eigen::VectorXd::Zero(model.k)),
       residual(Eigen::VectorXd::Zero(model.k)),
       step(Eigen::VectorXd::Zero(model.k)),
       J_U(Eigen::MatrixXd::Identity(model.k, model.k)),
-      J_llt(model.k) {
+      J_llt(model.k),
+      qbar_factored(Eigen::VectorXd::Zero(model.k)) {
   J_llt.compute(J_U);
 }
 
@@ -20,6 +22,7 @@ void reset_qbar(QbarData& qd, const VecRef& theta) {
   qd.qbar = theta;
   qd.dqbar.setZero();
   qd.iterations = 0;
+  qd.at_factored = false;
 }
 
 namespace {
@@ -45,20 +48,29 @@ bool factor_J_U(const Model& model, QbarData& qd) {
 bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const VecRef& dtheta, const QbarOptions& opt) {
   qd.iterations = 0;
   qd.converged = false;
-  double r_norm = residual_at(model, qd, theta);
+  // warm start at the q̄ of the last call: its g(q̄) and J_U(q̄) factor still hold
+  bool factored = qd.at_factored && qd.qbar == qd.qbar_factored;
+  double r_norm;
+  if (factored) {
+    qd.residual.array() = qd.g.array() - model.K_t.array() * (theta - qd.qbar).array();
+    r_norm = qd.residual.lpNorm<Eigen::Infinity>();
+  } else {
+    r_norm = residual_at(model, qd, theta);
+  }
   while (std::isfinite(r_norm)) {
     if (r_norm <= opt.residual_tolerance) {
       qd.converged = true;
       break;
     }
     if (qd.iterations >= opt.r_max) break;
-    if (!factor_J_U(model, qd)) break;
+    if (!factored && !factor_J_U(model, qd)) break;
     // Newton step (eq. 7): q̄_j = q̄_{j−1} − J_U^{-1} r
     qd.step = qd.residual;
     qd.J_llt.solve_in_place(qd.step);
     qd.qbar -= qd.step;
     ++qd.iterations;
     r_norm = residual_at(model, qd, theta);
+    factored = false;
     if (qd.step.lpNorm<Eigen::Infinity>() < opt.tolerance) {
       qd.converged = std::isfinite(r_norm);
       break;
@@ -66,10 +78,16 @@ bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const Vec
   }
   qd.residual_norm = qd.residual.lpNorm<Eigen::Infinity>();
   // q̄̇ = J_U^{-1}(q̄) K_t θ̇   (eq. 9), with J_U at the returned q̄
-  if (!factor_J_U(model, qd)) qd.converged = false;
+  if (!factored) {
+    qd.g = qd.dyn.g;
+    if (!factor_J_U(model, qd)) qd.converged = false;
+  }
   qd.dqbar.array() = model.K_t.array() * dtheta.array();
   qd.J_llt.solve_in_place(qd.dqbar);
   if (!std::isfinite(qd.residual_norm) || !qd.dqbar.allFinite()) qd.converged = false;
+  // what the next call may reuse
+  qd.at_factored = qd.J_llt.ok() && qd.g.allFinite();
+  qd.qbar_factored = qd.qbar;
   return qd.converged;
 }
 

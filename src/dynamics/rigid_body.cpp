@@ -10,24 +10,30 @@ namespace psmc {
 
 namespace {
 
-// Rotation about unit axis s by angle q (Rodrigues); about a coordinate axis (the usual URDF
-// joint) written out directly.
-inline Eigen::Matrix3d axis_rotation(const Eigen::Vector3d& s, double q) {
-  const double c = std::cos(q), sn = std::sin(q);
-  Eigen::Matrix3d R;
-  if (s.x() == 1.0 && s.y() == 0.0 && s.z() == 0.0) R << 1, 0, 0, 0, c, -sn, 0, sn, c;
-  else if (s.x() == 0.0 && s.y() == 1.0 && s.z() == 0.0) R << c, 0, sn, 0, 1, 0, -sn, 0, c;
-  else if (s.x() == 0.0 && s.y() == 0.0 && s.z() == 1.0) R << c, -sn, 0, sn, c, 0, 0, 0, 1;
-  else R = Eigen::AngleAxisd(q, s).toRotationMatrix();
-  return R;
+// Rot(s_i, q_i): about a coordinate axis ±x/±y/±z (the usual URDF joint) written out
+// (about −x by q = about +x by −q), otherwise Rodrigues.
+inline void axis_rotation(const Data& data, const Link& L, int i, double q, Eigen::Matrix3d& R) {
+  const double a = data.axis_sign[i] * q;
+  const double c = std::cos(a), sn = std::sin(a);
+  switch (data.axis_index[i]) {
+    case 0: R << 1, 0, 0, 0, c, -sn, 0, sn, c; break;
+    case 1: R << c, 0, sn, 0, 1, 0, -sn, 0, c; break;
+    case 2: R << c, -sn, 0, sn, c, 0, 0, 0, 1; break;
+    default: R = Eigen::AngleAxisd(q, L.axis).toRotationMatrix();
+  }
 }
 
 // Joint rotations only: data.R[i] = R0_i · Rot(s_i, q_i) (the product skipped when R0_i = I).
 inline void joint_rotations(const Model& model, Data& data, const VecRef& q) {
   for (int i = 0; i < model.k; ++i) {
     const Link& L = model.links[i];
-    if (L.R0 == Eigen::Matrix3d::Identity()) data.R[i] = axis_rotation(L.axis, q[i]);
-    else data.R[i].noalias() = L.R0 * axis_rotation(L.axis, q[i]);
+    if (data.R0_identity[i]) {
+      axis_rotation(data, L, i, q[i], data.R[i]);
+    } else {
+      Eigen::Matrix3d Rq;
+      axis_rotation(data, L, i, q[i], Rq);
+      data.R[i].noalias() = L.R0 * Rq;
+    }
   }
 }
 

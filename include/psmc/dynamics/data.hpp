@@ -1,6 +1,7 @@
 #pragma once
 // Workspace of the dynamics algorithms (Model/Data split): every buffer an algorithm
-// needs, sized once from the model. After construction no algorithm allocates.
+// needs, sized once from the model. After construction no algorithm allocates. A Data serves the
+// model it was built from (it keeps the joints' axis class); build a new one after editing links.
 #include <Eigen/Core>
 #include <vector>
 
@@ -13,6 +14,10 @@ struct Data {
   explicit Data(const Model& model);
 
   int k = 0;
+  // Joint structure, read from the model once (the rotations skip the general case).
+  std::vector<int> axis_index;     ///< [k] 0, 1, 2 when joint i turns about ±x, ±y, ±z; −1 for another axis
+  std::vector<double> axis_sign;   ///< [k] +1 or −1: the sign of that coordinate axis (1 for another axis)
+  std::vector<char> R0_identity;   ///< [k] 1 when R0_i = I (no fixed rotation before the joint)
   // Per-link kinematics (index i = 0..k-1), filled by the algorithms.
   std::vector<Eigen::Matrix3d> R;      ///< [k] rotation parent body → body i: R0_i · Rot(s_i, q_i)
   std::vector<Eigen::Matrix3d> R_w;    ///< [k] body i orientation in the world frame

@@ -20,10 +20,16 @@ struct QbarData {
   Data dyn;                   ///< dynamics workspace (g, ∂g/∂q)
   Eigen::VectorXd qbar;       ///< [k] q̄ (also the warm start of the next call)
   Eigen::VectorXd dqbar;      ///< [k] q̄̇ = J_U^{-1}(q̄) K_t θ̇   (eq. 9)
+  Eigen::VectorXd g;          ///< [k] g(q̄) at the returned q̄ [N m]
   Eigen::VectorXd residual;   ///< [k] g(q̄) − K_t (θ − q̄) at the returned q̄
   Eigen::VectorXd step;       ///< [k] last Newton step
   Eigen::MatrixXd J_U;        ///< [k×k] K_t + ∂g/∂q at q̄  (eq. 8)
   SmallCholesky J_llt;        ///< Cholesky of J_U
+  /// [k] the q̄ at which g and J_llt were last evaluated (valid when `at_factored` is true).
+  /// The next call starting from this q̄ takes its first residual and Newton step from them
+  /// instead of evaluating g and ∂g/∂q again: the same numbers, one kinematics pass fewer.
+  Eigen::VectorXd qbar_factored;
+  bool at_factored = false;
   int iterations = 0;         ///< Newton steps taken by the last call
   double residual_norm = 0.0; ///< ‖residual‖∞ [N m]
   bool converged = false;     ///< false if r_max was reached or J_U was not positive definite
@@ -33,7 +39,8 @@ struct QbarData {
 /// Stop rule: before each step, q̄ is accepted if the residual ‖r‖∞ is below residual_tolerance
 /// (then the step would be below ‖r‖₂/λ_min(J_U), far under tolerance); otherwise one Newton
 /// step is taken and counted, until ‖δ‖∞ < tolerance (converged) or r_max steps (not
-/// converged unless the residual test passes). No allocation.
+/// converged unless the residual test passes). No allocation. When qd.qbar is still the q̄ the
+/// previous call returned, g(q̄) and the factor of J_U(q̄) it left are reused (bit-identical).
 /// Returns qd.converged.
 bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const VecRef& dtheta,
                 const QbarOptions& opt = {});
