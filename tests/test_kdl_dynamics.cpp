@@ -129,15 +129,17 @@ TEST(KdlDynamics, RandomChains) {
 
 TEST(KdlDynamics, RandomChainsWithCoordinateAxes) {
   // joints about ±x, ±y, ±z with no frame rotation (the usual URDF joint; axis_rotation writes
-  // those out) mixed with general joints in one chain
+  // those out) mixed with general joints in one chain, some at their parent's origin
   double max_rel = 0.0;
-  int special = 0, general = 0;
+  int special = 0, general = 0, zero_offset = 0;
   // from 2 joints: a single joint has no Coriolis term to compare (relative error 0/0)
   for (int k = 2; k <= 7; ++k)
     for (std::uint64_t seed = 1; seed <= 4; ++seed) {
       psmc::Model model = psmc::test::random_chain(k, 1000 * seed + static_cast<std::uint64_t>(k));
       std::mt19937_64 rng(seed * 7 + static_cast<std::uint64_t>(k));
       for (auto& L : model.links) {
+        // joints at their parent's origin (p0 = 0; the recursions skip the shift terms)
+        if (rng() % 3 == 0) L.p0.setZero();
         const auto pick = rng() % 8;
         if (pick >= 6) continue;  // a general joint (random axis, R0)
         L.R0.setIdentity();
@@ -150,14 +152,17 @@ TEST(KdlDynamics, RandomChainsWithCoordinateAxes) {
         } catch (const psmc::ModelError&) {
           model.K_t *= 2.0;
         }
-      for (const auto& L : model.links)
+      for (const auto& L : model.links) {
         (L.R0 == Eigen::Matrix3d::Identity() && L.axis.cwiseAbs().maxCoeff() == 1.0 ? special : general)++;
+        if (L.p0 == Eigen::Vector3d::Zero()) ++zero_offset;
+      }
       compare_with_kdl(max_rel, model, 20, seed);
     }
   EXPECT_GT(special, 60);
   EXPECT_GT(general, 10);
-  std::printf("coordinate-axis chains: %d such joints, %d general, max relative error vs KDL %.3e\n", special,
-              general, max_rel);
+  EXPECT_GT(zero_offset, 20);
+  std::printf("coordinate-axis chains: %d such joints, %d general, %d with p0 = 0, max relative error vs KDL %.3e\n",
+              special, general, zero_offset, max_rel);
 }
 
 TEST(KdlDynamics, RandomChainWithBaseOffsetUsesFixedSegment) {

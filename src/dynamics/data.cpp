@@ -9,6 +9,8 @@ Data::Data(const Model& model)
       axis_index(model.k, -1),
       axis_sign(model.k, 1.0),
       R0_identity(model.k, 0),
+      p0_zero(model.k, 0),
+      I_o(model.k, Eigen::Matrix3d::Zero()),
       R(model.k, Eigen::Matrix3d::Identity()),
       R_w(model.k, Eigen::Matrix3d::Identity()),
       p_w(model.k, Eigen::Vector3d::Zero()),
@@ -38,6 +40,10 @@ Data::Data(const Model& model)
   for (int i = 0; i < model.k && i < static_cast<int>(model.links.size()); ++i) {
     const Link& L = model.links[static_cast<std::size_t>(i)];
     R0_identity[i] = L.R0 == Eigen::Matrix3d::Identity();
+    p0_zero[i] = L.p0 == Eigen::Vector3d::Zero();
+    // parallel axis, with S(a)S(b) = b aᵀ − (a·b) I: I_o = I_c − m S(c)² = I_c + m (|c|² I − c cᵀ)
+    I_o[i] = L.inertia - L.mass * L.com * L.com.transpose();
+    I_o[i].diagonal().array() += L.mass * L.com.squaredNorm();
     // a coordinate axis: exactly one non-zero component, ±1
     for (int c = 0; c < 3; ++c) {
       if (std::abs(L.axis[c]) == 1.0 && L.axis.squaredNorm() == 1.0) {

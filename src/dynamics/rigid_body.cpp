@@ -68,7 +68,8 @@ void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const V
     const Eigen::Matrix3d Rt = data.R[i].transpose();
     const Eigen::Vector3d sdq = L.axis * dq[i];
     // forward pass: velocities and accelerations of body i in its own frame
-    data.a[i].noalias() = Rt * (a_p + dw_p.cross(L.p0) + w_p.cross(w_p.cross(L.p0)));
+    if (data.p0_zero[i]) data.a[i].noalias() = Rt * a_p;
+    else data.a[i].noalias() = Rt * (a_p + dw_p.cross(L.p0) + w_p.cross(w_p.cross(L.p0)));
     data.w[i].noalias() = Rt * w_p + sdq;
     data.dw[i].noalias() = Rt * dw_p + L.axis * ddq[i] + data.w[i].cross(sdq);
     w_p = data.w[i];
@@ -89,7 +90,8 @@ void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const V
       // add the wrench transmitted by the child, expressed in this frame
       const Eigen::Vector3d f_child = data.R[i + 1] * data.f[i + 1];
       data.f[i] += f_child;
-      data.n[i] += data.R[i + 1] * data.n[i + 1] + model.links[i + 1].p0.cross(f_child);
+      data.n[i] += data.R[i + 1] * data.n[i + 1];
+      if (!data.p0_zero[i + 1]) data.n[i] += model.links[i + 1].p0.cross(f_child);
     }
     data.tau[i] = data.n[i].dot(L.axis);
   }
@@ -101,11 +103,10 @@ void crba_at_rotations(const Model& model, Data& data) {
   // Composite bodies from the tip: mass m, first moment h = m c, inertia about the origin I_o.
   for (int i = k - 1; i >= 0; --i) {
     const Link& L = model.links[i];
-    // parallel axis, with S(a)S(b) = b aᵀ − (a·b) I: I_o = I_c − m S(c)² = I_c + m (|c|² I − c cᵀ)
+    // the body alone: I_o about its origin (data.I_o, parallel axis)
     data.mc[i] = L.mass;
     data.hc[i] = L.mass * L.com;
-    data.Ic[i] = L.inertia - L.mass * L.com * L.com.transpose();
-    data.Ic[i].diagonal().array() += L.mass * L.com.squaredNorm();
+    data.Ic[i] = data.I_o[i];
     if (i + 1 < k) {
       // child composite into this frame: rotate, then shift from the child origin p to this origin:
       // I += R I_child Rᵀ − m S(p)² − S(p)S(h) − S(h)S(p) = … + m(|p|² I − p pᵀ) + 2(p·h) I − h pᵀ − p hᵀ
@@ -115,10 +116,14 @@ void crba_at_rotations(const Model& model, Data& data) {
       const Eigen::Vector3d h = Rc * data.hc[i + 1];
       Eigen::Matrix3d I_p;
       I_p.noalias() = Rc * data.Ic[i + 1] * Rc.transpose();
-      I_p.noalias() -= m * p * p.transpose() + h * p.transpose() + p * h.transpose();
-      I_p.diagonal().array() += m * p.squaredNorm() + 2.0 * p.dot(h);
       data.mc[i] += m;
-      data.hc[i] += h + m * p;
+      if (data.p0_zero[i + 1]) {
+        data.hc[i] += h;
+      } else {
+        I_p.noalias() -= m * p * p.transpose() + h * p.transpose() + p * h.transpose();
+        I_p.diagonal().array() += m * p.squaredNorm() + 2.0 * p.dot(h);
+        data.hc[i] += h + m * p;
+      }
       data.Ic[i] += I_p;
     }
   }
@@ -132,7 +137,8 @@ void crba_at_rotations(const Model& model, Data& data) {
       // carry the wrench to the parent frame j
       const Eigen::Matrix3d& Rc = data.R[j + 1];
       f = Rc * f;
-      n = Rc * n + model.links[j + 1].p0.cross(f);
+      n = Rc * n;
+      if (!data.p0_zero[j + 1]) n += model.links[j + 1].p0.cross(f);
       data.M(i, j) = data.M(j, i) = model.links[j].axis.dot(n);
     }
   }

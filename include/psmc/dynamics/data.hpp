@@ -18,6 +18,8 @@ struct Data {
   std::vector<int> axis_index;     ///< [k] 0, 1, 2 when joint i turns about ±x, ±y, ±z; −1 for another axis
   std::vector<double> axis_sign;   ///< [k] +1 or −1: the sign of that coordinate axis (1 for another axis)
   std::vector<char> R0_identity;   ///< [k] 1 when R0_i = I (no fixed rotation before the joint)
+  std::vector<char> p0_zero;       ///< [k] 1 when p0_i = 0 (joint i at the origin of its parent body)
+  std::vector<Eigen::Matrix3d> I_o;  ///< [k] body inertia about its own origin: I_c + m (|c|² I − c cᵀ)
   // Per-link kinematics (index i = 0..k-1), filled by the algorithms.
   std::vector<Eigen::Matrix3d> R;      ///< [k] rotation parent body → body i: R0_i · Rot(s_i, q_i)
   std::vector<Eigen::Matrix3d> R_w;    ///< [k] body i orientation in the world frame
