@@ -10,8 +10,11 @@ Data::Data(const Model& model)
       axis_sign(model.k, 1.0),
       R0_identity(model.k, 0),
       p0_zero(model.k, 0),
+      coord_axis(model.k, -1),
       I_o(model.k, Eigen::Matrix3d::Zero()),
       R(model.k, Eigen::Matrix3d::Identity()),
+      cos_q(model.k, 1.0),
+      sin_q(model.k, 0.0),
       R_w(model.k, Eigen::Matrix3d::Identity()),
       p_w(model.k, Eigen::Vector3d::Zero()),
       z_w(model.k, Eigen::Vector3d::Zero()),
@@ -51,6 +54,7 @@ Data::Data(const Model& model)
         axis_sign[i] = L.axis[c];
       }
     }
+    if (R0_identity[i]) coord_axis[i] = axis_index[i];
   }
 }
 

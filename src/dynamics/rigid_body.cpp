@@ -11,10 +11,12 @@ namespace psmc {
 namespace {
 
 // Rot(s_i, q_i): about a coordinate axis ±x/±y/±z (the usual URDF joint) written out
-// (about −x by q = about +x by −q), otherwise Rodrigues.
-inline void axis_rotation(const Data& data, const Link& L, int i, double q, Eigen::Matrix3d& R) {
+// (about −x by q = about +x by −q), otherwise Rodrigues. Keeps cos, sin for the products below.
+inline void axis_rotation(Data& data, const Link& L, int i, double q, Eigen::Matrix3d& R) {
   const double a = data.axis_sign[i] * q;
   const double c = std::cos(a), sn = std::sin(a);
+  data.cos_q[i] = c;
+  data.sin_q[i] = sn;
   switch (data.axis_index[i]) {
     case 0: R << 1, 0, 0, 0, c, -sn, 0, sn, c; break;
     case 1: R << c, 0, sn, 0, 1, 0, -sn, 0, c; break;
@@ -34,6 +36,60 @@ inline void joint_rotations(const Model& model, Data& data, const VecRef& q) {
       axis_rotation(data, L, i, q[i], Rq);
       data.R[i].noalias() = L.R0 * Rq;
     }
+  }
+}
+
+// A joint that turns about coordinate axis a (coord_axis ≥ 0) rotates the plane of the two
+// other axes (u, w) = (a+1, a+2) mod 3 by the angle of cos_q, sin_q and keeps axis a:
+// (R v)_u = c v_u − s v_w, (R v)_w = s v_u + c v_w, (R v)_a = v_a. The CRBA's products with R_i
+// use that form (R S Rᵀ in 20 flops instead of 90), the full matrix for any other joint. The
+// RNEA keeps the matrix: there the switch costs more than the flops it saves (callgrind).
+
+// v turned by (c, s) in the plane of the axes after a [3]; axis a fixed at compile time.
+template <int a>
+inline Eigen::Vector3d plane_rotate(double c, double s, const Eigen::Vector3d& v) {
+  constexpr int u = (a + 1) % 3, w = (a + 2) % 3;
+  Eigen::Vector3d out;
+  out[a] = v[a];
+  out[u] = c * v[u] - s * v[w];
+  out[w] = s * v[u] + c * v[w];
+  return out;
+}
+
+// R_i v [3]
+inline Eigen::Vector3d rotate(const Data& data, int i, const Eigen::Vector3d& v) {
+  const double c = data.cos_q[i], s = data.sin_q[i];
+  switch (data.coord_axis[i]) {
+    case 0: return plane_rotate<0>(c, s, v);
+    case 1: return plane_rotate<1>(c, s, v);
+    case 2: return plane_rotate<2>(c, s, v);
+    default: return data.R[i] * v;
+  }
+}
+
+// G S Gᵀ with G the plane rotation (c, s) about axis a, for a symmetric S [3×3]: the (u, w)
+// block turns by G on both sides, the a-column by G, and S_aa stays.
+template <int a>
+inline void plane_rotate_symmetric(double c, double s, const Eigen::Matrix3d& S, Eigen::Matrix3d& out) {
+  constexpr int u = (a + 1) % 3, w = (a + 2) % 3;
+  const double cc = c * c, ss = s * s, cs = c * s;
+  const double Suu = S(u, u), Sww = S(w, w), Suw = S(u, w);
+  out(a, a) = S(a, a);
+  out(a, u) = out(u, a) = c * S(a, u) - s * S(a, w);
+  out(a, w) = out(w, a) = s * S(a, u) + c * S(a, w);
+  out(u, u) = cc * Suu - 2.0 * cs * Suw + ss * Sww;
+  out(w, w) = ss * Suu + 2.0 * cs * Suw + cc * Sww;
+  out(u, w) = out(w, u) = cs * (Suu - Sww) + (cc - ss) * Suw;
+}
+
+// R_i S R_iᵀ for a symmetric S [3×3]
+inline void rotate_symmetric(const Data& data, int i, const Eigen::Matrix3d& S, Eigen::Matrix3d& out) {
+  const double c = data.cos_q[i], s = data.sin_q[i];
+  switch (data.coord_axis[i]) {
+    case 0: return plane_rotate_symmetric<0>(c, s, S, out);
+    case 1: return plane_rotate_symmetric<1>(c, s, S, out);
+    case 2: return plane_rotate_symmetric<2>(c, s, S, out);
+    default: out.noalias() = data.R[i] * S * data.R[i].transpose();
   }
 }
 
@@ -111,11 +167,10 @@ void crba_at_rotations(const Model& model, Data& data) {
       // child composite into this frame: rotate, then shift from the child origin p to this origin:
       // I += R I_child Rᵀ − m S(p)² − S(p)S(h) − S(h)S(p) = … + m(|p|² I − p pᵀ) + 2(p·h) I − h pᵀ − p hᵀ
       const Eigen::Vector3d& p = model.links[i + 1].p0;
-      const Eigen::Matrix3d& Rc = data.R[i + 1];
       const double m = data.mc[i + 1];
-      const Eigen::Vector3d h = Rc * data.hc[i + 1];
+      const Eigen::Vector3d h = rotate(data, i + 1, data.hc[i + 1]);
       Eigen::Matrix3d I_p;
-      I_p.noalias() = Rc * data.Ic[i + 1] * Rc.transpose();
+      rotate_symmetric(data, i + 1, data.Ic[i + 1], I_p);
       data.mc[i] += m;
       if (data.p0_zero[i + 1]) {
         data.hc[i] += h;
@@ -135,9 +190,8 @@ void crba_at_rotations(const Model& model, Data& data) {
     data.M(i, i) = s.dot(n);
     for (int j = i - 1; j >= 0; --j) {
       // carry the wrench to the parent frame j
-      const Eigen::Matrix3d& Rc = data.R[j + 1];
-      f = Rc * f;
-      n = Rc * n;
+      f = rotate(data, j + 1, f);
+      n = rotate(data, j + 1, n);
       if (!data.p0_zero[j + 1]) n += model.links[j + 1].p0.cross(f);
       data.M(i, j) = data.M(j, i) = model.links[j].axis.dot(n);
     }

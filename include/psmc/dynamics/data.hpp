@@ -19,9 +19,11 @@ struct Data {
   std::vector<double> axis_sign;   ///< [k] +1 or −1: the sign of that coordinate axis (1 for another axis)
   std::vector<char> R0_identity;   ///< [k] 1 when R0_i = I (no fixed rotation before the joint)
   std::vector<char> p0_zero;       ///< [k] 1 when p0_i = 0 (joint i at the origin of its parent body)
+  std::vector<int> coord_axis;     ///< [k] axis_index when R0_i = I too (R_i turns in a coordinate plane), else −1
   std::vector<Eigen::Matrix3d> I_o;  ///< [k] body inertia about its own origin: I_c + m (|c|² I − c cᵀ)
   // Per-link kinematics (index i = 0..k-1), filled by the algorithms.
   std::vector<Eigen::Matrix3d> R;      ///< [k] rotation parent body → body i: R0_i · Rot(s_i, q_i)
+  std::vector<double> cos_q, sin_q;    ///< [k] cos, sin of axis_sign_i · q_i (with R, for coord_axis joints)
   std::vector<Eigen::Matrix3d> R_w;    ///< [k] body i orientation in the world frame
   std::vector<Eigen::Vector3d> p_w;    ///< [k] joint i origin in the world frame
   std::vector<Eigen::Vector3d> z_w;    ///< [k] joint i axis in the world frame
