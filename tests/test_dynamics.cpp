@@ -309,6 +309,20 @@ TEST(Dynamics, SmallCholeskyRejectsIndefiniteAndNonFinite) {
     chol.solve_in_place(x);
     EXPECT_TRUE(x.array().isNaN().all());
   }
+  // every size (the unrolled 2–7 and the general loops): a bad last pivot or a NaN below it
+  for (int n = 1; n <= 8; ++n) {
+    psmc::SmallCholesky c(n);
+    Eigen::MatrixXd B = Eigen::MatrixXd::Identity(n, n);
+    ASSERT_TRUE(c.compute(B)) << n;
+    B(n - 1, n - 1) = -1e-12;
+    EXPECT_FALSE(c.compute(B)) << n;
+    B(n - 1, n - 1) = 1.0;
+    B(n - 1, 0) = std::nan("");
+    EXPECT_FALSE(c.compute(B)) << n;
+    Eigen::VectorXd x = Eigen::VectorXd::Ones(n);
+    c.solve_in_place(x);
+    EXPECT_TRUE(x.array().isNaN().all()) << n;
+  }
 }
 
 TEST(Dynamics, FlexibleJointEquationsResiduals) {

@@ -1,9 +1,10 @@
 #pragma once
 // Cholesky factorisation of the small symmetric positive definite k×k matrices of the dynamics:
 // M(q) in the forward dynamics (eq. 3) and the torque loop (eq. 31), J_U in the Newton step of
-// q̄ (eq. 7–9). Plain loops without blocking: for k ≤ 7 several times faster than
-// Eigen::LLT<MatrixXd>, whose dynamic-size kernels are tuned for large matrices (see
-// bench/bench_dynamics.cpp, BM_Cholesky_*). Same numbers as the textbook algorithm.
+// q̄ (eq. 7–9). Plain loops without blocking, unrolled at compile time for 2 to 7 rows: for
+// k ≤ 7 several times faster than Eigen::LLT<MatrixXd>, whose dynamic-size kernels are tuned
+// for large matrices (see bench/bench_dynamics.cpp, BM_Cholesky_*). Same numbers as the
+// textbook algorithm, in the same order for every size.
 #include <Eigen/Core>
 
 namespace psmc {
