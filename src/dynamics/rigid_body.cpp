@@ -11,17 +11,21 @@ namespace psmc {
 namespace {
 
 // Rot(s_i, q_i): about a coordinate axis ±x/±y/±z (the usual URDF joint) written out
-// (about −x by q = about +x by −q), otherwise Rodrigues. Keeps cos, sin for the products below.
+// (about −x by q = about +x by −q), keeping cos, sin for the products below; otherwise Rodrigues.
 inline void axis_rotation(Data& data, const Link& L, int i, double q, Eigen::Matrix3d& R) {
+  const int axis = data.axis_index[i];
+  if (axis < 0) {
+    R = Eigen::AngleAxisd(q, L.axis).toRotationMatrix();
+    return;
+  }
   const double a = data.axis_sign[i] * q;
   const double c = std::cos(a), sn = std::sin(a);
   data.cos_q[i] = c;
   data.sin_q[i] = sn;
-  switch (data.axis_index[i]) {
+  switch (axis) {
     case 0: R << 1, 0, 0, 0, c, -sn, 0, sn, c; break;
     case 1: R << c, 0, sn, 0, 1, 0, -sn, 0, c; break;
-    case 2: R << c, -sn, 0, sn, c, 0, 0, 0, 1; break;
-    default: R = Eigen::AngleAxisd(q, L.axis).toRotationMatrix();
+    default: R << c, -sn, 0, sn, c, 0, 0, 0, 1;
   }
 }
 
