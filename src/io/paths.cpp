@@ -2,6 +2,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 namespace psmc::io {
 
@@ -11,6 +13,14 @@ std::string data_dir(const char* env_name, const char* sub, const char* probe) {
   const std::filesystem::path src = std::filesystem::path(PSMC_SOURCE_DIR) / sub;
   if (std::filesystem::exists(src / probe)) return src.string();
   return std::string(PSMC_INSTALL_DATADIR) + "/" + sub;
+}
+
+std::optional<std::string> read_text_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return std::nullopt;
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 }  // namespace psmc::io

@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -276,21 +275,8 @@ Model parse_urdf_chain(const std::string& text, const std::string& file) {
   return model;
 }
 
-namespace {
-
-// The whole file, or nothing if it cannot be opened.
-std::optional<std::string> read_text(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return std::nullopt;
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-}  // namespace
-
 Model load_urdf_chain(const std::string& path) {
-  const std::optional<std::string> text = read_text(path);
+  const std::optional<std::string> text = read_text_file(path);
   if (!text) throw InputError(path, "", "cannot open URDF file");
   return parse_urdf_chain(*text, path);
 }
@@ -378,7 +364,7 @@ Model load_default_robot() {
   static std::optional<Cached> cached;
   const std::string urdf = default_urdf(), actuators = default_actuators();
   // an unreadable file reads as "": load_robot then names it
-  const std::string urdf_text = read_text(urdf).value_or(""), actuators_text = read_text(actuators).value_or("");
+  const std::string urdf_text = read_text_file(urdf).value_or(""), actuators_text = read_text_file(actuators).value_or("");
   std::lock_guard<std::mutex> lock(mutex);
   if (!cached || cached->urdf_path != urdf || cached->actuators_path != actuators || cached->urdf_text != urdf_text ||
       cached->actuators_text != actuators_text)

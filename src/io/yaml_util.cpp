@@ -2,8 +2,9 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
+#include <optional>
+
+#include "psmc/io/paths.hpp"
 
 namespace psmc::io {
 
@@ -146,13 +147,10 @@ YamlCursor load_yaml_file(const std::string& path) {
   // a directory opens as a stream on Linux but reads nothing: name it for what it is
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw InputError(path, "", "is a directory; expected a YAML file");
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path, "", "the file is empty");
-  return parse(text, path);
+  const std::optional<std::string> text = read_text_file(path);
+  if (!text) throw InputError(path, "", "cannot open file");
+  if (text->find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path, "", "the file is empty");
+  return parse(*text, path);
 }
 
 YamlCursor load_yaml_string(const std::string& text, const std::string& name) { return parse(text, name); }
