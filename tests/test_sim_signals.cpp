@@ -74,6 +74,78 @@ TEST(SimReference, SampledScheduleAgreesWithTheTerms) {
   }
 }
 
+TEST(SimReference, SamplerWalksTheSameReferenceAsTheDirectEvaluation) {
+  // two joints: sines (one starting late, a fast one), steps, a ramp, a constant, and a table
+  auto table = std::make_shared<ReferenceTable>();
+  for (int i = 0; i <= 50; ++i) table->t.push_back(0.3 * i);
+  table->columns.assign(2, {});
+  for (int i = 0; i <= 50; ++i) {
+    table->columns[0].push_back(std::sin(0.3 * i));
+    table->columns[1].push_back(0.01 * i * i);
+  }
+  std::vector<JointReference> joints(2);
+  joints[0].terms = {ReferenceTerm::sine(0.17, 0.41, 3.29), ReferenceTerm::sine(0.03, 0.6, 1.05, 2.0005),
+                     ReferenceTerm::step(1.5, 0.25), ReferenceTerm::ramp(0.2, 0.1, 3.0), ReferenceTerm::constant(-0.1)};
+  joints[1].terms = {ReferenceTerm::sine(0.5, 0.023, 0.4), ReferenceTerm::step(4.0, -0.5)};
+  joints[1].column = 1;
+  const ReferenceTrajectory ref(joints, table);
+  const double T = 1e-3;
+  ReferenceSampler sampler(ref, T);
+  Reference a(2), b(2);
+  double err_q = 0.0, err_dq = 0.0;
+  auto compare = [&](long n) {
+    ref.at_sample(n, T, a);
+    sampler.at_sample(n, b);
+    for (int j = 0; j < 2; ++j) {
+      err_q = std::max(err_q, std::abs(a.q_d[j] - b.q_d[j]));
+      // q̇_d relative to the largest A ω of the joint's sines
+      err_dq = std::max(err_dq, std::abs(a.dq_d[j] - b.dq_d[j]) / (j == 0 ? 0.17 * 2 * std::numbers::pi * 0.41 : 0.5));
+    }
+  };
+  // 400 s sample by sample (390 anchors of 1024 samples; the late sine starts between samples
+  // 2000 and 2001), then jumps back and forth
+  for (long n = 0; n <= 400000; ++n) compare(n);
+  for (long n : {7L, 123456L, 123457L, 2000L, 2001L, 2002L, 399999L}) compare(n);
+  EXPECT_LT(err_q, tol::reference_sampler);
+  EXPECT_LT(err_dq, tol::reference_sampler);
+}
+
+TEST(SimReference, SamplerSinesAreAsAccurateAsTheDirectEvaluation) {
+  // against long double (64-bit mantissa): the sampler's phasor adds at most its recurrence
+  // drift to the error of the directly formed ψ_n = ω(nT − t_0) + φ (≈ ulp(ψ) at large t)
+  const double T = 1e-3;
+  const std::vector<ReferenceTerm> terms{ReferenceTerm::sine(1.0, 7.3, 1.05), ReferenceTerm::sine(1.0, 0.0363, 3.59),
+                                         ReferenceTerm::sine(1.0, 0.47, 2.78, 13.0004)};
+  const auto ref = one_joint(terms);
+  ReferenceSampler sampler(ref, T);
+  Reference a(1), b(1);
+  long double err_direct = 0, err_sampler = 0, derr_direct = 0, derr_sampler = 0;
+  const long double two_pi = 2 * std::numbers::pi_v<long double>;
+  for (long n = 0; n <= 400000; ++n) {
+    long double q = 0, dq = 0;
+    const long double t = static_cast<long double>(n) * static_cast<long double>(T);
+    for (const auto& term : terms) {
+      const long double w = two_pi * term.frequency;
+      if (static_cast<double>(n) * T < term.time) {
+        q += term.amplitude * std::sin(static_cast<long double>(term.phase));
+        continue;
+      }
+      const long double psi = w * (t - term.time) + term.phase;
+      q += term.amplitude * std::sin(psi);
+      dq += term.amplitude * w * std::cos(psi) / (two_pi * 7.3L);  // q̇_d relative to the largest A ω
+    }
+    ref.at_sample(n, T, a);
+    sampler.at_sample(n, b);
+    const long double scale = 1 / (two_pi * 7.3L);
+    err_direct = std::max(err_direct, std::abs(a.q_d[0] - q));
+    err_sampler = std::max(err_sampler, std::abs(b.q_d[0] - q));
+    derr_direct = std::max(derr_direct, std::abs(a.dq_d[0] * scale - dq));
+    derr_sampler = std::max(derr_sampler, std::abs(b.dq_d[0] * scale - dq));
+  }
+  EXPECT_LT(static_cast<double>(err_sampler), static_cast<double>(err_direct) + tol::reference_sampler_drift);
+  EXPECT_LT(static_cast<double>(derr_sampler), static_cast<double>(derr_direct) + tol::reference_sampler_drift);
+}
+
 TEST(SimReference, SineAndItsDerivative) {
   const double A = 0.5, f = 0.5;
   const auto ref = one_joint({ReferenceTerm::sine(A, f, 0.3, 0.2), ReferenceTerm::constant(0.1)});

@@ -155,6 +155,59 @@ void ReferenceTrajectory::evaluate(long n, double t, double T, Reference& out) c
   }
 }
 
+ReferenceSampler::ReferenceSampler(const ReferenceTrajectory& ref, double T) : T_(T) {
+  // the sines to sines_, every other term (and a table column) stays in rest_
+  std::vector<JointReference> joints = ref.joints();
+  for (std::size_t j = 0; j < joints.size(); ++j) {
+    std::vector<ReferenceTerm> others;
+    for (const ReferenceTerm& term : joints[j].terms) {
+      if (term.kind != ReferenceTerm::Kind::sine) {
+        others.push_back(term);
+        continue;
+      }
+      Sine sn;
+      sn.joint = static_cast<int>(j);
+      sn.A = term.amplitude;
+      sn.w = 2.0 * std::numbers::pi * term.frequency;
+      sn.t0 = term.time;
+      sn.phase = term.phase;
+      sn.before = term.amplitude * std::sin(term.phase);
+      sn.c1 = std::cos(sn.w * T);
+      sn.s1 = std::sin(sn.w * T);
+      sines_.push_back(sn);
+    }
+    joints[j].terms = std::move(others);
+  }
+  rest_ = ReferenceTrajectory(std::move(joints), ref.table_).sampled(T);
+}
+
+void ReferenceSampler::at_sample(long n, Reference& out) {
+  rest_.at_sample(n, T_, out);
+  const double t = static_cast<double>(n) * T_;
+  for (Sine& sn : sines_) {
+    // held at A sin(φ) before t_0 (as evaluate())
+    if (t < sn.t0) {
+      out.q_d[sn.joint] += sn.before;
+      sn.n = -1;
+      continue;
+    }
+    if (sn.n >= 0 && n == sn.n + 1 && n % kAnchor != 0) {
+      // ψ_n = ψ_{n−1} + ωT: turn the phasor by one sample
+      const double c = sn.c * sn.c1 - sn.s * sn.s1;
+      sn.s = sn.s * sn.c1 + sn.c * sn.s1;
+      sn.c = c;
+    } else {
+      // anchor: ψ_n formed directly, as evaluate() does
+      const double arg = sn.w * (t - sn.t0) + sn.phase;
+      sn.c = std::cos(arg);
+      sn.s = std::sin(arg);
+    }
+    sn.n = n;
+    out.q_d[sn.joint] += sn.A * sn.s;
+    out.dq_d[sn.joint] += sn.A * sn.w * sn.c;
+  }
+}
+
 double ReferenceTrajectory::first_step_time() const {
   double t = -1.0;
   for (const auto& jr : joints_)

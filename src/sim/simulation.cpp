@@ -130,6 +130,8 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
                std::vector<double>(static_cast<std::size_t>(res.log.cols()), 0.0)};
   // the steps of the reference in a schedule for this T (binary search per sample)
   const ReferenceTrajectory ref = ref_in.sampled(T);
+  // the discrete loop walks it sample by sample (its sines by a rotation per sample)
+  ReferenceSampler sampler(ref_in, T);
   Sensors s(k);
   Reference r(k);
   Command cmd(k);
@@ -156,7 +158,7 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       const double t = static_cast<double>(n) * T;
       sensors_.measure(x, s);
       if (n == 0) controller.reset(s);
-      ref.at_sample(n, T, r);
+      sampler.at_sample(n, r);
       controller.update(t, s, r, cmd);
       rec.record(n, t, x, r, cmd);
       if (n < N) {

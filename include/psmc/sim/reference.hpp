@@ -94,6 +94,39 @@ class ReferenceTrajectory {
   std::shared_ptr<const ReferenceTable> table_;
   std::vector<StepSchedule> schedules_;  ///< [k] set by sampled(); empty: steps evaluated term by term
   double schedule_T_ = 0.0;              ///< T of schedules_
+  friend class ReferenceSampler;         // shares table_
+};
+
+/// The sampled reference of the discrete loop, walked sample by sample (n = 0, 1, 2, … at
+/// period T): the values of `ref.at_sample(n, T)` to round-off, without a sin/cos per sine and
+/// sample. A sine's phasor (cos, sin of its argument ψ_n = 2πf(nT − t_0) + φ) is turned by the
+/// fixed angle 2πfT from one sample to the next (ψ_{n+1} = ψ_n + 2πfT, a 2×2 rotation), and set
+/// again from sin/cos of ψ_n every kAnchor samples, after a jump in n and at the sine's start.
+/// The recurrence adds less than 1e-13 A to the error of ψ_n formed directly, which is itself
+/// ≈ ulp(ψ_n) (5e-12 rad for a 7 Hz sine at t = 400 s); tests against long double. Steps,
+/// ramps, constants and tables come from `ref.sampled(T)`. In the soak this saves ≈ 1 600 of
+/// the ≈ 32 000 instructions of a sample (twelve sin/cos of large arguments).
+/// Allocates in the constructor only.
+class ReferenceSampler {
+ public:
+  static constexpr long kAnchor = 1024;  ///< samples between two direct evaluations of a sine
+  ReferenceSampler(const ReferenceTrajectory& ref, double T);
+  /// q_d, q̇_d at sample n (t_n = n T); any n, cheapest for n = previous + 1.
+  void at_sample(long n, Reference& out);
+
+ private:
+  /// One sine term A sin(ψ) of joint `joint`, ω = 2πf, with its phasor at sample `n`.
+  struct Sine {
+    int joint = 0;
+    double A = 0.0, w = 0.0, t0 = 0.0, phase = 0.0;
+    double before = 0.0;        ///< A sin φ, the value held before t_0
+    double c1 = 1.0, s1 = 0.0;  ///< cos, sin of ω T (the turn per sample)
+    double c = 1.0, s = 0.0;    ///< cos ψ_n, sin ψ_n
+    long n = -1;                ///< sample of (c, s); −1: none (before t_0 or not yet evaluated)
+  };
+  ReferenceTrajectory rest_;  ///< the reference without its sines, sampled at T
+  std::vector<Sine> sines_;
+  double T_;
 };
 
 /// Sample index of an event time: n_e = round(t_e / T) (spec §6).
