@@ -490,6 +490,36 @@ TEST(EquivalentPosition, ReusedFactorGivesTheSameBitsAsAFreshSolve) {
   }
 }
 
+TEST(EquivalentPosition, SolverLeavesItsKinematicsAtTheReturnedQbar) {
+  // solve_qbar's postcondition, which the torque loop's M(q̄) relies on: crba_at_last on
+  // qd.dyn is M at the returned q̄, bit for bit, on every path (Newton steps, no step with θ
+  // held, reuse, q̄ edited by hand, r_max reached, after a reset)
+  for (const psmc::Model& model : {psmc::io::load_default_robot(), psmc::test::random_chain(4, 61)}) {
+    const int k = model.k;
+    std::mt19937_64 rng(67);
+    Eigen::VectorXd theta = rand_vec(rng, k, 1.0), dtheta = rand_vec(rng, k, 1.0);
+    psmc::QbarData qd(model);
+    psmc::Data ref(model);
+    psmc::reset_qbar(qd, theta);
+    int not_converged = 0;
+    for (int n = 0; n < 300; ++n) {
+      if (n < 100 || n >= 150) theta += 1e-3 * dtheta;
+      if (n == 200) qd.qbar.array() -= 1e-3;
+      if (n == 250) psmc::reset_qbar(qd, theta);
+      psmc::QbarOptions opt;
+      if (n % 37 == 0) {
+        // a jump that one Newton step cannot close
+        theta += rand_vec(rng, k, 0.3);
+        opt.r_max = 1;
+      }
+      if (!psmc::solve_qbar(model, qd, theta, dtheta, opt)) ++not_converged;
+      const Eigen::MatrixXd M_ref = psmc::crba(model, ref, qd.qbar);
+      ASSERT_TRUE(psmc::crba_at_last(model, qd.dyn) == M_ref) << model.name << " sample " << n;
+    }
+    EXPECT_GE(not_converged, 3) << model.name;
+  }
+}
+
 TEST(EquivalentPosition, WarmStartAlongTrajectory) {
   // θ moves at 1 rad/s per joint (signs alternate), sampled at T = 1 ms; warm start from the previous q̄
   const psmc::Model model = psmc::io::load_default_robot();

@@ -178,7 +178,7 @@ class ControllerBase : public Controller {
   Model model_;
   ControllerParams params_;
   QbarData qd_;            // q̄ solver (its g holds g(q̄) after a solve)
-  Data dyn_;               // M(q̄) for the torque loop
+  Data dyn_;               // g(q_d) of Tomei's law
   Eigen::VectorXd g_safe_; // [k] last valid g(q̄)
   Eigen::VectorXd tmp_, phi_, dphi_;  // [k] scratch
   Eigen::ArrayXd lo_, hi_; // [k] position plausibility bounds
@@ -315,10 +315,11 @@ class CascadeController final : public ControllerBase {
 
   // Eq. (31): τ_m = τ_r + (D_m − D_a)θ̇ − B K_τI τ̃_I + B M⁻¹(q̄)(K_t φ + D_t φ̇ − g(q̄)) − B K_φ φ − B K_φ̇ φ̇
   void torque_loop(const Sensors& s, Command& out) noexcept {
-    crba(model_, dyn_, qd_.qbar);
-    dyn_.M_llt.compute(dyn_.M);
+    // M(q̄) on the joint rotations the q̄ solver left at q̄
+    Data& d = qd_.dyn;
+    d.M_llt.compute(crba_at_last(model_, d));
     tmp_ = out.tau_t - qd_.g;
-    dyn_.M_llt.solve_in_place(tmp_);
+    d.M_llt.solve_in_place(tmp_);
     out.tau_m.array() = out.tau_r.array() + (model_.D_m - params_.D_a).array() * s.dtheta.array() +
                         model_.B.array() * (tmp_.array() - lq_.K_tauI.array() * out.tau_I.array() -
                                             lq_.K_phi.array() * phi_.array() - lq_.K_dphi.array() * dphi_.array());

@@ -224,6 +224,11 @@ const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q) {
   return data.M;
 }
 
+const Eigen::MatrixXd& crba_at_last(const Model& model, Data& data) {
+  crba_at_rotations(model, data);
+  return data.M;
+}
+
 const Eigen::VectorXd& gravity(const Model& model, Data& data, const VecRef& q) {
   const int k = model.k;
   forward_kinematics(model, data, q);

@@ -17,7 +17,7 @@ struct QbarOptions {
 /// Workspace and result of the q̄ solver.
 struct QbarData {
   explicit QbarData(const Model& model);
-  Data dyn;                   ///< dynamics workspace (g, ∂g/∂q)
+  Data dyn;                   ///< dynamics workspace (g, ∂g/∂q); after a solve, its kinematics are at the returned q̄
   Eigen::VectorXd qbar;       ///< [k] q̄ (also the warm start of the next call)
   Eigen::VectorXd dqbar;      ///< [k] q̄̇ = J_U^{-1}(q̄) K_t θ̇   (eq. 9)
   Eigen::VectorXd g;          ///< [k] g(q̄) at the returned q̄ [N m]
@@ -41,6 +41,8 @@ struct QbarData {
 /// step is taken and counted, until ‖δ‖∞ < tolerance (converged) or r_max steps (not
 /// converged unless the residual test passes). No allocation. When qd.qbar is still the q̄ the
 /// previous call returned, g(q̄) and the factor of J_U(q̄) it left are reused (bit-identical).
+/// On return qd.dyn holds the kinematics at the returned qd.qbar (every path ends on an
+/// evaluation there, or reused one), so M(q̄) is `crba_at_last(model, qd.dyn)`.
 /// Returns qd.converged.
 bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const VecRef& dtheta,
                 const QbarOptions& opt = {});

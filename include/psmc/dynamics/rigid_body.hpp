@@ -24,6 +24,10 @@ const Eigen::VectorXd& nonlinear_effects(const Model& model, Data& data, const V
 /// Composite-rigid-body algorithm: data.M = M(q) [k×k], symmetric positive definite.
 const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q);
 
+/// M(q) at the configuration of the preceding kinematics call on the same data (rnea, crba,
+/// forward_kinematics, gravity, …): reuses its joint rotations (no sin/cos). Returns data.M.
+const Eigen::MatrixXd& crba_at_last(const Model& model, Data& data);
+
 /// Gravity torque g(q) = ∂U/∂q [k] (eq. 6) into data.g (runs forward_kinematics).
 const Eigen::VectorXd& gravity(const Model& model, Data& data, const VecRef& q);
 
