@@ -12,12 +12,18 @@ void transmission_torque(const Model& model, const VecRef& q, const VecRef& thet
 void flexible_joint_accelerations(const Model& model, Data& data, const VecRef& q, const VecRef& theta,
                                   const VecRef& dq, const VecRef& dtheta, const VecRef& tau_m,
                                   const VecRef& tau_ext) {
-  transmission_torque(model, q, theta, dq, dtheta, data.tau_t);
-  // link side (eq. 3): M q̈ = τ_t + τ_ext − c − g; ddtheta is a free buffer here
-  data.ddtheta = data.tau_t + tau_ext;
+  const int k = model.k;
+  // τ_t (eq. 5), and the link-side torque τ_t + τ_ext into ddtheta (a free buffer here);
+  // element loops: for k ≈ 4, Eigen's expressions on Ref<> cost more in set-up than in flops
+  for (int i = 0; i < k; ++i) {
+    data.tau_t[i] = model.K_t[i] * (theta[i] - q[i]) + model.D_t[i] * (dtheta[i] - dq[i]);
+    data.ddtheta[i] = data.tau_t[i] + tau_ext[i];
+  }
+  // link side (eq. 3): M q̈ = τ_t + τ_ext − c − g
   forward_dynamics(model, data, q, dq, data.ddtheta);
   // motor side (eq. 4): B θ̈ = τ_m − D_m θ̇ − τ_t
-  data.ddtheta.array() = (tau_m.array() - model.D_m.array() * dtheta.array() - data.tau_t.array()) / model.B.array();
+  for (int i = 0; i < k; ++i)
+    data.ddtheta[i] = (tau_m[i] - model.D_m[i] * dtheta[i] - data.tau_t[i]) / model.B[i];
 }
 
 void flexible_joint_derivative(const Model& model, Data& data, const VecRef& x, const VecRef& tau_m,
@@ -26,9 +32,12 @@ void flexible_joint_derivative(const Model& model, Data& data, const VecRef& x, 
   flexible_joint_accelerations(model, data, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k),
                                x.segment(3 * k, k), tau_m, tau_ext);
   // dx = [q̇; θ̇; q̈; θ̈]
-  dx.segment(0, 2 * k) = x.segment(2 * k, 2 * k);
-  dx.segment(2 * k, k) = data.ddq;
-  dx.segment(3 * k, k) = data.ddtheta;
+  for (int i = 0; i < k; ++i) {
+    dx[i] = x[2 * k + i];
+    dx[k + i] = x[3 * k + i];
+    dx[2 * k + i] = data.ddq[i];
+    dx[3 * k + i] = data.ddtheta[i];
+  }
 }
 
 double flexible_joint_energy(const Model& model, Data& data, const VecRef& x) {
