@@ -117,8 +117,9 @@ void forward_kinematics(const Model& model, Data& data, const VecRef& q) {
 
 namespace {
 
-// The RNEA recursions on the joint rotations already in data.R (data.tau = M q̈ + c + g).
-void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const VecRef& ddq, bool with_gravity) {
+// The RNEA recursions on the joint rotations already in data.R (data.tau = M q̈ + c + g);
+// ddq == nullptr: q̈ = 0 (the non-linear effects), its terms skipped.
+void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const VecRef* ddq, bool with_gravity) {
   const int k = model.k;
   // Base: gravity enters as an upward acceleration of the base (a_{-1} = −g0).
   Eigen::Vector3d w_p = Eigen::Vector3d::Zero(), dw_p = Eigen::Vector3d::Zero();
@@ -131,7 +132,8 @@ void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const V
     if (data.p0_zero[i]) data.a[i].noalias() = Rt * a_p;
     else data.a[i].noalias() = Rt * (a_p + dw_p.cross(L.p0) + w_p.cross(w_p.cross(L.p0)));
     data.w[i].noalias() = Rt * w_p + sdq;
-    data.dw[i].noalias() = Rt * dw_p + L.axis * ddq[i] + data.w[i].cross(sdq);
+    if (ddq) data.dw[i].noalias() = Rt * dw_p + L.axis * (*ddq)[i] + data.w[i].cross(sdq);
+    else data.dw[i].noalias() = Rt * dw_p + data.w[i].cross(sdq);
     w_p = data.w[i];
     dw_p = data.dw[i];
     a_p = data.a[i];
@@ -207,13 +209,13 @@ void crba_at_rotations(const Model& model, Data& data) {
 const Eigen::VectorXd& rnea(const Model& model, Data& data, const VecRef& q, const VecRef& dq, const VecRef& ddq,
                             bool with_gravity) {
   joint_rotations(model, data, q);
-  rnea_at_rotations(model, data, dq, ddq, with_gravity);
+  rnea_at_rotations(model, data, dq, &ddq, with_gravity);
   return data.tau;
 }
 
 const Eigen::VectorXd& nonlinear_effects(const Model& model, Data& data, const VecRef& q, const VecRef& dq) {
-  data.tmp.setZero();
-  rnea(model, data, q, dq, data.tmp, true);
+  joint_rotations(model, data, q);
+  rnea_at_rotations(model, data, dq, nullptr, true);
   data.nle = data.tau;
   return data.nle;
 }
@@ -267,12 +269,14 @@ const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const Ve
                                         const VecRef& tau) {
   // one set of joint rotations for both recursions
   joint_rotations(model, data, q);
-  data.tmp.setZero();
-  rnea_at_rotations(model, data, dq, data.tmp, true);
-  data.nle = data.tau;
+  rnea_at_rotations(model, data, dq, nullptr, true);
   crba_at_rotations(model, data);
   data.M_llt.compute(data.M);
-  data.ddq = tau - data.nle;
+  // nle = c + g; q̈ = M⁻¹(τ − nle)
+  for (int i = 0; i < model.k; ++i) {
+    data.nle[i] = data.tau[i];
+    data.ddq[i] = tau[i] - data.tau[i];
+  }
   data.M_llt.solve_in_place(data.ddq);
   return data.ddq;
 }
