@@ -88,6 +88,12 @@ TEST(SimReference, SamplerWalksTheSameReferenceAsTheDirectEvaluation) {
                      ReferenceTerm::step(1.5, 0.25), ReferenceTerm::ramp(0.2, 0.1, 3.0), ReferenceTerm::constant(-0.1)};
   joints[1].terms = {ReferenceTerm::sine(0.5, 0.023, 0.4), ReferenceTerm::step(4.0, -0.5)};
   joints[1].column = 1;
+  // 60 more steps on joint 1 over the 400 s (two on one sample), for the sampler's step count
+  std::mt19937_64 rng(71);
+  for (int i = 0; i < 60; ++i)
+    joints[1].terms.push_back(ReferenceTerm::step(std::uniform_real_distribution<>(0.0, 400.0)(rng),
+                                                  std::uniform_real_distribution<>(-0.5, 0.5)(rng)));
+  joints[1].terms.push_back(ReferenceTerm::step(joints[1].terms.back().time, 0.125));
   const ReferenceTrajectory ref(joints, table);
   const double T = 1e-3;
   ReferenceSampler sampler(ref, T);
@@ -105,7 +111,7 @@ TEST(SimReference, SamplerWalksTheSameReferenceAsTheDirectEvaluation) {
   // 400 s sample by sample (390 anchors of 1024 samples; the late sine starts between samples
   // 2000 and 2001), then jumps back and forth
   for (long n = 0; n <= 400000; ++n) compare(n);
-  for (long n : {7L, 123456L, 123457L, 2000L, 2001L, 2002L, 399999L}) compare(n);
+  for (long n : {7L, 123456L, 123457L, 2000L, 2001L, 2002L, 399999L, 250000L, 1500L, 1499L, 1501L}) compare(n);
   EXPECT_LT(err_q, tol::reference_sampler);
   EXPECT_LT(err_dq, tol::reference_sampler);
 }

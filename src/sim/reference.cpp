@@ -106,6 +106,10 @@ ReferenceTrajectory ReferenceTrajectory::sampled(double T) const {
 }
 
 void ReferenceTrajectory::evaluate(long n, double t, double T, Reference& out) const {
+  evaluate_with(n, t, T, out, nullptr);
+}
+
+void ReferenceTrajectory::evaluate_with(long n, double t, double T, Reference& out, std::size_t* step_count) const {
   // steps from the schedule of sampled(T) when it was built for this T
   const bool scheduled = !schedules_.empty() && T == schedule_T_;
   for (int j = 0; j < k(); ++j) {
@@ -116,8 +120,17 @@ void ReferenceTrajectory::evaluate(long n, double t, double T, Reference& out) c
     if (scheduled) {
       // sum of the steps with n_e ≤ n: the running sum at the last such step; then the other terms
       const StepSchedule& sch = schedules_[static_cast<std::size_t>(j)];
-      const auto it = std::upper_bound(sch.sample.begin(), sch.sample.end(), n);
-      if (it != sch.sample.begin()) v += sch.level[static_cast<std::size_t>(it - sch.sample.begin()) - 1];
+      std::size_t m;  // number of steps with n_e ≤ n
+      if (step_count) {
+        // walked from the previous call's count: forward while a step is due, back after a jump back
+        m = step_count[j];
+        while (m < sch.sample.size() && sch.sample[m] <= n) ++m;
+        while (m > 0 && sch.sample[m - 1] > n) --m;
+        step_count[j] = m;
+      } else {
+        m = static_cast<std::size_t>(std::upper_bound(sch.sample.begin(), sch.sample.end(), n) - sch.sample.begin());
+      }
+      if (m > 0) v += sch.level[m - 1];
       terms = &sch.smooth;
     }
     for (const ReferenceTerm& term : *terms) {
@@ -179,10 +192,11 @@ ReferenceSampler::ReferenceSampler(const ReferenceTrajectory& ref, double T) : T
     joints[j].terms = std::move(others);
   }
   rest_ = ReferenceTrajectory(std::move(joints), ref.table_).sampled(T);
+  step_count_.assign(rest_.joints().size(), 0);
 }
 
 void ReferenceSampler::at_sample(long n, Reference& out) {
-  rest_.at_sample(n, T_, out);
+  rest_.evaluate_with(n, static_cast<double>(n) * T_, T_, out, step_count_.data());
   const double t = static_cast<double>(n) * T_;
   for (Sine& sn : sines_) {
     // held at A sin(φ) before t_0 (as evaluate())

@@ -83,6 +83,9 @@ class ReferenceTrajectory {
   Eigen::VectorXd jump_at(double t_e, double T) const;
 
  private:
+  /// evaluate(); with step_count [k] (the number of steps already active per joint, from the
+  /// previous call) the active steps are found by walking from there instead of by binary search.
+  void evaluate_with(long n, double t, double T, Reference& out, std::size_t* step_count) const;
   /// Terms of one joint for the period of sampled(): the steps as sample indices (ascending)
   /// with running sums, and the other terms.
   struct StepSchedule {
@@ -102,6 +105,7 @@ class ReferenceTrajectory {
 /// sample. A sine's phasor (cos, sin of its argument ψ_n = 2πf(nT − t_0) + φ) is turned by the
 /// fixed angle 2πfT from one sample to the next (ψ_{n+1} = ψ_n + 2πfT, a 2×2 rotation), and set
 /// again from sin/cos of ψ_n every kAnchor samples, after a jump in n and at the sine's start.
+/// The active steps are counted on from the previous sample (no binary search).
 /// The recurrence adds less than 1e-13 A to the error of ψ_n formed directly, which is itself
 /// ≈ ulp(ψ_n) (5e-12 rad for a 7 Hz sine at t = 400 s); tests against long double. Steps,
 /// ramps, constants and tables come from `ref.sampled(T)`. In the soak this saves ≈ 1 600 of
@@ -125,6 +129,7 @@ class ReferenceSampler {
     long n = -1;                ///< sample of (c, s); −1: none (before t_0 or not yet evaluated)
   };
   ReferenceTrajectory rest_;  ///< the reference without its sines, sampled at T
+  std::vector<std::size_t> step_count_;  ///< [k] steps of rest_ active at the last sample, per joint
   std::vector<Sine> sines_;
   double T_;
 };
