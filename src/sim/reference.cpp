@@ -196,8 +196,8 @@ ReferenceSampler::ReferenceSampler(const ReferenceTrajectory& ref, double T) : T
 }
 
 void ReferenceSampler::at_sample(long n, Reference& out) {
-  rest_.evaluate_with(n, static_cast<double>(n) * T_, T_, out, step_count_.data());
   const double t = static_cast<double>(n) * T_;
+  rest_.evaluate_with(n, t, T_, out, step_count_.data());
   for (Sine& sn : sines_) {
     // held at A sin(φ) before t_0 (as evaluate())
     if (t < sn.t0) {

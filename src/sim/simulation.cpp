@@ -128,9 +128,9 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
   res.log.values.assign(static_cast<std::size_t>(res.log.rows * res.log.cols()), 0.0);
   Recorder rec{model, res, opt_, MetricsAccumulator(metrics, T, k), Eigen::VectorXd::Zero(k),
                std::vector<double>(static_cast<std::size_t>(res.log.cols()), 0.0)};
-  // the steps of the reference in a schedule for this T (binary search per sample)
+  // the reference with its steps in a schedule for this T, for the continuous loop's stage times;
+  // the discrete loop walks it sample by sample (steps counted on, sines turned by a rotation)
   const ReferenceTrajectory ref = ref_in.sampled(T);
-  // the discrete loop walks it sample by sample (its sines by a rotation per sample)
   ReferenceSampler sampler(ref_in, T);
   Sensors s(k);
   Reference r(k);
