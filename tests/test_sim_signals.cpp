@@ -75,7 +75,7 @@ TEST(SimReference, SampledScheduleAgreesWithTheTerms) {
 }
 
 TEST(SimReference, SamplerWalksTheSameReferenceAsTheDirectEvaluation) {
-  // two joints: sines (one starting late, a fast one), steps, a ramp, a constant, and a table
+  // two joints: sines (one starting late), steps, a ramp, a constant, and a table
   auto table = std::make_shared<ReferenceTable>();
   for (int i = 0; i <= 50; ++i) table->t.push_back(0.3 * i);
   table->columns.assign(2, {});
@@ -127,6 +127,7 @@ TEST(SimReference, SamplerSinesAreAsAccurateAsTheDirectEvaluation) {
   Reference a(1), b(1);
   long double err_direct = 0, err_sampler = 0, derr_direct = 0, derr_sampler = 0;
   const long double two_pi = 2 * std::numbers::pi_v<long double>;
+  const long double scale = 1 / (two_pi * 7.3L);  // q̇_d relative to the largest A ω
   for (long n = 0; n <= 400000; ++n) {
     long double q = 0, dq = 0;
     const long double t = static_cast<long double>(n) * static_cast<long double>(T);
@@ -138,11 +139,10 @@ TEST(SimReference, SamplerSinesAreAsAccurateAsTheDirectEvaluation) {
       }
       const long double psi = w * (t - term.time) + term.phase;
       q += term.amplitude * std::sin(psi);
-      dq += term.amplitude * w * std::cos(psi) / (two_pi * 7.3L);  // q̇_d relative to the largest A ω
+      dq += term.amplitude * w * std::cos(psi) * scale;
     }
     ref.at_sample(n, T, a);
     sampler.at_sample(n, b);
-    const long double scale = 1 / (two_pi * 7.3L);
     err_direct = std::max(err_direct, std::abs(a.q_d[0] - q));
     err_sampler = std::max(err_sampler, std::abs(b.q_d[0] - q));
     derr_direct = std::max(derr_direct, std::abs(a.dq_d[0] * scale - dq));
