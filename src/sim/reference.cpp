@@ -59,6 +59,11 @@ ReferenceTrajectory ReferenceTrajectory::from_table(std::shared_ptr<const Refere
 
 namespace {
 
+// ω = 2πf and ψ = ω(t − t_0) + φ of a sine term, formed the same way by evaluate() and by the
+// sampler's anchors (an anchor's ψ is evaluate()'s to the bit)
+inline double sine_omega(const ReferenceTerm& term) { return 2.0 * std::numbers::pi * term.frequency; }
+inline double sine_argument(const ReferenceTerm& term, double w, double t) { return w * (t - term.time) + term.phase; }
+
 // Value and slope of a linearly interpolated table column at t (ends held, slope 0 outside).
 void interpolate(const ReferenceTable& tab, int column, double t, double& v, double& dv) {
   const auto& ts = tab.t;
@@ -151,9 +156,9 @@ void ReferenceTrajectory::evaluate_with(long n, double t, double T, Reference& o
         }
         case ReferenceTerm::Kind::sine: {
           // q_d = A sin(2πf(t − t_0) + φ) from t_0 on, held at A sin(φ) before
-          const double w = 2.0 * std::numbers::pi * term.frequency;
+          const double w = sine_omega(term);
           if (t >= term.time) {
-            const double arg = w * (t - term.time) + term.phase;
+            const double arg = sine_argument(term, w, t);
             v += term.amplitude * std::sin(arg);
             dv += term.amplitude * w * std::cos(arg);
           } else {
@@ -180,10 +185,9 @@ ReferenceSampler::ReferenceSampler(const ReferenceTrajectory& ref, double T) : T
       }
       Sine sn;
       sn.joint = static_cast<int>(j);
+      sn.term = term;
       sn.A = term.amplitude;
-      sn.w = 2.0 * std::numbers::pi * term.frequency;
-      sn.t0 = term.time;
-      sn.phase = term.phase;
+      sn.w = sine_omega(term);
       sn.before = term.amplitude * std::sin(term.phase);
       sn.c1 = std::cos(sn.w * T);
       sn.s1 = std::sin(sn.w * T);
@@ -200,7 +204,7 @@ void ReferenceSampler::at_sample(long n, Reference& out) {
   rest_.evaluate_with(n, t, T_, out, step_count_.data());
   for (Sine& sn : sines_) {
     // held at A sin(φ) before t_0 (as evaluate())
-    if (t < sn.t0) {
+    if (t < sn.term.time) {
       out.q_d[sn.joint] += sn.before;
       sn.n = -1;
       continue;
@@ -212,7 +216,7 @@ void ReferenceSampler::at_sample(long n, Reference& out) {
       sn.c = c;
     } else {
       // anchor: ψ_n formed directly, as evaluate() does
-      const double arg = sn.w * (t - sn.t0) + sn.phase;
+      const double arg = sine_argument(sn.term, sn.w, t);
       sn.c = std::cos(arg);
       sn.s = std::sin(arg);
     }
