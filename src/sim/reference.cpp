@@ -186,7 +186,6 @@ ReferenceSampler::ReferenceSampler(const ReferenceTrajectory& ref, double T) : T
       Sine sn;
       sn.joint = static_cast<int>(j);
       sn.term = term;
-      sn.A = term.amplitude;
       sn.w = sine_omega(term);
       sn.before = term.amplitude * std::sin(term.phase);
       sn.c1 = std::cos(sn.w * T);
@@ -221,8 +220,9 @@ void ReferenceSampler::at_sample(long n, Reference& out) {
       sn.s = std::sin(arg);
     }
     sn.n = n;
-    out.q_d[sn.joint] += sn.A * sn.s;
-    out.dq_d[sn.joint] += sn.A * sn.w * sn.c;
+    const double A = sn.term.amplitude;
+    out.q_d[sn.joint] += A * sn.s;
+    out.dq_d[sn.joint] += A * sn.w * sn.c;
   }
 }
 

@@ -122,8 +122,8 @@ class ReferenceSampler {
   /// One sine term A sin(ψ) of joint `joint`, ω = 2πf, with its phasor at sample `n`.
   struct Sine {
     int joint = 0;
-    ReferenceTerm term;         ///< the sine term (t_0 = term.time, φ = term.phase)
-    double A = 0.0, w = 0.0;    ///< A, ω
+    ReferenceTerm term;         ///< the sine term (A, t_0, φ)
+    double w = 0.0;             ///< ω = 2πf
     double before = 0.0;        ///< A sin φ, the value held before t_0
     double c1 = 1.0, s1 = 0.0;  ///< cos, sin of ω T (the turn per sample)
     double c = 1.0, s = 0.0;    ///< cos ψ_n, sin ψ_n
