@@ -27,11 +27,15 @@ void reset_qbar(QbarData& qd, const VecRef& theta) {
 
 namespace {
 
-// r = g(q̄) − K_t (θ − q̄), the gradient of the potential ∂U/∂q (eq. 6); returns ‖r‖∞.
-double residual_at(const Model& model, QbarData& qd, const VecRef& theta) {
-  gravity(model, qd.dyn, qd.qbar);
-  qd.residual.array() = qd.dyn.g.array() - model.K_t.array() * (theta - qd.qbar).array();
+// r = g − K_t (θ − q̄) with g = g(q̄) already known, the gradient of the potential ∂U/∂q (eq. 6); returns ‖r‖∞.
+double residual_with(const Model& model, QbarData& qd, const VecRef& theta, const Eigen::VectorXd& g) {
+  qd.residual.array() = g.array() - model.K_t.array() * (theta - qd.qbar).array();
   return qd.residual.lpNorm<Eigen::Infinity>();
+}
+
+// the same after evaluating g(q̄)
+double residual_at(const Model& model, QbarData& qd, const VecRef& theta) {
+  return residual_with(model, qd, theta, gravity(model, qd.dyn, qd.qbar));
 }
 
 // J_U = K_t + ∂g/∂q at q̄ (eq. 8), factored; false if not positive definite or non-finite.
@@ -50,13 +54,7 @@ bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const Vec
   qd.converged = false;
   // warm start at the q̄ of the last call: its g(q̄) and J_U(q̄) factor still hold
   bool factored = qd.at_factored && qd.qbar == qd.qbar_factored;
-  double r_norm;
-  if (factored) {
-    qd.residual.array() = qd.g.array() - model.K_t.array() * (theta - qd.qbar).array();
-    r_norm = qd.residual.lpNorm<Eigen::Infinity>();
-  } else {
-    r_norm = residual_at(model, qd, theta);
-  }
+  double r_norm = factored ? residual_with(model, qd, theta, qd.g) : residual_at(model, qd, theta);
   while (std::isfinite(r_norm)) {
     if (r_norm <= opt.residual_tolerance) {
       qd.converged = true;
