@@ -110,7 +110,7 @@ namespace {
 class ControllerBase : public Controller {
  public:
   ControllerBase(const Model& model, const ControllerParams& params)
-      : model_(model), params_(params), qd_(model), dyn_(model), g_safe_(Eigen::VectorXd::Zero(model.k)),
+      : model_(model), params_(params), qd_(model), g_safe_(Eigen::VectorXd::Zero(model.k)),
         tmp_(Eigen::VectorXd::Zero(model.k)), phi_(Eigen::VectorXd::Zero(model.k)),
         dphi_(Eigen::VectorXd::Zero(model.k)) {
     // plausibility bounds on positions (spec-independent; documented in docs/controllers.md)
@@ -178,7 +178,6 @@ class ControllerBase : public Controller {
   Model model_;
   ControllerParams params_;
   QbarData qd_;            // q̄ solver (its g holds g(q̄) after a solve)
-  Data dyn_;               // g(q_d) of Tomei's law
   Eigen::VectorXd g_safe_; // [k] last valid g(q̄)
   Eigen::VectorXd tmp_, phi_, dphi_;  // [k] scratch
   Eigen::ArrayXd lo_, hi_; // [k] position plausibility bounds
@@ -339,7 +338,7 @@ class CascadeController final : public ControllerBase {
 class TomeiController final : public ControllerBase {
  public:
   TomeiController(const Model& model, const ControllerParams& params)
-      : ControllerBase(model, params), theta_d_(Eigen::VectorXd::Zero(model.k)) {}
+      : ControllerBase(model, params), dyn_(model), theta_d_(Eigen::VectorXd::Zero(model.k)) {}
   std::string name() const override { return continuous() ? "tomei(continuous)" : "tomei(discrete)"; }
 
   void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override { law(s, r, out); }
@@ -368,6 +367,7 @@ class TomeiController final : public ControllerBase {
     out.faults = faults_;
   }
 
+  Data dyn_;                 // g(q_d)
   Eigen::VectorXd theta_d_;  // [k]
 };
 
