@@ -38,4 +38,16 @@ struct DesignError : Error {
   using Error::Error;
 };
 
+/// A closed loop that the guard before a run found unstable (check_loop_guard, docs/stability.md);
+/// what() names the joint, the mode, the operating point and the fixes. The CLI exits 3.
+struct UnstableLoopError : Error {
+  using Error::Error;
+};
+
+/// A run or a batch stopped early through SimOptions::stop (SIGINT, SIGTERM): nothing of it was
+/// written. The CLI exits 128 + the signal number.
+struct InterruptedError : Error {
+  using Error::Error;
+};
+
 }  // namespace psmc

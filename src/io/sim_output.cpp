@@ -208,10 +208,22 @@ void CsvLogStream::commit() {
   finish_file(f, tmp_, path_);
 }
 
+void write_run_health(JsonWriter& w, const RunHealth& h) {
+  w.field("status", std::string(to_string(h.status)));
+  w.field("fault_sample", h.fault_sample);
+  w.field("fault_time_s", h.fault_time_s);
+  w.field("divergence_sample", h.divergence_sample);
+  w.field("divergence_time_s", h.divergence_time_s);
+  if (h.divergence.empty()) w.key("divergence").null();
+  else w.field("divergence", h.divergence);
+}
+
 void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
                        const InteractionMetrics* interaction) {
   w.begin_object();
   w.field("controller", controller);
+  // ok / faulted / diverged, with the first fault and the first divergence (docs/simulator.md)
+  write_run_health(w, m.health);
   w.key("joints").begin_array();
   for (std::size_t j = 0; j < m.joints.size(); ++j) {
     const JointMetrics& jm = m.joints[j];

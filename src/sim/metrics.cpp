@@ -3,10 +3,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "psmc/sim/reference.hpp"
 
 namespace psmc {
+
+const char* to_string(RunStatus s) {
+  switch (s) {
+    case RunStatus::ok: return "ok";
+    case RunStatus::faulted: return "faulted";
+    case RunStatus::diverged: return "diverged";
+  }
+  return "unknown";
+}
 
 void SampleTrace::resize(long n_samples, int k) {
   q_d.setZero(n_samples, k);
@@ -27,6 +37,12 @@ MetricsAccumulator::MetricsAccumulator(const MetricsSpec& spec, double T, int k)
 void MetricsAccumulator::add(const Eigen::Ref<const Eigen::VectorXd>& q_d, const Eigen::Ref<const Eigen::VectorXd>& q,
                              const Eigen::Ref<const Eigen::VectorXd>& dq,
                              const Eigen::Ref<const Eigen::VectorXd>& tau_m, int nr_iterations) {
+  // a non-finite sample is the divergence; from n_d on samples are only counted
+  if (n_d_ < 0 && !(q_d.allFinite() && q.allFinite() && dq.allFinite() && tau_m.allFinite())) n_d_ = n_;
+  if (n_d_ >= 0) {
+    ++n_;
+    return;
+  }
   nr_max_ = std::max(nr_max_, nr_iterations);
   for (std::size_t j = 0; j < joints_.size(); ++j) {
     const Eigen::Index i = static_cast<Eigen::Index>(j);
@@ -87,19 +103,28 @@ RunMetrics MetricsAccumulator::result() const {
   out.nr_iterations_max = nr_max_;
   out.joints.resize(joints_.size());
   const long N = n_;  // number of samples
+  const bool diverged = n_d_ >= 0;
+  // W reaches the divergence sample (W is clipped to the run)
+  const bool w_diverged = diverged && n_d_ < n_w_end_;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t j = 0; j < joints_.size(); ++j) {
     const Joint& a = joints_[j];
     JointMetrics& m = out.joints[j];
-    m.rms_error_rad = N > 0 ? std::sqrt(a.se / static_cast<double>(N)) : 0.0;
-    m.peak_tau_m = a.peak_tau;
-    m.peak_dtau_m = a.peak_dtau;
-    if (!has_event_ || n_e_ >= N) continue;
-    m.peak_dq_after_event = a.peak_dq;
-    m.dq_sign_changes_after_event = a.changes;
+    // whole-run metrics: not defined once a sample diverged
+    m.rms_error_rad = diverged ? nan : N > 0 ? std::sqrt(a.se / static_cast<double>(N)) : 0.0;
+    m.peak_tau_m = diverged ? nan : a.peak_tau;
+    m.peak_dtau_m = diverged ? nan : a.peak_dtau;
+    if (!has_event_ || n_e_ >= N || (diverged && n_d_ <= n_e_)) continue;
+    if (!w_diverged) {
+      m.peak_dq_after_event = a.peak_dq;
+      m.dq_sign_changes_after_event = a.changes;
+    }
     if (a.J == 0.0) continue;
-    m.overshoot_pct = a.over;
+    if (!w_diverged) m.overshoot_pct = a.over;
+    // the 90 % crossing was searched on the samples before n_d only
     if (a.rise == Rise::done) m.rise_time_s = a.t90 - a.t10;
-    // settling: 0 if never outside the band, null if still outside at the final sample
+    // settling: 0 if never outside the band, null if still outside at the final sample (or diverged)
+    if (diverged) continue;
     if (a.last_out < 0) m.settling_time_s = 0.0;
     else if (a.last_out < N - 1) m.settling_time_s = static_cast<double>(a.last_out + 1 - n_e_) * T_;
   }

@@ -21,6 +21,9 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   }
   SimOptions opt = sc.sim;
   opt.T = sc.controller.T;
+  // a run diverges where the controller's range and speed checks would fault (docs/simulator.md)
+  opt.divergence.range_margin = sc.controller.range_margin;
+  opt.divergence.max_speed = sc.controller.max_speed;
   // the interaction metrics are computed from the samples
   if (!sc.interaction.empty()) opt.keep_trace = true;
   Simulator sim(sc.model, opt);

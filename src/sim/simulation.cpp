@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "psmc/errors.hpp"
@@ -26,6 +28,19 @@ Eigen::VectorXd equilibrium_state(const Model& model, const VecRef& q0) {
   // θ0 = q0 + K_t⁻¹ g(q0)   (eq. 6 with q̄ = q0)
   x.segment(k, k) = q0.array() + gravity(model, data, q0).array() / model.K_t.array();
   return x;
+}
+
+int diverged_entry(const Model& model, const DivergenceLimits& lim, const VecRef& x) {
+  const int k = model.k;
+  for (int i = 0; i < k; ++i) {
+    // q_i, θ_i within the range + margin; q̇_i, θ̇_i within max_speed (NaN fails every test)
+    const double lo = model.q_min[i] - lim.range_margin, hi = model.q_max[i] + lim.range_margin;
+    if (!(x[i] >= lo && x[i] <= hi)) return i;
+    if (!(x[k + i] >= lo && x[k + i] <= hi)) return k + i;
+    if (!(std::abs(x[2 * k + i]) <= lim.max_speed)) return 2 * k + i;
+    if (!(std::abs(x[3 * k + i]) <= lim.max_speed)) return 3 * k + i;
+  }
+  return -1;
 }
 
 Simulator::Simulator(const Model& model, const SimOptions& opt)
@@ -53,6 +68,22 @@ void Simulator::set_external_torque(ExternalTorque f) {
 
 namespace {
 
+// "q3 = 4.52 rad outside [-3.14, 3.14] +- 1 rad" for entry e of x [4k] with value v.
+std::string describe_divergence(const Model& model, const DivergenceLimits& lim, int e, double v) {
+  const int k = model.k;
+  static const char* names[4] = {"q", "theta", "dq", "dtheta"};
+  const int j = e % k;
+  char buf[160];
+  if (!std::isfinite(v))
+    std::snprintf(buf, sizeof buf, "%s%d = %g (non-finite plant state)", names[e / k], j + 1, v);
+  else if (e < 2 * k)
+    std::snprintf(buf, sizeof buf, "%s%d = %.6g rad outside [%.6g, %.6g] +- %g rad (joint range + range_margin)",
+                  names[e / k], j + 1, v, model.q_min[j], model.q_max[j], lim.range_margin);
+  else
+    std::snprintf(buf, sizeof buf, "%s%d = %.6g rad/s beyond max_speed %g rad/s", names[e / k], j + 1, v, lim.max_speed);
+  return buf;
+}
+
 // Records sample n: the metrics, the trace row (keep_trace) and every log_every samples a log
 // row (into the log, or handed to the sink).
 struct Recorder {
@@ -62,10 +93,29 @@ struct Recorder {
   MetricsAccumulator metrics;
   Eigen::VectorXd tau_t;  // [k] scratch
   std::vector<double> row;  // [1 + 10k] log row handed to the sink
+  int diverged_at = -1;     // entry of x that diverged first (−1: none)
+  double diverged_value = 0.0;
 
-  void record(long n, double t, const Eigen::VectorXd& x, const Reference& r, const Command& c) {
+  void record(long n, double t, const Eigen::VectorXd& x, const Reference& r, const Command& c, std::uint32_t faults) {
     const int k = model.k;
     const auto q = x.segment(0, k), dq = x.segment(2 * k, k);
+    // the first sample whose update latched a fault, the first diverged plant state
+    RunHealth& h = res.metrics.health;
+    if (faults != 0 && !h.fault_sample) {
+      h.fault_sample = n;
+      h.fault_time_s = t;
+    }
+    if (!h.divergence_sample) {
+      const int e = diverged_entry(model, opt.divergence, x);
+      if (e >= 0) {
+        h.divergence_sample = n;
+        h.divergence_time_s = t;
+        diverged_at = e;
+        diverged_value = x[e];
+        metrics.diverge();
+      }
+    }
+    h.samples_run = n + 1;
     metrics.add(r.q_d, q, dq, c.tau_m, c.nr_iterations);
     if (!(r.q_d.allFinite() && q.allFinite() && dq.allFinite() && c.tau_m.allFinite())) ++res.non_finite_samples;
     if (opt.keep_trace) {
@@ -127,7 +177,7 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
   res.log.rows = opt_.log_sink ? 0 : N / opt_.log_every + 1;
   res.log.values.assign(static_cast<std::size_t>(res.log.rows * res.log.cols()), 0.0);
   Recorder rec{model, res, opt_, MetricsAccumulator(metrics, T, k), Eigen::VectorXd::Zero(k),
-               std::vector<double>(static_cast<std::size_t>(res.log.cols()), 0.0)};
+               std::vector<double>(static_cast<std::size_t>(res.log.cols()), 0.0), -1, 0.0};
   // the reference with its steps in a schedule for this T, for the continuous loop's stage times;
   // the discrete loop walks it sample by sample (steps counted on, sines turned by a rotation)
   const ReferenceTrajectory ref = ref_in.sampled(T);
@@ -160,7 +210,11 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       if (n == 0) controller.reset(s);
       sampler.at_sample(n, r);
       controller.update(t, s, r, cmd);
-      rec.record(n, t, x, r, cmd);
+      rec.record(n, t, x, r, cmd, controller.faults());
+      if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) {
+        res.metrics.health.interrupted = n < N;
+        break;
+      }
       if (n < N) {
         if (mujoco_) mujoco_->advance(t, T, cmd.tau_m, x);
         else plant_.advance(t, T, cmd.tau_m, x);
@@ -186,8 +240,12 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       SensorModel::ideal(x, s);
       ref.evaluate(n, t, T, r);
       controller.evaluate_continuous(t, s, r, y.tail(nz), dz, cmd);
-      rec.record(n, t, x, r, cmd);
+      rec.record(n, t, x, r, cmd, controller.faults());
       if (n == N) break;
+      if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) {
+        res.metrics.health.interrupted = true;
+        break;
+      }
       if (method == Integrator::rk4) rk4.interval(f, t, T, m, y);
       else dp.interval(f, t, T, y);
     }
@@ -197,7 +255,20 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
   res.x_final = x;
   res.faults = controller.faults();
   res.integrator_steps = method == Integrator::dopri5 ? dp.steps : 0;
+  RunHealth health = std::move(res.metrics.health);
+  // a non-finite τ_m or q_d (the plant state was checked above) is a divergence too
+  if (!health.divergence_sample && rec.metrics.divergence_sample() >= 0) {
+    health.divergence_sample = rec.metrics.divergence_sample();
+    health.divergence_time_s = static_cast<double>(*health.divergence_sample) * T;
+    health.divergence = "a non-finite reference or motor torque";
+  } else if (health.divergence_sample) {
+    health.divergence = describe_divergence(model, opt_.divergence, rec.diverged_at, rec.diverged_value);
+  }
+  health.status = health.divergence_sample ? RunStatus::diverged
+                  : res.faults != 0        ? RunStatus::faulted
+                                           : RunStatus::ok;
   res.metrics = rec.metrics.result();
+  res.metrics.health = std::move(health);
   res.metrics.wall_time_s = res.wall_time_s;
   res.metrics.faults = res.faults;
   res.metrics.non_finite_samples = res.non_finite_samples;

@@ -63,7 +63,12 @@ class CsvLogStream {
   std::string line_;  // one row's text, reused
 };
 
-/// One run's metrics as a JSON object: {"controller", "joints": [{"joint": i, spec §9 keys…}],
+/// The run status keys of a run object: "status" ("ok" | "faulted" | "diverged"),
+/// "fault_sample", "fault_time_s" (first sample that latched a controller fault), "divergence_sample",
+/// "divergence_time_s", "divergence" (what diverged); null where unset (docs/simulator.md).
+void write_run_health(JsonWriter& w, const RunHealth& h);
+
+/// One run's metrics as a JSON object: {"controller", the run status keys (write_run_health), "joints": [{"joint": i, spec §9 keys…}],
 /// "nr_iterations_max", "faults" (latched bits), "fault_names", "non_finite_samples", "wall_time_s"}; null where a metric is undefined. With interaction
 /// metrics the object also holds "interaction": {...} (docs/interaction.md).
 void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,

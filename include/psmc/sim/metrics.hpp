@@ -4,6 +4,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace psmc {
@@ -35,15 +36,35 @@ struct JointMetrics {
   std::optional<double> overshoot_pct;       ///< max_W (q − q_d) sign(J)/|J|·100, floored at 0
   std::optional<double> rise_time_s;         ///< 10 % → 90 % of the jump (linear interpolation between samples)
   std::optional<double> settling_time_s;     ///< from t_e until |q − q_d| ≤ band |J| to the end
-  double rms_error_rad = 0.0;                ///< RMS of q_d − q over the run
-  double peak_tau_m = 0.0;                   ///< max |τ_m|
-  double peak_dtau_m = 0.0;                  ///< max |τ_m(n) − τ_m(n−1)| / T
+  double rms_error_rad = 0.0;                ///< RMS of q_d − q over the run (NaN if the run diverged)
+  double peak_tau_m = 0.0;                   ///< max |τ_m| (NaN if the run diverged)
+  double peak_dtau_m = 0.0;                  ///< max |τ_m(n) − τ_m(n−1)| / T (NaN if the run diverged)
   std::optional<double> peak_dq_after_event; ///< max_W |q̇|
   std::optional<int> dq_sign_changes_after_event;  ///< sign changes of q̇ over W outside the deadband
 };
 
+/// Outcome of a run (docs/simulator.md, "Run status"): ok; faulted (the controller latched a
+/// fault, the plant stayed within its limits); diverged (the plant state became non-finite or left
+/// the divergence limits of SimOptions::divergence, whether or not the controller noticed).
+enum class RunStatus { ok, faulted, diverged };
+/// "ok", "faulted", "diverged" (the metrics.json value).
+const char* to_string(RunStatus s);
+
+/// When and how a run failed; every field unset in a healthy run.
+struct RunHealth {
+  RunStatus status = RunStatus::ok;
+  std::optional<long> fault_sample;         ///< first sample n whose update latched a controller fault
+  std::optional<double> fault_time_s;       ///< its time t_n [s]
+  std::optional<long> divergence_sample;    ///< first diverged sample n
+  std::optional<double> divergence_time_s;  ///< its time t_n [s]
+  std::string divergence;                   ///< what diverged first, e.g. "q3 = 4.5 rad outside [-3.14, 3.14] +- 1 rad"
+  bool interrupted = false;                 ///< the run was stopped early (SimOptions::stop)
+  long samples_run = 0;                     ///< samples computed (N + 1 unless interrupted)
+};
+
 struct RunMetrics {
   std::vector<JointMetrics> joints;  ///< [k]
+  RunHealth health;                  ///< status, first fault and first divergence (set by the simulator)
   int nr_iterations_max = 0;         ///< largest Newton–Raphson iteration count of the run
   std::uint32_t faults = 0;          ///< controller fault bits latched at the end of the run (Fault)
   long non_finite_samples = 0;       ///< samples with a non-finite q_d, q, q̇ or τ_m
@@ -54,6 +75,13 @@ struct RunMetrics {
 /// simulator feeds every sample n = 0..N to it, so a run of any length (the one-hour soak)
 /// keeps no per-sample trace. Same definitions as compute_metrics() below (which feeds a
 /// stored trace through it). add() does not allocate.
+///
+/// Divergence (docs/simulator.md, "Metrics of a failed run"): the first sample with a non-finite
+/// q_d, q, q̇ or τ_m, or the sample declared by diverge(), is the divergence sample n_d. It and the
+/// samples after it are counted but not used, and result() gives null (NaN for the whole-run
+/// numbers rms_error_rad, peak_tau_m, peak_dtau_m) for every metric whose samples reach n_d:
+/// the whole-run ones and settling always; overshoot and the W-based ones when W reaches n_d; the
+/// rise time when its 90 % crossing was not found before n_d.
 class MetricsAccumulator {
  public:
   MetricsAccumulator() = default;
@@ -64,6 +92,12 @@ class MetricsAccumulator {
            const Eigen::Ref<const Eigen::VectorXd>& dq, const Eigen::Ref<const Eigen::VectorXd>& tau_m,
            int nr_iterations);
   long samples() const { return n_; }
+  /// Declares the next sample (index samples()) the divergence sample, unless one is already set.
+  void diverge() {
+    if (n_d_ < 0) n_d_ = n_;
+  }
+  /// The divergence sample n_d; < 0 while the run has not diverged.
+  long divergence_sample() const { return n_d_; }
   /// The metrics of the samples added so far (the last one added is the final sample N).
   RunMetrics result() const;
 
@@ -89,6 +123,7 @@ class MetricsAccumulator {
   bool has_event_ = false;
   long n_e_ = 0, n_w_end_ = 0;  // event sample, end of W (exclusive, before clipping to N + 1)
   long n_ = 0;                  // samples added
+  long n_d_ = -1;               // divergence sample (< 0: none)
   int nr_max_ = 0;
   std::vector<Joint> joints_;   // [k]
 };

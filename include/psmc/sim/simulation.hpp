@@ -11,6 +11,7 @@
 // The plant is our own (psmc::Plant, the default) or MuJoCo's (psmc::MujocoPlant, SimOptions::plant
 // = PlantKind::mujoco): the loop is the same, only the call that advances x over a sample differs.
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -31,6 +32,20 @@ class MujocoPlant;
 /// Which implementation integrates eq. (3)–(5): ours (psmc::Plant) or MuJoCo (psmc::MujocoPlant).
 enum class PlantKind { own, mujoco };
 
+/// When a plant state counts as diverged (docs/simulator.md, "Run status"): any entry of
+/// x = [q; θ; q̇; θ̇] non-finite, q_i or θ_i outside [q_min,i − range_margin, q_max,i + range_margin],
+/// or |q̇_i| or |θ̇_i| above max_speed. The defaults are ControllerParams' (run_scenario copies the
+/// scenario's controller.range_margin and controller.max_speed), so with ideal sensors a discrete
+/// controller's sensor_out_of_range fault and the divergence fall on the same sample, and the
+/// divergence is found whether or not the controller looked.
+struct DivergenceLimits {
+  double range_margin = 1.0;  ///< [rad] beyond the model's joint range
+  double max_speed = 100.0;   ///< [rad/s]
+};
+
+/// Index of the first entry of x [4k] that makes it diverged under `lim`, or −1. No allocation.
+int diverged_entry(const Model& model, const DivergenceLimits& lim, const VecRef& x);
+
 struct SimOptions {
   double T = 1e-3;            ///< controller sample period [s]
   double duration = 1.0;      ///< run length [s]; N = round(duration / T) samples after t = 0
@@ -50,6 +65,11 @@ struct SimOptions {
   /// [1 + 10k] is handed to it as soon as it is computed and SimResult::log stays empty (a long
   /// run streamed to a file). Called from the loop: it may allocate or throw (the run stops).
   std::function<void(const double* row, int cols)> log_sink;
+  /// Divergence test applied to the plant state of every sample (RunHealth, RunStatus::diverged).
+  DivergenceLimits divergence;
+  /// Polled at every sample boundary: once it reads true the run ends after the current sample
+  /// (RunHealth::interrupted; the metrics cover the samples run). A signal handler may set it.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 /// Logged rows, row-major [rows × (1 + 10k)]: t, then per joint i
@@ -78,6 +98,8 @@ struct SimResult {
   long non_finite_samples = 0; ///< samples with a non-finite q_d, q, q̇ or τ_m (0 in a healthy run)
   std::uint32_t faults = 0;    ///< controller fault bits latched at the end
   long integrator_steps = 0;   ///< dopri5 accepted steps (0 for RK4)
+  /// Status, first fault, first divergence, interruption (metrics.health).
+  const RunHealth& health() const { return metrics.health; }
 };
 
 /// Owns the plant, the sensor model and every buffer of the loop for one model and options.
