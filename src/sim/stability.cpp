@@ -4,8 +4,11 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <chrono>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 
 #include "psmc/errors.hpp"
@@ -302,6 +305,55 @@ std::vector<Mode> least_damped(const std::vector<Mode>& modes, std::size_t count
 
 // ---- the analysis -------------------------------------------------------------------------
 
+namespace {
+
+// The sampled loop about x0: linearisation, modes, ρ(A_d) and verdict; the fault bits seen on the way.
+SampledLoopReport sampled_loop(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
+                               const SimOptions& sim, const VecRef& x0, const StabilityOptions& opt,
+                               std::uint32_t& faults, std::string* controller_name = nullptr) {
+  SampledLoopReport rep;
+  SampledLoopMap phi(model, params, ref, sim, x0);
+  if (controller_name) *controller_name = phi.controller().name();
+  faults = 0;
+  const VectorMap f_d = [&](const VecRef& y, Eigen::VectorXd& out) { faults |= phi.map(y, out); };
+  const VectorMap g_d = [&](const VecRef& y, Eigen::VectorXd& out) {
+    faults |= phi.map(y, out);
+    out -= y;
+  };
+  rep.T = params.T;
+  linearise(f_d, g_d, phi.initial(), phi.controller().discrete_state_size(), phi.state_names(), opt, rep,
+            [&](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return sampled_modes(A, params.T, n); });
+  for (const Mode& m : rep.modes) rep.spectral_radius = std::max(rep.spectral_radius, m.magnitude);
+  rep.stable = rep.spectral_radius < 1.0;
+  return rep;
+}
+
+// The continuous loop of `field`: linearisation, modes, max Re s and verdict; the fault bits seen.
+void continuous_loop(const Model& model, ContinuousLoopField& field, const StabilityOptions& opt,
+                     std::uint32_t& faults, ContinuousLoopReport& rep) {
+  rep.available = true;
+  faults = 0;
+  const VectorMap f_c = [&](const VecRef& y, Eigen::VectorXd& out) { faults |= field.rhs(y, out); };
+  linearise(f_c, f_c, field.initial(), field.size() - 4 * model.k, field.state_names(), opt, rep,
+            [](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return continuous_modes(A, n); });
+  rep.max_real_part = -std::numeric_limits<double>::infinity();
+  for (const Mode& m : rep.modes) rep.max_real_part = std::max(rep.max_real_part, m.z.real());
+  rep.stable = rep.max_real_part < 0.0;
+}
+
+}  // namespace
+
+SampledLoopReport analyze_sampled_loop(const Model& model, const ControllerParams& params,
+                                       const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0,
+                                       const StabilityOptions& opt) {
+  std::uint32_t faults = 0;
+  SampledLoopReport rep = sampled_loop(model, params, ref, sim, x0, opt, faults);
+  if (faults != 0)
+    throw Error("stability: the controller faulted (bits " + hex(faults) +
+                ") while the sampled loop was linearised; the initial state is not a valid operating point");
+  return rep;
+}
+
 StabilityReport analyze_stability(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
                                   const SimOptions& sim, const VecRef& x0, const StabilityOptions& opt) {
   StabilityReport rep;
@@ -314,26 +366,15 @@ StabilityReport analyze_stability(const Model& model, const ControllerParams& pa
   if (sp.delay) rep.notes.push_back("the one-sample sensor delay is modelled in the sampled loop only");
 
   // sampled loop: y = [x; (x_prev); c]
-  SampledLoopMap phi(model, params, ref, sim, x0);
-  rep.controller = phi.controller().name();
+  std::uint32_t faults = 0;
+  rep.sampled = sampled_loop(model, params, ref, sim, x0, opt, faults, &rep.controller);
+  if (faults != 0)
+    throw Error("stability: the controller faulted (bits " + hex(faults) +
+                ") while the sampled loop was linearised; the initial state is not a valid operating point");
   Reference r0(model.k);
   ref.at_sample(0, params.T, r0);
   rep.q_d = r0.q_d;
   rep.dq_d = r0.dq_d;
-  std::uint32_t faults = 0;
-  const VectorMap f_d = [&](const VecRef& y, Eigen::VectorXd& out) { faults |= phi.map(y, out); };
-  const VectorMap g_d = [&](const VecRef& y, Eigen::VectorXd& out) {
-    faults |= phi.map(y, out);
-    out -= y;
-  };
-  rep.sampled.T = params.T;
-  linearise(f_d, g_d, phi.initial(), phi.controller().discrete_state_size(), phi.state_names(), opt, rep.sampled,
-            [&](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return sampled_modes(A, params.T, n); });
-  if (faults != 0)
-    throw Error("stability: the controller faulted (bits " + hex(faults) +
-                ") while the sampled loop was linearised; the initial state is not a valid operating point");
-  for (const Mode& m : rep.sampled.modes) rep.sampled.spectral_radius = std::max(rep.sampled.spectral_radius, m.magnitude);
-  rep.sampled.stable = rep.sampled.spectral_radius < 1.0;
 
   // continuous-time loop: y = [x; z], same gains
   std::unique_ptr<ContinuousLoopField> field;
@@ -344,17 +385,10 @@ StabilityReport analyze_stability(const Model& model, const ControllerParams& pa
     rep.continuous.unavailable_reason = e.what();
     return rep;
   }
-  rep.continuous.available = true;
-  faults = 0;
-  const VectorMap f_c = [&](const VecRef& y, Eigen::VectorXd& out) { faults |= field->rhs(y, out); };
-  linearise(f_c, f_c, field->initial(), field->size() - 4 * model.k, field->state_names(), opt, rep.continuous,
-            [](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return continuous_modes(A, n); });
+  continuous_loop(model, *field, opt, faults, rep.continuous);
   if (faults != 0)
     throw Error("stability: the controller faulted (bits " + hex(faults) +
                 ") while the continuous loop was linearised; the initial state is not a valid operating point");
-  rep.continuous.max_real_part = -std::numeric_limits<double>::infinity();
-  for (const Mode& m : rep.continuous.modes) rep.continuous.max_real_part = std::max(rep.continuous.max_real_part, m.z.real());
-  rep.continuous.stable = rep.continuous.max_real_part < 0.0;
   return rep;
 }
 
@@ -362,6 +396,170 @@ StabilityReport analyze_scenario(const Scenario& sc, const StabilityOptions& opt
   SimOptions sim = sc.sim;
   sim.T = sc.controller.T;
   return analyze_stability(sc.model, sc.controller, sc.reference, sim, sc.x0, opt);
+}
+
+// ---- the guard before a run -----------------------------------------------------------------
+
+int joint_of_state(const std::string& name, int k) {
+  // the digits before an optional "_prev"
+  std::string base = name;
+  if (base.size() > 5 && base.compare(base.size() - 5, 5, "_prev") == 0) base.resize(base.size() - 5);
+  std::size_t d = base.size();
+  while (d > 0 && std::isdigit(static_cast<unsigned char>(base[d - 1]))) --d;
+  if (d == base.size() || d == 0 || base.compare(0, d, "c") == 0) return 0;
+  const int j = std::atoi(base.c_str() + d);
+  return j >= 1 && j <= k ? j : 0;
+}
+
+namespace {
+
+// "%.*g" of a number.
+std::string num(double v, int digits = 6) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+std::string vec(const Eigen::VectorXd& v) {
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s.append(i ? ", " : "").append(num(v[i], 4));
+  return s + "]";
+}
+
+// A held reference: q_d constant, q̇_d = 0.
+ReferenceTrajectory held_reference(const Eigen::VectorXd& q_d) {
+  std::vector<JointReference> joints(static_cast<std::size_t>(q_d.size()));
+  for (Eigen::Index i = 0; i < q_d.size(); ++i) joints[static_cast<std::size_t>(i)].terms.push_back(ReferenceTerm::constant(q_d[i]));
+  return ReferenceTrajectory(std::move(joints));
+}
+
+// Linearises one operating point (x0, ref held at its t = 0 value) into pt.
+void guard_point(const Scenario& sc, const SimOptions& sim, const ReferenceTrajectory& ref, const Eigen::VectorXd& x0,
+                 const StabilityOptions& opt, LoopGuardPoint& pt) {
+  const int k = sc.model.k;
+  std::uint32_t faults = 0;
+  const LoopLinearisation* lin = nullptr;
+  SampledLoopReport srep;
+  ContinuousLoopReport crep;
+  if (sc.controller.form == ControllerParams::Form::discrete) {
+    srep = sampled_loop(sc.model, sc.controller, ref, sim, x0, opt, faults);
+    pt.spectral_radius = srep.spectral_radius;
+    pt.stable = srep.stable;
+    lin = &srep;
+  } else {
+    ContinuousLoopField field(sc.model, sc.controller, ref, sim, x0);
+    continuous_loop(sc.model, field, opt, faults, crep);
+    pt.sampled = false;
+    pt.spectral_radius = crep.max_real_part;
+    pt.stable = crep.stable;
+    lin = &crep;
+  }
+  if (faults != 0) {
+    pt.skipped = "the controller faulted (bits " + hex(faults) + ") at this operating point";
+    pt.stable = true;
+    return;
+  }
+  // the modes are sorted least stable first
+  if (!lin->modes.empty()) {
+    pt.worst = lin->modes.front();
+    pt.joint = joint_of_state(pt.worst.dominant_state, k);
+  }
+}
+
+}  // namespace
+
+LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt) {
+  const auto start = std::chrono::steady_clock::now();
+  const int k = sc.model.k;
+  LoopGuardReport rep;
+  rep.scenario = sc.file.empty() ? sc.name : sc.file;
+  rep.T = sc.controller.T;
+  SimOptions sim = sc.sim;
+  sim.T = sc.controller.T;
+  // the operating points: the initial state, then rest at q_d(t_i); the reference and x of each
+  struct Op {
+    ReferenceTrajectory ref;
+    Eigen::VectorXd x0, q_d, dq_d;
+  };
+  std::vector<Op> ops;
+  std::vector<LoopGuardPoint> pts;
+  auto add = [&](const std::string& where, double t, const ReferenceTrajectory& ref, const Eigen::VectorXd& x0) {
+    Reference r(k);
+    ref.at_sample(0, sc.controller.T, r);
+    for (const Op& o : ops)
+      if (o.x0 == x0 && o.q_d == r.q_d && o.dq_d == r.dq_d) return;  // linearised already
+    ops.push_back({ref, x0, r.q_d, r.dq_d});
+    LoopGuardPoint p;
+    p.where = where;
+    p.t = t;
+    p.q = x0.head(k);
+    pts.push_back(std::move(p));
+  };
+  // the initial pose q0 at rest with the reference held there: an equilibrium (a moving reference
+  // held, or a moving plant, would not be one and leaves neutral modes at z = 1)
+  const Eigen::VectorXd q0 = sc.x0.head(k);
+  add("rest at the initial pose", 0.0, held_reference(q0), equilibrium_state(sc.model, q0));
+  const int m = std::max(1, opt.reference_times);
+  const ReferenceTrajectory sampled = sc.reference.sampled(sc.controller.T);
+  const long N = std::lround(sc.sim.duration / sc.controller.T);
+  for (int i = 0; i <= m; ++i) {
+    // the sample nearest to t_i = i · duration / m
+    const long n = std::lround(static_cast<double>(N) * i / m);
+    Reference r(k);
+    sampled.at_sample(n, sc.controller.T, r);
+    add("rest at the reference at t = " + num(static_cast<double>(n) * sc.controller.T, 4) + " s",
+        static_cast<double>(n) * sc.controller.T, held_reference(r.q_d), equilibrium_state(sc.model, r.q_d));
+  }
+  for (std::size_t i = 0; i < ops.size(); ++i) {
+    guard_point(sc, sim, ops[i].ref, ops[i].x0, opt.stability, pts[i]);
+    if (!pts[i].skipped.empty()) continue;
+    if (!pts[i].stable) rep.stable = false;
+    if (rep.worst < 0 || pts[i].spectral_radius > pts[static_cast<std::size_t>(rep.worst)].spectral_radius)
+      rep.worst = static_cast<int>(i);
+  }
+  rep.points = std::move(pts);
+  rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return rep;
+}
+
+LoopGuardReport require_stable_loop(const Scenario& sc, const LoopGuardOptions& opt) {
+  LoopGuardReport rep = check_loop_guard(sc, opt);
+  if (!rep.stable) throw UnstableLoopError(rep.message());
+  return rep;
+}
+
+std::string LoopGuardReport::message() const {
+  if (stable || worst < 0) return "";
+  const LoopGuardPoint& p = points[static_cast<std::size_t>(worst)];
+  const Mode& w = p.worst;
+  const double hz = w.natural_frequency / (2.0 * M_PI);
+  std::string s = scenario + ": ";
+  if (p.sampled)
+    s += "the sampled closed loop is unstable: spectral radius " + num(p.spectral_radius) + " >= 1 at " + p.where;
+  else
+    s += "the continuous-time closed loop is unstable: max Re s = " + num(p.spectral_radius) + " 1/s >= 0 at " + p.where;
+  s += " (q = " + vec(p.q) + " rad).\n";
+  s += "  The growing mode belongs to " +
+       (p.joint > 0 ? "joint " + std::to_string(p.joint) : std::string("the controller state")) + " (dominant state " +
+       w.dominant_state + "): " + num(w.natural_frequency, 4) + " rad/s (" + num(hz, 4) + " Hz), ";
+  if (p.sampled) s += "|z| = " + num(w.magnitude) + ", ";
+  s += "damping ratio " + num(w.damping_ratio, 3) + ".\n";
+  // where else it is unstable
+  std::string bad;
+  int n_bad = 0, n_done = 0;
+  for (const LoopGuardPoint& q : points) {
+    if (!q.skipped.empty()) continue;
+    ++n_done;
+    if (q.stable) continue;
+    ++n_bad;
+    if (n_bad <= 4) bad += (bad.empty() ? "" : "; ") + q.where;
+  }
+  s += "  Unstable at " + std::to_string(n_bad) + " of " + std::to_string(n_done) + " operating points checked (" + bad +
+       (n_bad > 4 ? "; ..." : "") + ").\n";
+  s += "  Fixes: design gains for this robot and T with `psmc tune`; a smaller sample period (controller.T, now " +
+       num(T * 1e3, 4) + " ms); lower gains (controller.K_P, K_D, D_a). `psmc analyze` lists every mode "
+       "(docs/stability.md). Pass --allow-unstable to run it anyway.";
+  return s;
 }
 
 }  // namespace psmc
