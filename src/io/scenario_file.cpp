@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -171,6 +172,98 @@ ReferenceTrajectory parse_reference(const YamlCursor& root, int k, const std::st
   r.fail(forms);
 }
 
+// Every value the reference takes over the run within the model's joint ranges (docs/scenarios.md):
+// a table is checked at its rows inside [0, duration] and at both ends; a sum of terms first by a
+// bound (constants, the running sums of its steps, the ramps' ends, ± |A| per sine), and where the
+// bound leaves the range, sample by sample (the values the discrete loop sees). Throws InputError
+// naming the joint, the value, the time and the range.
+void check_reference_range(const YamlCursor& root, const Scenario& sc) {
+  const Model& m = sc.model;
+  const int k = m.k;
+  const double T = sc.controller.T, D = sc.sim.duration;
+  const long N = std::lround(D / T);
+  const ReferenceTrajectory& ref = sc.reference;
+  auto refuse = [&](int j, double v, double t, const std::string& how) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "joint %d ('%s'): q_d %s %.6g rad at t = %.6g s, outside the joint range [%.6g, %.6g] rad of the "
+                  "model (references are in radians)",
+                  j + 1, m.links[static_cast<std::size_t>(j)].joint_name.c_str(), how.c_str(), v, t, m.q_min[j], m.q_max[j]);
+    if (root.has("reference")) root["reference"].fail(buf);
+    throw InputError(root.file, "reference", buf);
+  };
+  auto outside = [&](int j, double v) { return !(v >= m.q_min[j] && v <= m.q_max[j]); };
+  std::vector<int> walk;  // joints whose bound leaves the range
+  Reference r(k);
+  for (int j = 0; j < k; ++j) {
+    const JointReference& jr = ref.joints()[static_cast<std::size_t>(j)];
+    if (jr.column >= 0 && ref.table()) {
+      // linear interpolation between rows, ends held: the extremes are rows or the run's ends
+      const ReferenceTable& tab = *ref.table();
+      const auto& col = tab.columns[static_cast<std::size_t>(jr.column)];
+      for (double t : {0.0, D}) {
+        ref.evaluate(std::lround(t / T), t, T, r);
+        if (outside(j, r.q_d[j])) refuse(j, r.q_d[j], t, "is");
+      }
+      for (std::size_t i = 0; i < tab.t.size(); ++i)
+        if (tab.t[i] >= 0.0 && tab.t[i] <= D && outside(j, col[i])) refuse(j, col[i], tab.t[i], "reaches");
+      continue;
+    }
+    // a bound of the sum of terms over samples 0..N
+    double lo = 0.0, hi = 0.0;
+    std::vector<std::pair<long, double>> steps;
+    for (const ReferenceTerm& t : jr.terms) {
+      switch (t.kind) {
+        case ReferenceTerm::Kind::constant:
+          lo += t.value;
+          hi += t.value;
+          break;
+        case ReferenceTerm::Kind::step:
+          if (event_sample(t.time, T) <= N) steps.emplace_back(event_sample(t.time, T), t.size);
+          break;
+        case ReferenceTerm::Kind::ramp: {
+          // slope · (clamp(t, t_0, t_end) − t_0) runs from 0 to its value at min(t_end, D)
+          const double u = std::max(0.0, std::min(t.end, D) - t.time);
+          lo += std::min(0.0, t.slope * u);
+          hi += std::max(0.0, t.slope * u);
+          break;
+        }
+        case ReferenceTerm::Kind::sine:
+          lo -= std::abs(t.amplitude);
+          hi += std::abs(t.amplitude);
+          break;
+      }
+    }
+    // the steps: every running sum in the order they take effect
+    std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    double sum = 0.0, s_lo = 0.0, s_hi = 0.0;
+    for (const auto& st : steps) {
+      sum += st.second;
+      s_lo = std::min(s_lo, sum);
+      s_hi = std::max(s_hi, sum);
+    }
+    if (outside(j, lo + s_lo) || outside(j, hi + s_hi)) walk.push_back(j);
+  }
+  if (walk.empty()) return;
+  // the bound leaves the range: the values themselves, sample by sample
+  constexpr long kMaxWalk = 10'000'000;
+  if (N > kMaxWalk) {
+    const int j = walk.front();
+    const std::string msg = "joint " + std::to_string(j + 1) + " ('" + m.links[static_cast<std::size_t>(j)].joint_name +
+                            "'): the reference may leave the joint range [" + std::to_string(m.q_min[j]) + ", " +
+                            std::to_string(m.q_max[j]) + "] rad (its terms' bound does, and the run has more than " +
+                            std::to_string(kMaxWalk) + " samples to check one by one); reduce the amplitudes or steps";
+    if (root.has("reference")) root["reference"].fail(msg);
+    throw InputError(root.file, "reference", msg);
+  }
+  ReferenceSampler sampler(ref, T);
+  for (long n = 0; n <= N; ++n) {
+    sampler.at_sample(n, r);
+    for (int j : walk)
+      if (outside(j, r.q_d[j])) refuse(j, r.q_d[j], static_cast<double>(n) * T, "reaches");
+  }
+}
+
 // ---- the rest -----------------------------------------------------------------------------
 
 SensorParams parse_sensors(const YamlCursor& c) {
@@ -224,6 +317,7 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
   if (!(sc.sim.duration > 0) || !std::isfinite(sc.sim.duration)) root["duration"].fail("must be a finite time > 0 [s]");
   sc.sim.T = sc.controller.T;
   if (std::lround(sc.sim.duration / sc.sim.T) < 1) root["duration"].fail("shorter than one sample period");
+  check_reference_range(root, sc);
   // integrator
   if (root.has("integrator")) {
     const std::string m = root["integrator"].as_string();
