@@ -1,7 +1,8 @@
-// psmc paper [--out DIR] [--force]: the paper's experiments (spec §8): nine runs, their CSV logs,
-// metrics.json, the figures (tools/plot_paper.py) and report.md; the interaction runs of
-// issue 5 in DIR/interaction/ (tools/plot_interaction.py); a summary table on stdout,
-// progress on stderr.
+// psmc paper [--out DIR] [--force] [--allow-unstable] [--allow-faults]: the paper's experiments:
+// nine runs, their CSV logs, metrics.json, the figures (tools/plot_paper.py) and report.md; the
+// interaction runs in DIR/interaction/ (tools/plot_interaction.py); a summary table on stdout,
+// progress on stderr. Every batch's loops are checked before its first run (exit 3 if one is
+// unstable); SIGINT/SIGTERM stop the current run at a sample boundary (exit 128 + signal).
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -12,19 +13,33 @@
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
 #include "psmc/sim/paper.hpp"
+#include "psmc/sim/stability.hpp"
 
 namespace psmc::cli {
 
 void add_paper_command(CLI::App& app) {
   auto out = std::make_shared<std::string>("out/paper");
   auto force = std::make_shared<bool>(false);
+  auto allow_unstable = std::make_shared<bool>(false);
+  auto allow_faults = std::make_shared<bool>(false);
   CLI::App* sub = app.add_subcommand("paper", "reproduce the paper's Fig. 5-8: runs, metrics.json, figures and report.md");
   sub->add_option("--out", *out, "output directory")->capture_default_str();
   sub->add_flag("--force", *force, "overwrite the results of an earlier run in the output directory");
-  sub->callback([out, force]() {
+  sub->add_flag("--allow-unstable", *allow_unstable,
+                "run even if a run's linearised loop is unstable at an operating point (otherwise exit 3)");
+  sub->add_flag("--allow-faults", *allow_faults,
+                "exit 0 even if one of the nine paper runs faulted or diverged (otherwise exit 4)");
+  sub->callback([out, force, allow_unstable, allow_faults]() {
     const auto t0 = std::chrono::steady_clock::now();
     const std::string& dir = *out;
     const std::vector<PaperRun>& runs = paper_runs();
+    // every run read and its loop checked before the first one (docs/stability.md)
+    std::vector<Scenario> scenarios;
+    for (const PaperRun& r : runs) {
+      scenarios.push_back(io::load_scenario(io::scenarios_dir() + "/" + r.scenario, r.overrides()));
+      if (!*allow_unstable) require_stable_loop(scenarios.back());
+    }
+    const StopOnSignal stop;
     // refuse a bad --out (a file, unwritable, another run's results) before any run
     std::vector<std::string> files = {"report.md", "interaction/metrics.json", "interaction/fig_interaction.png"};
     for (const PaperRun& r : runs) files.push_back(r.name + ".csv");
@@ -36,18 +51,29 @@ void add_paper_command(CLI::App& app) {
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const PaperRun& r = runs[i];
       std::fprintf(stderr, "[%zu/%zu] %-22s ", i + 1, runs.size(), r.name.c_str());
-      PaperOutcome o{r, io::load_scenario(io::scenarios_dir() + "/" + r.scenario, r.overrides()), {}, {}};
+      PaperOutcome o{r, std::move(scenarios[i]), {}, {}};
+      o.scenario.sim.stop = stop.flag();
       o.result = run_scenario(o.scenario);
+      if (o.result.sim.health().interrupted || stop.stopped()) {
+        std::fprintf(stderr, "interrupted\n");
+        stop.throw_interrupted("psmc paper stopped during run " + r.name + "; its log and the report were not written");
+      }
       o.extras = paper_extras(o.result.sim.trace, o.scenario.metrics);
       io::write_csv(dir + "/" + r.name + ".csv", o.result.sim.log);
-      std::fprintf(stderr, "%s, %.1f ms\n", o.result.sim.controller.c_str(), o.result.sim.wall_time_s * 1e3);
+      std::fprintf(stderr, "%s, %.1f ms%s\n", o.result.sim.controller.c_str(), o.result.sim.wall_time_s * 1e3,
+                   o.result.sim.health().status == RunStatus::ok ? "" : (std::string(", ") + to_string(o.result.sim.health().status)).c_str());
       outcomes.push_back(std::move(o));
     }
     std::vector<const ScenarioResult*> results;
     for (const PaperOutcome& o : outcomes) results.push_back(&o.result);
     io::write_metrics_json(dir + "/metrics.json", results);
     // interaction runs (issue 5): wall, push, clamp × four controllers, in DIR/interaction/
-    const std::vector<io::InteractionOutcome> inter = io::run_interaction_experiments(dir + "/interaction");
+    std::vector<io::InteractionOutcome> inter;
+    try {
+      inter = io::run_interaction_experiments(dir + "/interaction", {*allow_unstable, stop.flag()});
+    } catch (const InterruptedError& e) {
+      stop.throw_interrupted(std::string(e.what()) + "; the report was not written");
+    }
 
     // figures: a Python with matplotlib, or a report that says there are none
     io::ReportContext ctx;
@@ -74,6 +100,7 @@ void add_paper_command(CLI::App& app) {
     }
     if (!ctx.interaction_figures_drawn) std::remove((dir + "/interaction/fig_interaction.png").c_str());
 
+    stop.throw_if_stopped("psmc paper stopped while drawing the figures; the report was not written");
     const std::vector<Claim> claims = assess_claims(outcomes);
     ctx.total_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // every file above and the report are written atomically (io::write_file_atomically)
@@ -81,6 +108,14 @@ void add_paper_command(CLI::App& app) {
     std::printf("%s", io::paper_summary(outcomes, claims).c_str());
     std::printf("wrote %s/{%zu CSV logs, metrics.json, report.md%s} in %.2f s\n", dir.c_str(), runs.size(),
                 ctx.figures_drawn ? ", figures" : "", ctx.total_wall_s);
+    // a faulted or diverged paper run is not a reproduction (the interaction runs' faults are
+    // findings of their own, reported in report.md)
+    std::string failed;
+    for (const PaperOutcome& o : outcomes)
+      if (o.result.sim.health().status != RunStatus::ok)
+        failed.append(failed.empty() ? "" : ", ").append(o.run.name + " " + to_string(o.result.sim.health().status));
+    if (!failed.empty() && !*allow_faults)
+      throw ExitStatus{kExitFailedRun, "paper runs failed: " + failed + " (results written; --allow-faults exits 0)"};
   });
 }
 

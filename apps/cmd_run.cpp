@@ -1,6 +1,9 @@
-// psmc run SCENARIO.yaml [--out DIR] [--force] [--set key=value ...]: one closed-loop run, its
-// CSV log and metrics.json (each written to a temporary name and renamed when complete), and a
-// short summary on stdout.
+// psmc run SCENARIO.yaml [--out DIR] [--force] [--set key=value ...] [--allow-unstable]
+// [--allow-faults]: one closed-loop run, its CSV log and metrics.json (each written to a
+// temporary name and renamed when complete), and a short summary on stdout. Before the run the
+// loop guard (check_loop_guard) refuses an unstable loop (exit 3); a run that faulted or diverged
+// exits 4; SIGINT/SIGTERM stop the run at a sample boundary, remove its temporaries and exit
+// 128 + the signal (docs/errors.md).
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -9,14 +12,44 @@
 #include "commands.hpp"
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
+#include "psmc/sim/stability.hpp"
 
 namespace psmc::cli {
 
 namespace {
 std::string fmt(const std::optional<double>& v, const char* f) {
-  if (!v) return "-";
+  if (!v || !std::isfinite(*v)) return "-";
   char buf[32];
   std::snprintf(buf, sizeof buf, f, *v);
+  return buf;
+}
+
+// "faulted at t = 0.215 s (sample 215)", "diverged at …: q3 = …", "ok"
+std::string status_text(const RunHealth& h) {
+  char buf[96];
+  std::string s = to_string(h.status);
+  if (h.status == RunStatus::diverged) {
+    std::snprintf(buf, sizeof buf, " at t = %.6g s (sample %ld): ", *h.divergence_time_s, *h.divergence_sample);
+    s.append(buf).append(h.divergence);
+  }
+  if (h.fault_sample) {
+    std::snprintf(buf, sizeof buf, "%s first controller fault at t = %.6g s (sample %ld)",
+                  h.status == RunStatus::diverged ? ";" : "", *h.fault_time_s, *h.fault_sample);
+    s.append(h.status == RunStatus::faulted ? ":" : "").append(buf);
+  }
+  return s;
+}
+
+// One line about the guard: the worst spectral radius over the operating points and the time.
+std::string guard_text(const LoopGuardReport& g) {
+  char buf[160];
+  int done = 0;
+  for (const LoopGuardPoint& p : g.points) done += p.skipped.empty();
+  const bool sampled = g.worst < 0 || g.points[static_cast<std::size_t>(g.worst)].sampled;
+  const double worst = g.worst < 0 ? 0.0 : g.points[static_cast<std::size_t>(g.worst)].spectral_radius;
+  std::snprintf(buf, sizeof buf, "loop guard: %s, %s %.6g over %d operating point%s (%.1f ms)",
+                g.stable ? "stable" : "UNSTABLE", sampled ? "spectral radius" : "max Re s", worst, done,
+                done == 1 ? "" : "s", g.wall_time_s * 1e3);
   return buf;
 }
 }  // namespace
@@ -25,7 +58,7 @@ void add_run_command(CLI::App& app) {
   struct Opts {
     std::string scenario, out;
     std::vector<std::string> sets;
-    bool force = false;
+    bool force = false, allow_unstable = false, allow_faults = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("run", "simulate a scenario (YAML): writes DIR/NAME.csv and DIR/metrics.json");
@@ -33,18 +66,39 @@ void add_run_command(CLI::App& app) {
   sub->add_option("--out", o->out, "output directory (default: out/NAME)");
   sub->add_flag("--force", o->force, "overwrite the results of an earlier run in the output directory");
   sub->add_option("--set", o->sets, "override a scenario key before validation: dotted.key=YAML value (repeatable)");
+  sub->add_flag("--allow-unstable", o->allow_unstable,
+                "run even if the linearised loop is unstable at an operating point (otherwise refused, exit 3)");
+  sub->add_flag("--allow-faults", o->allow_faults,
+                "exit 0 even if the run faulted or diverged (otherwise exit 4; the results are written either way)");
   sub->callback([o]() {
     const Scenario sc = io::load_scenario(o->scenario, o->sets);
     const std::string dir = o->out.empty() ? "out/" + sc.name : o->out;
+    // the loop guard: an unstable loop is refused before anything is written (docs/stability.md)
+    const LoopGuardReport guard = check_loop_guard(sc);
+    if (!guard.stable) {
+      if (!o->allow_unstable) throw UnstableLoopError(guard.message());
+      std::fprintf(stderr, "psmc: warning (--allow-unstable): %s\n", guard.message().c_str());
+    }
     // refuse a bad --out before spending time on the simulation
     io::prepare_output_directory(dir, {sc.name + ".csv"}, o->force);
+    // SIGINT / SIGTERM stop the loop at a sample boundary
+    const StopOnSignal stop;
     // metrics on the fly, no per-sample trace, the log streamed to the CSV's temporary as it is
     // produced (renamed when the run is complete): memory does not grow with the run length
     io::CsvLogStream csv(dir + "/" + sc.name + ".csv", sc.model.k);
     Scenario run_sc = sc;
     run_sc.sim.keep_trace = false;
     run_sc.sim.log_sink = [&csv](const double* row, int cols) { csv.row(row, cols); };
+    run_sc.sim.stop = stop.flag();
     const ScenarioResult res = run_scenario(run_sc);
+    const RunHealth& health = res.sim.health();
+    if (health.interrupted || stop.stopped()) {
+      // the log's temporary is removed by the stream; nothing else was written
+      char buf[128];
+      std::snprintf(buf, sizeof buf, "%s stopped at t = %.6g s of %.6g s; no result files were written", sc.name.c_str(),
+                    static_cast<double>(health.samples_run - 1) * sc.controller.T, sc.sim.duration);
+      stop.throw_interrupted(buf);
+    }
     csv.commit();
     io::write_metrics_json(dir + "/metrics.json", {&res});
     // plant and integrator: the MuJoCo plant steps with MuJoCo's RK4 at T / substeps
@@ -55,11 +109,15 @@ void add_run_command(CLI::App& app) {
     std::printf("%s: %s, %d joints, %.3g s at T = %g ms (%ld samples), %s, wall %.1f ms\n", sc.name.c_str(),
                 res.sim.controller.c_str(), sc.model.k, sc.sim.duration, sc.controller.T * 1e3,
                 std::lround(sc.sim.duration / sc.controller.T) + 1, plant.c_str(), res.sim.wall_time_s * 1e3);
+    std::printf("%s\n", guard_text(guard).c_str());
+    std::printf("status: %s; non-finite samples: %ld of %ld\n", status_text(health).c_str(), res.sim.non_finite_samples,
+                health.samples_run);
     std::printf("%-6s %14s %13s %13s %12s\n", "joint", "rms_error_rad", "overshoot_%", "settling_s", "peak_tau_m");
     for (std::size_t j = 0; j < res.metrics.joints.size(); ++j) {
       const JointMetrics& m = res.metrics.joints[j];
-      std::printf("%-6zu %14.6g %13s %13s %12.4g\n", j + 1, m.rms_error_rad, fmt(m.overshoot_pct, "%.3g").c_str(),
-                  fmt(m.settling_time_s, "%.4g").c_str(), m.peak_tau_m);
+      std::printf("%-6zu %14s %13s %13s %12s\n", j + 1, fmt(m.rms_error_rad, "%.6g").c_str(),
+                  fmt(m.overshoot_pct, "%.3g").c_str(), fmt(m.settling_time_s, "%.4g").c_str(),
+                  fmt(m.peak_tau_m, "%.4g").c_str());
     }
     // interaction safety metrics (docs/interaction.md)
     if (res.interaction) {
@@ -81,7 +139,12 @@ void add_run_command(CLI::App& app) {
       for (std::size_t i = 0; i < names.size(); ++i) std::printf("%s%s", i ? ", " : "", names[i].c_str());
       std::printf("); the controller held its safe state from the first fault on (docs/errors.md)\n");
     }
+    if (health.status == RunStatus::diverged)
+      std::printf("metrics that need samples from the divergence on are null (docs/simulator.md)\n");
     std::printf("wrote %s/%s.csv and %s/metrics.json\n", dir.c_str(), sc.name.c_str(), dir.c_str());
+    if (health.status != RunStatus::ok && !o->allow_faults)
+      throw ExitStatus{kExitFailedRun, "run " + sc.name + " " + status_text(health) +
+                                           " (results written, \"status\" in metrics.json; --allow-faults exits 0)"};
   });
 }
 

@@ -1,3 +1,7 @@
+# AN UNSTABLE LOOP ON PURPOSE: `psmc run` refuses it (exit 3, the loop guard, docs/stability.md);
+# run it with `psmc run scenarios/stability_B0.3_T1ms.yaml --allow-unstable` (it then ends with
+# exit 4, status "diverged"; add --allow-faults for exit 0).
+#
 # Spec §7: compact4 with the elbow-side motor inertias B3 = B4 = 0.3 kg m^2 (instead of 0.1) and
 # the paper's PSMC (lambda = 0.1) sampled at 1 kHz. Linearised about the initial rest state
 # (`psmc analyze`), the continuous-time loop is stable but the 1 ms sampled loop is not: one mode
@@ -8,7 +12,7 @@
 # 0.4 s at every sample period and in continuous form too, so it says nothing about sampling;
 # see docs/stability.md.)
 name: stability_B0.3_T1ms
-description: compact4 with B3 = B4 = 0.3, PSMC lambda = 0.1 at T = 1 ms, 0.1 rad step (unstable sampled loop, spec 7)
+description: compact4 with B3 = B4 = 0.3, PSMC lambda = 0.1 at T = 1 ms, 0.1 rad step (unstable sampled loop on purpose, run it with --allow-unstable)
 model:
   B: [0.6, 0.6, 0.3, 0.3]
 controller:

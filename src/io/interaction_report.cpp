@@ -11,6 +11,7 @@
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
 #include "psmc/io/text_format.hpp"
+#include "psmc/sim/stability.hpp"
 
 namespace psmc::io {
 
@@ -177,21 +178,34 @@ const std::vector<InteractionRun>& interaction_runs() {
   return runs;
 }
 
-std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir) {
+std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir, const BatchOptions& opt) {
   ensure_directory(dir);
   std::vector<InteractionOutcome> out;
   const auto& runs = interaction_runs();
   out.reserve(runs.size());
+  // every scenario read and its loop checked before the first run
+  for (const InteractionRun& r : runs) {
+    out.push_back({r, load_scenario(scenarios_dir() + "/" + r.experiment + ".yaml", r.overrides), {}});
+    out.back().scenario.sim.stop = opt.stop;
+    if (!opt.allow_unstable) require_stable_loop(out.back().scenario);
+  }
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const InteractionRun& r = runs[i];
     std::fprintf(stderr, "[interaction %zu/%zu] %-12s ", i + 1, runs.size(), r.name.c_str());
-    InteractionOutcome o{r, load_scenario(scenarios_dir() + "/" + r.experiment + ".yaml", r.overrides), {}};
+    InteractionOutcome& o = out[i];
     o.result = run_scenario(o.scenario);
+    if (o.result.sim.health().interrupted) {
+      std::fprintf(stderr, "interrupted\n");
+      throw InterruptedError("interaction run " + r.name + " interrupted at t = " +
+                             fmt("%.4g", static_cast<double>(o.result.sim.health().samples_run - 1) * o.scenario.sim.T) +
+                             " s; its files were not written");
+    }
     write_csv(dir + "/" + r.name + ".csv", o.result.sim.log);
     write_force_csv(dir + "/" + r.name + "_force.csv", o.result);
     std::fprintf(stderr, "%s, %.1f ms%s\n", o.result.sim.controller.c_str(), o.result.sim.wall_time_s * 1e3,
-                 o.result.sim.faults ? ", controller fault latched" : "");
-    out.push_back(std::move(o));
+                 o.result.sim.health().status == RunStatus::diverged ? ", diverged"
+                 : o.result.sim.faults                             ? ", controller fault latched"
+                                                                   : "");
   }
   std::vector<const ScenarioResult*> res;
   for (const InteractionOutcome& o : out) res.push_back(&o.result);

@@ -2,6 +2,7 @@
 // The interaction part of `psmc paper` (issue 5, docs/interaction.md): the wall, push and clamp
 // scenarios with four controllers each, their CSV logs and metrics.json in DIR/interaction/,
 // the figure (tools/plot_interaction.py) and the "interaction" section of report.md.
+#include <atomic>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -28,9 +29,20 @@ struct InteractionOutcome {
   ScenarioResult result;
 };
 
+/// How a batch of runs is guarded and stopped (`psmc paper`, the interaction batch).
+struct BatchOptions {
+  /// false: every run's loop is checked first (require_stable_loop), and an unstable one stops the
+  /// batch before any run with UnstableLoopError; true: the check is skipped.
+  bool allow_unstable = false;
+  /// Handed to every run (SimOptions::stop); a run stopped by it throws InterruptedError, its
+  /// files unwritten.
+  const std::atomic<bool>* stop = nullptr;
+};
+
 /// Runs every interaction run from scenarios_dir(), writes DIR/NAME.csv, DIR/NAME_force.csv
-/// and DIR/metrics.json (dir is created), each atomically. Progress on stderr.
-std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir);
+/// and DIR/metrics.json (dir is created), each atomically. Progress on stderr. The loops are
+/// checked before the first run (BatchOptions::allow_unstable).
+std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir, const BatchOptions& opt = {});
 
 /// PATH (DIR/NAME_force.csv): header `t,force1,…`, then per sample t (%.6g) and ‖F‖ of each
 /// interaction item (%.9g, N); only `t` without interactions. Written atomically
