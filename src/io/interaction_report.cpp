@@ -44,6 +44,12 @@ std::string faults_text(std::uint32_t f) {
   return s;
 }
 
+// " (diverged at t = 0.93 s)" for a diverged run, else "".
+std::string diverged_note(const InteractionOutcome* o) {
+  if (!o || !o->result.sim.health().divergence_time_s) return "";
+  return " (diverged at t = " + num(*o->result.sim.health().divergence_time_s) + " s)";
+}
+
 void table(std::ostream& md, const std::vector<const InteractionOutcome*>& runs) {
   md << "| run | controller | peak contact force N | impulse N·s | contact s | release s | energy ½φᵀK_tφ at release J "
         "| max abs(q_d − q) at release mrad | max abs(q_d − q) after release mrad | overshoot after release mrad | settling after release s | peak τ_m after release N·m "
@@ -67,17 +73,22 @@ void table(std::ostream& md, const std::vector<const InteractionOutcome*>& runs)
               : "—")
        << " | " << (im ? opt(im->peak_tau_m_after_release) : "—") << " | " << (im ? opt(im->peak_dq_after_release) : "—")
        << " | " << (im ? opt(im->peak_point_speed_after_release) : "—") << " | " << faults_text(o->result.sim.faults)
-       << " |\n";
+       << diverged_note(o) << " |\n";
   }
   md << "\n";
 }
 
-// Largest |τ_m| over the whole run and all joints.
+// Largest |τ_m| over all joints and the samples before the run diverged (the whole run if it did
+// not): from the stored trace, since the run's peak_tau_m is null for a diverged run.
 double peak_tau(const InteractionOutcome& o) {
+  const SampleTrace& tr = o.result.sim.trace;
+  const RunHealth& h = o.result.sim.health();
+  const long end = h.divergence_sample ? std::min(*h.divergence_sample, tr.samples()) : tr.samples();
   double m = 0.0;
-  for (const auto& j : o.result.metrics.joints) m = std::max(m, j.peak_tau_m);
+  for (long n = 0; n < end; ++n) m = std::max(m, tr.tau_m.row(n).cwiseAbs().maxCoeff());
   return m;
 }
+
 
 // PSMC against PID after the release of one experiment, in words, from the numbers.
 std::string psmc_vs_pid(const std::vector<InteractionOutcome>& out, const std::string& exp) {
@@ -269,8 +280,9 @@ void write_interaction_section(std::ostream& md, const std::vector<InteractionOu
           "B M⁻¹(q̄)(τ_t − g) of eq. 31 is no longer matched by the link's motion, and the motor sees the effective "
           "stiffness (B⁻¹ − M⁻¹)K_t, negative where M_ii < B_i. At the clamp pose that is "
        << (joints.empty() ? std::string("no joint") : joints) << ". Measured: " << faulted << " of " << cascade
-       << " cascade runs (PD, PID, PSMC) latched a fault while clamped (peak |τ_m| PD " << num(find(out, "clamp_pd") ? peak_tau(*find(out, "clamp_pd")) : NAN)
-       << ", PSMC " << num(peak_tau(*c)) << " N·m against Γ ≤ 30 N·m; Tomei, which has no torque loop, "
+       << " cascade runs (PD, PID, PSMC) latched a fault while clamped (peak |τ_m| before any divergence PD "
+       << num(find(out, "clamp_pd") ? peak_tau(*find(out, "clamp_pd")) : NAN) << diverged_note(find(out, "clamp_pd"))
+       << ", PSMC " << num(peak_tau(*c)) << diverged_note(c) << " N·m against Γ ≤ 30 N·m; Tomei, which has no torque loop, "
        << num(find(out, "clamp_tomei") ? peak_tau(*find(out, "clamp_tomei")) : NAN)
        << " N·m). This is the torque loop, not the position loop: PSMC's proxy cannot prevent it.\n";
   }
