@@ -47,9 +47,9 @@ std::string guard_text(const LoopGuardReport& g) {
   for (const LoopGuardPoint& p : g.points) done += p.skipped.empty();
   const bool sampled = g.worst < 0 || g.points[static_cast<std::size_t>(g.worst)].sampled;
   const double worst = g.worst < 0 ? 0.0 : g.points[static_cast<std::size_t>(g.worst)].spectral_radius;
-  std::snprintf(buf, sizeof buf, "loop guard: %s, %s %.6g over %d operating point%s (%.1f ms)",
+  std::snprintf(buf, sizeof buf, "loop guard: %s, %s %.6g over %d operating point%s (%.1f ms CPU)",
                 g.stable ? "stable" : "UNSTABLE", sampled ? "spectral radius" : "max Re s", worst, done,
-                done == 1 ? "" : "s", g.wall_time_s * 1e3);
+                done == 1 ? "" : "s", g.cpu_time_s * 1e3);
   return buf;
 }
 }  // namespace

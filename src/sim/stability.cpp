@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <limits>
 
 #include "psmc/errors.hpp"
@@ -470,6 +471,7 @@ void guard_point(const Scenario& sc, const SimOptions& sim, const ReferenceTraje
 
 LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu0 = std::clock();
   const int k = sc.model.k;
   LoopGuardReport rep;
   rep.scenario = sc.file.empty() ? sc.name : sc.file;
@@ -519,6 +521,7 @@ LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt
   }
   rep.points = std::move(pts);
   rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  rep.cpu_time_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
   return rep;
 }
 

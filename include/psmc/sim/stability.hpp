@@ -225,7 +225,8 @@ struct LoopGuardReport {
   std::vector<LoopGuardPoint> points;
   int worst = -1;                ///< index of the least stable point linearised (−1: none)
   bool stable = true;            ///< every linearised point stable
-  double wall_time_s = 0.0;      ///< time the guard took
+  double wall_time_s = 0.0;      ///< wall-clock time the guard took [s]
+  double cpu_time_s = 0.0;       ///< processor time it took [s] (std::clock; the same on an idle machine)
   /// The refusal: the point, the joint, the mode (frequency, |z|), the fixes. Empty if stable.
   std::string message() const;
 };
