@@ -31,6 +31,9 @@ inline constexpr double plant_agreement = 1e-6;      ///< our plant vs the MuJoC
 inline constexpr double energy_rel_dopri5 = 1e-9;    ///< passive energy drift over 1 s with dopri5 (tol 1e-12), relative
 inline constexpr double energy_monotone_slack = 1e-12;  ///< allowed rise of the damped energy per sample, relative to E0 (round-off)
 inline constexpr double metrics_exact = 1e-12;       ///< metrics of synthetic signals vs hand-computed values
+/// rise time of a sampled 1 − e^{−t/τ} vs τ ln 9: linear interpolation between samples puts each
+/// crossing at most h²/(8τ) late (2.5e-6 s for h = 1 ms, τ = 50 ms), two crossings
+inline constexpr double metrics_interpolation = 5e-6;
 inline constexpr double reference_sampler = 1e-12;   ///< ReferenceSampler vs evaluate() over 400 s of slow sines, relative to A (A ω for q̇_d); evaluate's own ψ is rounded by ~2e-13 rad there
 inline constexpr double reference_sampler_drift = 1e-13;  ///< what the sampler's phasor recurrence may add to the direct evaluation's error (relative to A)
 
