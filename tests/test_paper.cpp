@@ -126,6 +126,9 @@ TEST_F(PaperEndToEnd, MetricsJsonHasEveryKeyFiniteForEveryRun) {
                             "\"dq_sign_changes_after_event\""})
       EXPECT_EQ(count(obj, key), 4u) << r << " " << key;
     EXPECT_EQ(count(obj, "\"nr_iterations_max\""), 1u) << r;
+    // every paper run is a result: no fault, no divergence (psmc paper exits 4 otherwise)
+    EXPECT_EQ(count(obj, "\"status\": \"ok\""), 1u) << r;
+    EXPECT_EQ(count(obj, "\"divergence_time_s\": null"), 1u) << r;
     EXPECT_EQ(count(obj, "\"wall_time_s\""), 1u) << r;
     // metrics every run has on every joint are numbers, never null
     for (const char* key : {"\"rms_error_rad\": ", "\"peak_tau_m\": ", "\"peak_dtau_m\": "}) {
