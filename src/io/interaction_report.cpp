@@ -11,6 +11,7 @@
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
 #include "psmc/io/text_format.hpp"
+#include "psmc/sim/stability.hpp"
 
 namespace psmc::io {
 
@@ -43,6 +44,12 @@ std::string faults_text(std::uint32_t f) {
   return s;
 }
 
+// " (diverged at t = 0.93 s)" for a diverged run, else "".
+std::string diverged_note(const InteractionOutcome* o) {
+  if (!o || !o->result.sim.health().divergence_time_s) return "";
+  return " (diverged at t = " + num(*o->result.sim.health().divergence_time_s) + " s)";
+}
+
 void table(std::ostream& md, const std::vector<const InteractionOutcome*>& runs) {
   md << "| run | controller | peak contact force N | impulse N·s | contact s | release s | energy ½φᵀK_tφ at release J "
         "| max abs(q_d − q) at release mrad | max abs(q_d − q) after release mrad | overshoot after release mrad | settling after release s | peak τ_m after release N·m "
@@ -66,17 +73,22 @@ void table(std::ostream& md, const std::vector<const InteractionOutcome*>& runs)
               : "—")
        << " | " << (im ? opt(im->peak_tau_m_after_release) : "—") << " | " << (im ? opt(im->peak_dq_after_release) : "—")
        << " | " << (im ? opt(im->peak_point_speed_after_release) : "—") << " | " << faults_text(o->result.sim.faults)
-       << " |\n";
+       << diverged_note(o) << " |\n";
   }
   md << "\n";
 }
 
-// Largest |τ_m| over the whole run and all joints.
+// Largest |τ_m| over all joints and the samples before the run diverged (the whole run if it did
+// not): from the stored trace, since the run's peak_tau_m is null for a diverged run.
 double peak_tau(const InteractionOutcome& o) {
+  const SampleTrace& tr = o.result.sim.trace;
+  const RunHealth& h = o.result.sim.health();
+  const long end = h.divergence_sample ? std::min(*h.divergence_sample, tr.samples()) : tr.samples();
   double m = 0.0;
-  for (const auto& j : o.result.metrics.joints) m = std::max(m, j.peak_tau_m);
+  for (long n = 0; n < end; ++n) m = std::max(m, tr.tau_m.row(n).cwiseAbs().maxCoeff());
   return m;
 }
+
 
 // PSMC against PID after the release of one experiment, in words, from the numbers.
 std::string psmc_vs_pid(const std::vector<InteractionOutcome>& out, const std::string& exp) {
@@ -177,21 +189,34 @@ const std::vector<InteractionRun>& interaction_runs() {
   return runs;
 }
 
-std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir) {
+std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir, const BatchOptions& opt) {
   ensure_directory(dir);
   std::vector<InteractionOutcome> out;
   const auto& runs = interaction_runs();
   out.reserve(runs.size());
+  // every scenario read and its loop checked before the first run
+  for (const InteractionRun& r : runs) {
+    out.push_back({r, load_scenario(scenarios_dir() + "/" + r.experiment + ".yaml", r.overrides), {}});
+    out.back().scenario.sim.stop = opt.stop;
+    if (!opt.allow_unstable) require_stable_loop(out.back().scenario);
+  }
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const InteractionRun& r = runs[i];
     std::fprintf(stderr, "[interaction %zu/%zu] %-12s ", i + 1, runs.size(), r.name.c_str());
-    InteractionOutcome o{r, load_scenario(scenarios_dir() + "/" + r.experiment + ".yaml", r.overrides), {}};
+    InteractionOutcome& o = out[i];
     o.result = run_scenario(o.scenario);
+    if (o.result.sim.health().interrupted) {
+      std::fprintf(stderr, "interrupted\n");
+      throw InterruptedError("interaction run " + r.name + " interrupted at t = " +
+                             fmt("%.4g", static_cast<double>(o.result.sim.health().samples_run - 1) * o.scenario.sim.T) +
+                             " s; its files were not written");
+    }
     write_csv(dir + "/" + r.name + ".csv", o.result.sim.log);
     write_force_csv(dir + "/" + r.name + "_force.csv", o.result);
     std::fprintf(stderr, "%s, %.1f ms%s\n", o.result.sim.controller.c_str(), o.result.sim.wall_time_s * 1e3,
-                 o.result.sim.faults ? ", controller fault latched" : "");
-    out.push_back(std::move(o));
+                 o.result.sim.health().status == RunStatus::diverged ? ", diverged"
+                 : o.result.sim.faults                             ? ", controller fault latched"
+                                                                   : "");
   }
   std::vector<const ScenarioResult*> res;
   for (const InteractionOutcome& o : out) res.push_back(&o.result);
@@ -255,8 +280,9 @@ void write_interaction_section(std::ostream& md, const std::vector<InteractionOu
           "B M⁻¹(q̄)(τ_t − g) of eq. 31 is no longer matched by the link's motion, and the motor sees the effective "
           "stiffness (B⁻¹ − M⁻¹)K_t, negative where M_ii < B_i. At the clamp pose that is "
        << (joints.empty() ? std::string("no joint") : joints) << ". Measured: " << faulted << " of " << cascade
-       << " cascade runs (PD, PID, PSMC) latched a fault while clamped (peak |τ_m| PD " << num(find(out, "clamp_pd") ? peak_tau(*find(out, "clamp_pd")) : NAN)
-       << ", PSMC " << num(peak_tau(*c)) << " N·m against Γ ≤ 30 N·m; Tomei, which has no torque loop, "
+       << " cascade runs (PD, PID, PSMC) latched a fault while clamped (peak |τ_m| before any divergence PD "
+       << num(find(out, "clamp_pd") ? peak_tau(*find(out, "clamp_pd")) : NAN) << diverged_note(find(out, "clamp_pd"))
+       << ", PSMC " << num(peak_tau(*c)) << diverged_note(c) << " N·m against Γ ≤ 30 N·m; Tomei, which has no torque loop, "
        << num(find(out, "clamp_tomei") ? peak_tau(*find(out, "clamp_tomei")) : NAN)
        << " N·m). This is the torque loop, not the position loop: PSMC's proxy cannot prevent it.\n";
   }
