@@ -13,10 +13,11 @@ namespace psmc {
 
 std::vector<std::string> fault_names(std::uint32_t faults) {
   static const char* names[] = {"sensor_non_finite", "sensor_out_of_range", "reference_non_finite",
-                                "qbar_not_converged", "output_non_finite"};
+                                "qbar_not_converged", "output_non_finite", "oscillation"};
+  constexpr std::uint32_t n_names = sizeof(names) / sizeof(names[0]);
   std::vector<std::string> out;
   for (std::uint32_t b = 0; b < 32; ++b)
-    if (faults & (1u << b)) out.push_back(b < 5 ? names[b] : "unknown_bit_" + std::to_string(b));
+    if (faults & (1u << b)) out.push_back(b < n_names ? names[b] : "unknown_bit_" + std::to_string(b));
   return out;
 }
 
@@ -82,6 +83,12 @@ void validate_params(const Model& model, const ControllerParams& p) {
     throw InputError("", "qbar", "tolerances must be > 0 and r_max in [1, 100]");
   if (!(p.max_speed > 0.0)) throw InputError("", "max_speed", "must be > 0");
   if (!(p.range_margin >= 0.0)) throw InputError("", "range_margin", "must be >= 0");
+  if (!std::isfinite(p.oscillation.amplitude) || !(p.oscillation.amplitude > 0.0))
+    throw InputError("", "oscillation", "amplitude must be a finite fraction of the torque limit > 0, got " +
+                                            std::to_string(p.oscillation.amplitude));
+  if (p.oscillation.samples < 0 || p.oscillation.samples > 1000000)
+    throw InputError("", "oscillation", "samples must be in [0, 1000000] (0: detector off), got " +
+                                            std::to_string(p.oscillation.samples));
   const PsmcGains g = gains_of(p);
   switch (p.kind) {
     case ControllerParams::Kind::psmc:
@@ -112,10 +119,12 @@ class ControllerBase : public Controller {
   ControllerBase(const Model& model, const ControllerParams& params)
       : model_(model), params_(params), qd_(model), g_safe_(Eigen::VectorXd::Zero(model.k)),
         tmp_(Eigen::VectorXd::Zero(model.k)), phi_(Eigen::VectorXd::Zero(model.k)),
-        dphi_(Eigen::VectorXd::Zero(model.k)) {
+        dphi_(Eigen::VectorXd::Zero(model.k)), oscillation_(oscillation_thresholds(model, params), params.oscillation.samples) {
     // plausibility bounds on positions (spec-independent; documented in docs/controllers.md)
     lo_ = model.q_min.array() - params.range_margin;
     hi_ = model.q_max.array() + params.range_margin;
+    // the safe state's damping, capped for stability at T (docs/controllers.md)
+    safe_damping_ = safe_state_damping(model, params.D_a, params.T);
   }
   int k() const override { return model_.k; }
   bool continuous() const override { return params_.form == ControllerParams::Form::continuous; }
@@ -123,6 +132,7 @@ class ControllerBase : public Controller {
   void reset(const Sensors& s) override {
     faults_ = kFaultNone;
     reset_qbar(qd_, s.theta);
+    oscillation_.reset();
     g_safe_.setZero();
     // the gravity compensation of the safe state starts from the initial q̄ when it is valid
     if (s.theta.allFinite() && s.dtheta.allFinite() && solve_qbar(model_, qd_, s.theta, s.dtheta, params_.qbar))
@@ -158,13 +168,14 @@ class ControllerBase : public Controller {
     return ok;
   }
 
-  // Safe state (latched until reset): τ_m = g(q̄_last valid) − D_a θ̇ — the last valid gravity
-  // compensation plus motor damping; without a usable θ̇, the gravity compensation alone.
+  // Safe state (latched until reset): τ_m = g(q̄_last valid) − D θ̇ — the last valid gravity
+  // compensation plus motor damping D = min(D_a, bound at T) (safe_state_damping); without a
+  // usable θ̇, the gravity compensation alone.
   void safe_state(const Sensors& s, Command& out) noexcept {
     out.faults = faults_;
     out.tau_m = g_safe_;
     if (s.dtheta.allFinite() && s.dtheta.lpNorm<Eigen::Infinity>() <= params_.max_speed)
-      out.tau_m.array() -= params_.D_a.array() * s.dtheta.array();
+      out.tau_m.array() -= safe_damping_.array() * s.dtheta.array();
     out.tau_c.setZero();
     out.tau_r = g_safe_;
   }
@@ -175,12 +186,28 @@ class ControllerBase : public Controller {
     return faults_ != kFaultNone;
   }
 
+  // Discrete form: feeds the sample's τ_m to the oscillation detector; when it fires, the
+  // fault latches and this sample already outputs the safe state.
+  void check_oscillation(const Sensors& s, Command& out) noexcept {
+    if (!faults_ && oscillation_.update(out.tau_m) && latch(kFaultOscillation)) safe_state(s, out);
+  }
+
   Model model_;
   ControllerParams params_;
   QbarData qd_;            // q̄ solver (its g holds g(q̄) after a solve)
   Eigen::VectorXd g_safe_; // [k] last valid g(q̄)
   Eigen::VectorXd tmp_, phi_, dphi_;  // [k] scratch
   Eigen::ArrayXd lo_, hi_; // [k] position plausibility bounds
+  OscillationDetector oscillation_;  // chatter of τ_m (discrete form)
+
+ private:
+  // A_i = amplitude · Γ_i (the model's torque limit where Γ_i is infinite) [k]
+  static Eigen::VectorXd oscillation_thresholds(const Model& model, const ControllerParams& p) {
+    Eigen::VectorXd A(model.k);
+    for (int i = 0; i < model.k; ++i)
+      A[i] = p.oscillation.amplitude * (i < p.Gamma.size() && std::isfinite(p.Gamma[i]) ? p.Gamma[i] : model.Gamma[i]);
+    return A;
+  }
 };
 
 // q̄ → position law (PSMC or saturated PD) → τ_r → torque loop of eq. (31).
@@ -237,6 +264,7 @@ class CascadeController final : public ControllerBase {
     tau_I_ += params_.T * (out.tau_r - out.tau_t);
     out.tau_I = tau_I_;
     end_sample(s, out);
+    check_oscillation(s, out);
   }
 
   void evaluate_continuous(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
@@ -341,7 +369,10 @@ class TomeiController final : public ControllerBase {
       : ControllerBase(model, params), dyn_(model), theta_d_(Eigen::VectorXd::Zero(model.k)) {}
   std::string name() const override { return continuous() ? "tomei(continuous)" : "tomei(discrete)"; }
 
-  void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override { law(s, r, out); }
+  void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override {
+    law(s, r, out);
+    check_oscillation(s, out);
+  }
   void evaluate_continuous(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>&,
                            Eigen::Ref<Eigen::VectorXd>, Command& out) noexcept override {
     law(s, r, out);

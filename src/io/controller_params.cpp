@@ -4,7 +4,8 @@ namespace psmc::io {
 
 const std::vector<std::string>& controller_param_keys() {
   static const std::vector<std::string> keys = {"kind", "form", "T", "K_P", "K_I", "K_D", "Gamma", "lambda",
-                                                "D_a", "lq", "qbar", "max_speed", "range_margin"};
+                                                "D_a", "lq", "qbar", "max_speed", "range_margin",
+                                                "oscillation"};
   return keys;
 }
 
@@ -45,6 +46,12 @@ ControllerParams parse_controller_params(const YamlCursor& node, const Model& mo
   }
   if (node.has("max_speed")) p.max_speed = node["max_speed"].as_double();
   if (node.has("range_margin")) p.range_margin = node["range_margin"].as_double();
+  if (node.has("oscillation")) {
+    const YamlCursor osc = node["oscillation"];
+    osc.only_keys({"amplitude", "samples"});
+    if (osc.has("amplitude")) p.oscillation.amplitude = osc["amplitude"].as_double();
+    if (osc.has("samples")) p.oscillation.samples = osc["samples"].as_int();
+  }
   // validation errors name the key; add the file and the node's path
   try {
     validate_params(model, p);

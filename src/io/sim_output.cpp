@@ -225,6 +225,7 @@ void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& co
     w.field("peak_dtau_m", jm.peak_dtau_m);
     w.field("peak_dq_after_event", jm.peak_dq_after_event);
     w.field("dq_sign_changes_after_event", jm.dq_sign_changes_after_event);
+    w.field("tau_m_chatter_amplitude", jm.tau_m_chatter_amplitude);
     w.end_object();
   }
   w.end_array();

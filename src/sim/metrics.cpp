@@ -22,6 +22,7 @@ MetricsAccumulator::MetricsAccumulator(const MetricsSpec& spec, double T, int k)
   n_e_ = has_event_ ? event_sample(spec.event_time, T) : 0;
   n_w_end_ = has_event_ ? n_e_ + std::lround(spec.window / T) : 0;
   for (int j = 0; j < k; ++j) joints_[static_cast<std::size_t>(j)].J = spec.jump.size() > j ? spec.jump[j] : 0.0;
+  for (Joint& m : joints_) m.d_abs.assign(static_cast<std::size_t>(std::max(1, spec.chatter_samples + 1)), 0.0);
 }
 
 void MetricsAccumulator::add(const Eigen::Ref<const Eigen::VectorXd>& q_d, const Eigen::Ref<const Eigen::VectorXd>& q,
@@ -41,6 +42,7 @@ void MetricsAccumulator::add_joint(Joint& m, long n, double q_d, double q, doubl
   m.se += e * e;
   m.peak_tau = std::max(m.peak_tau, std::abs(tau_m));
   if (n > 0) m.peak_dtau = std::max(m.peak_dtau, std::abs(tau_m - m.tau_prev) / T_);
+  if (n > 0) add_chatter(m, n, tau_m - m.tau_prev);
   m.tau_prev = tau_m;
   if (!has_event_ || n < n_e_) return;
   const bool in_W = n < n_w_end_;
@@ -82,6 +84,16 @@ void MetricsAccumulator::add_joint(Joint& m, long n, double q_d, double q, doubl
   m.p_prev = p;
 }
 
+void MetricsAccumulator::add_chatter(Joint& m, long n, double d) const {
+  // tau_m_chatter_amplitude: the last L + 1 changes all alternate → min |d| / 2 over them
+  const std::size_t L1 = m.d_abs.size();
+  m.d_abs[static_cast<std::size_t>(n) % L1] = std::abs(d);
+  m.run = d * m.d_prev < 0.0 ? m.run + 1 : 0;
+  m.d_prev = d;
+  if (spec_.chatter_samples > 0 && m.run >= spec_.chatter_samples)
+    m.chatter = std::max(m.chatter, 0.5 * *std::min_element(m.d_abs.begin(), m.d_abs.end()));
+}
+
 RunMetrics MetricsAccumulator::result() const {
   RunMetrics out;
   out.nr_iterations_max = nr_max_;
@@ -93,6 +105,7 @@ RunMetrics MetricsAccumulator::result() const {
     m.rms_error_rad = N > 0 ? std::sqrt(a.se / static_cast<double>(N)) : 0.0;
     m.peak_tau_m = a.peak_tau;
     m.peak_dtau_m = a.peak_dtau;
+    m.tau_m_chatter_amplitude = a.chatter;
     if (!has_event_ || n_e_ >= N) continue;
     m.peak_dq_after_event = a.peak_dq;
     m.dq_sign_changes_after_event = a.changes;

@@ -10,6 +10,7 @@
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/control/psmc_law.hpp"
+#include "psmc/control/safety.hpp"
 #include "psmc/dynamics/equivalent_position.hpp"
 #include "psmc/model/model.hpp"
 
@@ -38,10 +39,11 @@ enum Fault : std::uint32_t {
   kFaultReferenceNonFinite = 1u << 2, ///< q_d or q̇_d is NaN or ±Inf
   kFaultQbarNotConverged = 1u << 3,   ///< Newton–Raphson did not converge within r_max (spec §2)
   kFaultOutputNonFinite = 1u << 4,    ///< the computed torque was not finite (never sent)
+  kFaultOscillation = 1u << 5,        ///< τ_m alternated at sample rate above its threshold (OscillationDetector)
 };
 
 /// Names of the set fault bits in bit order ("sensor_non_finite", "sensor_out_of_range",
-/// "reference_non_finite", "qbar_not_converged", "output_non_finite"; "unknown_bit_N" for
+/// "reference_non_finite", "qbar_not_converged", "output_non_finite", "oscillation"; "unknown_bit_N" for
 /// others); empty when no bit is set. Used in metrics.json and the CLI summary.
 std::vector<std::string> fault_names(std::uint32_t faults);
 
@@ -76,6 +78,9 @@ struct ControllerParams {
   QbarOptions qbar;            ///< Newton–Raphson tolerance and r_max (spec §2)
   double max_speed = 100.0;    ///< |θ̇|, |q̇| above this [rad/s] are implausible → fault
   double range_margin = 1.0;   ///< |θ|, |q| beyond [q_min − margin, q_max + margin] → fault [rad]
+  /// Sample-rate chatter of τ_m → kFaultOscillation (discrete form; docs/controllers.md). The
+  /// amplitude is a fraction of Γ_i (of the model's torque limit where Γ_i is infinite).
+  OscillationOptions oscillation;
 };
 
 /// The paper's parameters for a model (spec §7): K_P = 200/100, K_D = 50/20, K_I = 0,
@@ -84,7 +89,8 @@ struct ControllerParams {
 ControllerParams default_params(const Model& model);
 
 /// Throws InputError (key named) if sizes, signs or finiteness are wrong for the chosen
-/// kind and form (spec §3: K_A > 0 discrete; λ > 0, K_D > 0 continuous; Γ > 0).
+/// kind and form (spec §3: K_A > 0 discrete; λ > 0, K_D > 0 continuous; Γ > 0), or if the
+/// oscillation thresholds are out of range (amplitude finite and > 0, samples in [0, 10⁶]).
 void validate_params(const Model& model, const ControllerParams& params);
 
 /// The controller interface.
@@ -122,9 +128,13 @@ class Controller {
 
   /// Latched fault bits (0 = healthy).
   std::uint32_t faults() const { return faults_; }
+  /// [k] motor damping D of the safe state τ_m = g(q̄_last) − D θ̇: D_a capped by
+  /// safe_state_damping() at configure so that the sampled safe state is stable at T.
+  const Eigen::VectorXd& safe_damping() const { return safe_damping_; }
 
  protected:
   std::uint32_t faults_ = kFaultNone;
+  Eigen::VectorXd safe_damping_;
 };
 
 /// configure(): validates the parameters, designs the torque loop, allocates every buffer.

@@ -4,7 +4,7 @@
 //   kind: psmc | pd | tomei      form: discrete | continuous      T: 0.001
 //   K_P, K_I, K_D, Gamma, lambda, D_a: number or [k numbers]
 //   lq: {q_phi, q_dphi, q_tauI, r, mu}      qbar: {tolerance, residual_tolerance, r_max}
-//   max_speed, range_margin
+//   max_speed, range_margin      oscillation: {amplitude, samples}
 #include <string>
 
 #include "psmc/control/controller.hpp"

@@ -28,6 +28,7 @@ struct MetricsSpec {
   double window = 1.5;        ///< length of W = [t_e, t_e + window) [s]
   double settle_band = 0.02;  ///< settling band as a fraction of |J|
   double dq_deadband = 1e-3;  ///< |q̇| below this is ignored when counting sign changes [rad/s]
+  int chatter_samples = 30;   ///< L of tau_m_chatter_amplitude (the oscillation detector's default samples)
 };
 
 /// Metrics of one joint; std::nullopt where spec §9 says null.
@@ -40,6 +41,10 @@ struct JointMetrics {
   double peak_dtau_m = 0.0;                  ///< max |τ_m(n) − τ_m(n−1)| / T
   std::optional<double> peak_dq_after_event; ///< max_W |q̇|
   std::optional<int> dq_sign_changes_after_event;  ///< sign changes of q̇ over W outside the deadband
+  /// Largest A such that τ_m alternated (d_n d_{n−1} < 0, d_n = τ_m(n) − τ_m(n−1)) with every
+  /// |d| ≥ 2A at L = chatter_samples consecutive samples [N m]; 0 if never. The oscillation
+  /// detector with samples = L fires exactly when this reaches its threshold A_i.
+  double tau_m_chatter_amplitude = 0.0;
 };
 
 struct RunMetrics {
@@ -82,8 +87,13 @@ class MetricsAccumulator {
     double t10 = 0.0, t90 = -1.0;
     double p_prev = 0.0;        // progress at the previous sample
     long last_out = -1;         // last sample n ≥ n_e outside the settling band
+    double d_prev = 0.0;        // τ_m(n−1) − τ_m(n−2)
+    long run = 0;               // consecutive alternations of τ_m ending at n
+    std::vector<double> d_abs;  // [L + 1] ring of |τ_m(n) − τ_m(n−1)|
+    double chatter = 0.0;       // tau_m_chatter_amplitude so far
   };
   void add_joint(Joint& jm, long n, double q_d, double q, double dq, double tau_m) const;
+  void add_chatter(Joint& jm, long n, double d) const;
   MetricsSpec spec_;
   double T_ = 1e-3;
   bool has_event_ = false;
