@@ -369,8 +369,9 @@ TEST_P(AdversarialController, OutputsFiniteBoundedAndFaultsExactlyAsDocumented) 
           t.fail(msg.append(", class ").append(kClsName[cls]), n);
         }
       } else if (out.faults != 0) {
-        // only the runtime bits may appear without an input fault
-        if ((out.faults & ~std::uint32_t(kFaultQbarNotConverged | kFaultOutputNonFinite)) != 0)
+        // only the runtime bits may appear without an input fault (oscillation: random inputs
+        // can make τ_m alternate at the sample rate, which is what that bit reports)
+        if ((out.faults & ~std::uint32_t(kFaultQbarNotConverged | kFaultOutputNonFinite | kFaultOscillation)) != 0)
           t.fail("input bit raised on valid input, class " + std::string(kClsName[cls]), n);
         if (out.faults & kFaultQbarNotConverged) {
           if (!cascade) t.fail("Tomei raised the q-bar bit", n);
@@ -408,12 +409,13 @@ TEST_P(AdversarialController, OutputsFiniteBoundedAndFaultsExactlyAsDocumented) 
         g_safe_known = true;
       }
     } else {
-      // 3. the safe state: τ_c = 0, τ_m = g(q̄_last) − D_a θ̇ (θ̇ usable) or g(q̄_last)
+      // 3. the safe state: τ_c = 0, τ_m = g(q̄_last) − D θ̇ (θ̇ usable; D = safe_damping(), D_a
+      // capped for T) or g(q̄_last)
       if (cascade && !out.tau_c.isZero(0.0)) t.fail("tau_c not zero in the safe state", n);
       if (cascade && g_safe_known) {
         Eigen::VectorXd expect = g_safe;
         if (s.dtheta.allFinite() && s.dtheta.cwiseAbs().maxCoeff() <= p.max_speed)
-          expect.array() -= p.D_a.array() * s.dtheta.array();
+          expect.array() -= c->safe_damping().array() * s.dtheta.array();
         if ((out.tau_m - expect).cwiseAbs().maxCoeff() > kTorqueRel * (1.0 + expect.cwiseAbs().maxCoeff()))
           t.fail("safe torque is not g(qbar_last) - D_a dtheta", n);
       }

@@ -204,6 +204,7 @@ void expect_same_metrics(const RunMetrics& a, const RunMetrics& b) {
     EXPECT_EQ(x.settling_time_s, y.settling_time_s);
     EXPECT_EQ(x.peak_dq_after_event, y.peak_dq_after_event);
     EXPECT_EQ(x.dq_sign_changes_after_event, y.dq_sign_changes_after_event);
+    EXPECT_EQ(x.tau_m_chatter_amplitude, y.tau_m_chatter_amplitude);
   }
 }
 
@@ -245,7 +246,7 @@ TEST(SimScenario, CliRunWritesTheCsvAndMetrics) {
   const std::string json((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
   for (const char* key : {"\"runs\"", "\"short\"", "overshoot_pct", "rise_time_s", "settling_time_s", "rms_error_rad",
                           "peak_tau_m", "peak_dtau_m", "peak_dq_after_event", "dq_sign_changes_after_event",
-                          "nr_iterations_max", "wall_time_s", "\"faults\": 0", "\"fault_names\": []",
+                          "tau_m_chatter_amplitude", "nr_iterations_max", "wall_time_s", "\"faults\": 0", "\"fault_names\": []",
                           "\"non_finite_samples\": 0"})
     EXPECT_NE(json.find(key), std::string::npos) << key;
   // the CSV streamed during the run has the bytes io::write_csv gives for the same run in memory

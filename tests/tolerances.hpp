@@ -34,4 +34,12 @@ inline constexpr double metrics_exact = 1e-12;       ///< metrics of synthetic s
 inline constexpr double reference_sampler = 1e-12;   ///< ReferenceSampler vs evaluate() over 400 s of slow sines, relative to A (A ω for q̇_d); evaluate's own ψ is rounded by ~2e-13 rad there
 inline constexpr double reference_sampler_drift = 1e-13;  ///< what the sampler's phasor recurrence may add to the direct evaluation's error (relative to A)
 
+
+// Controller safety (docs/controllers.md)
+/// Allowed rise of the held energy of a faulted plant above its value at the fault, relative:
+/// the sampled damper −D θ̇(t_n) can move energy between the motor and the spring within a
+/// sample (the 1-DOF analysis of docs/controllers.md finds at most ~20 % from the worst initial
+/// direction at the cap); the energy still decays over the run.
+inline constexpr double safe_state_energy_transient = 0.2;
+
 }  // namespace psmc::tol
