@@ -137,15 +137,15 @@ TEST(ModelFiles, RejectsBranchingTree) {
 TEST(ModelFiles, RejectsBadUrdfContent) {
   EXPECT_THAT(load_error(edit(kUrdf, "<mass value=\"2.5\"/>", "<mass value=\"-2.5\"/>"), kYaml),
               AllOf(HasSubstr("arm.urdf"), HasSubstr("link 'upper_arm'"), HasSubstr("mass")));
-  EXPECT_THAT(load_error(edit(kUrdf, "<mass value=\"2.5\"/>", "<mass value=\"0\"/>"), kYaml),
-              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("positive")));
-  // not positive definite
+  // not positive semi-definite
   EXPECT_THAT(load_error(edit(kUrdf, "ixx=\"0.020\"", "ixx=\"-0.020\""), kYaml),
-              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("<inertia>"), HasSubstr("positive definite")));
-  // an unreadable entry: urdfdom reads the whole inertia as 0; the message says so
+              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("<inertia>"), HasSubstr("positive semi-definite")));
+  // an unreadable entry (urdfdom would read the whole inertia as 0, a valid value now): named
   EXPECT_THAT(load_error(edit(kUrdf, "ixx=\"0.020\"", "ixx=\"nan\""), kYaml),
-              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("<inertia>"), HasSubstr("inertia is zero"),
+              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("<inertia> ixx"), HasSubstr("finite number"),
                     HasSubstr("'nan'")));
+  EXPECT_THAT(load_error(edit(kUrdf, "<mass value=\"2.5\"/>", "<mass value=\"2.5kg\"/>"), kYaml),
+              AllOf(HasSubstr("link 'upper_arm'"), HasSubstr("<mass> value"), HasSubstr("'2.5kg'")));
   // positive definite but violates I1 + I2 >= I3 (0.001 + 0.001 < 0.02)
   EXPECT_THAT(load_error(edit(kUrdf, "ixx=\"0.020\" ixy=\"0\" ixz=\"0\" iyy=\"0.020\" iyz=\"0\" izz=\"0.004\"",
                               "ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.02\""),
@@ -214,4 +214,136 @@ TEST(ModelFiles, CliDynamicsPrintsJsonAndRejectsBadInput) {
   EXPECT_EQ(WEXITSTATUS(rc2), 2);
   EXPECT_THAT(read(out), AllOf(HasSubstr("/nonexistent.urdf"), HasSubstr("cannot open")));
   std::remove(out.c_str());
+}
+
+// ---- merged bodies: mass and inertia are checked on the body a moving joint carries ------------
+
+namespace {
+
+// compact4 with the forearm's <inertial> replaced by `inertial` and `extra` links after it.
+std::string forearm_as(const std::string& inertial, const std::string& extra = "") {
+  const std::string from = "<inertial>\n      <origin xyz=\"0 0 -0.16\" rpy=\"0 0 0\"/>\n      <mass value=\"1.5\"/>\n"
+                           "      <inertia ixx=\"0.012\" ixy=\"0\" ixz=\"0\" iyy=\"0.012\" iyz=\"0\" izz=\"0.0015\"/>\n"
+                           "    </inertial>";
+  return edit(edit(kUrdf, from, inertial), "</robot>", extra + "</robot>");
+}
+
+// A link `name` fixed to `parent` at `xyz` with the given <inertial> ("" for none).
+std::string fixed_link(const std::string& parent, const std::string& name, const std::string& xyz,
+                       const std::string& inertial) {
+  return "  <joint name=\"" + name + "_fixed\" type=\"fixed\"><parent link=\"" + parent + "\"/><child link=\"" + name +
+         "\"/><origin xyz=\"" + xyz + "\"/></joint>\n  <link name=\"" + name + "\">" + inertial + "</link>\n";
+}
+
+const std::string kZeroInertial =
+    "<inertial><mass value=\"0\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial>";
+
+std::string point_mass(const std::string& mass, const std::string& xyz) {
+  return "<inertial><origin xyz=\"" + xyz + "\"/><mass value=\"" + mass +
+         "\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial>";
+}
+
+Model load_ok(const std::string& urdf) {
+  Model m = io::parse_urdf_chain(urdf, "arm.urdf");
+  io::parse_actuators(m, kYaml, "arm.yaml");
+  validate_model(m, 256);
+  return m;
+}
+
+}  // namespace
+
+TEST(ModelFiles, MasslessToolFrameIsAccepted) {
+  // a ROS tool0: fixed, zero mass, zero inertia; and a fixed link with no <inertial> at all
+  const Model ref = io::load_default_robot();
+  const Model m = load_ok(edit(kUrdf, "</robot>",
+                               fixed_link("forearm", "flange", "0 0 -0.32", "") +
+                                   fixed_link("flange", "tool0", "0 0 -0.01", kZeroInertial) + "</robot>"));
+  ASSERT_EQ(m.k, 4);
+  EXPECT_EQ(m.links[3].mass, ref.links[3].mass);
+  EXPECT_EQ(m.links[3].com, ref.links[3].com);
+  EXPECT_EQ(m.links[3].inertia, ref.links[3].inertia);
+}
+
+TEST(ModelFiles, PointMassOnAFixedLinkIsMergedByTheParallelAxisTheorem) {
+  const Model m = load_ok(edit(kUrdf, "</robot>", fixed_link("forearm", "tip", "0 0 -0.32", point_mass("0.5", "0 0 0")) + "</robot>"));
+  // combined CoM and Ixx about it, by hand: 1.5 kg at z = −0.16 (Ixx 0.012), 0.5 kg at z = −0.32
+  const double c = (1.5 * -0.16 + 0.5 * -0.32) / 2.0;
+  EXPECT_NEAR(m.links[3].mass, 2.0, 1e-15);
+  EXPECT_NEAR(m.links[3].com.z(), c, 1e-15);
+  EXPECT_NEAR(m.links[3].inertia(0, 0), 0.012 + 1.5 * (c + 0.16) * (c + 0.16) + 0.5 * (c + 0.32) * (c + 0.32), 1e-15);
+  EXPECT_NEAR(m.links[3].inertia(2, 2), 0.0015, 1e-15);  // both on the z axis: no parallel-axis term
+}
+
+TEST(ModelFiles, PointMassOnAMovingLinkOffItsAxisIsAccepted) {
+  // the forearm as a 1.5 kg point at 0.16 m from the elbow axis (y): M_44 = m d², independent of q
+  const Model m = load_ok(forearm_as(point_mass("1.5", "0 0 -0.16")));
+  EXPECT_TRUE(m.links[3].inertia.isZero(0.0));
+  Data d(m);
+  for (const double q4 : {0.0, 1.0, -2.5}) {
+    crba(m, d, Eigen::Vector4d(0.3, -0.2, 0.7, q4));
+    EXPECT_NEAR(d.M(3, 3), 1.5 * 0.16 * 0.16, 1e-15);
+  }
+}
+
+TEST(ModelFiles, MasslessMovingLinkCarryingAFixedMassIsAccepted) {
+  // the joint moves a massless link, but a link fixed to it has mass and inertia: valid
+  const std::string hand = "<inertial><origin xyz=\"0 0 -0.05\"/><mass value=\"0.4\"/>"
+                           "<inertia ixx=\"0.0004\" ixy=\"0\" ixz=\"0\" iyy=\"0.0004\" iyz=\"0\" izz=\"0.0002\"/></inertial>";
+  const Model m = load_ok(forearm_as(kZeroInertial, fixed_link("forearm", "hand", "0 0 -0.32", hand)));
+  EXPECT_NEAR(m.links[3].mass, 0.4, 1e-15);
+  EXPECT_NEAR(m.links[3].com.z(), -0.37, 1e-15);
+  // and so is a link with no <inertial> at all followed by the same hand
+  EXPECT_NEAR(load_ok(forearm_as("", fixed_link("forearm", "hand", "0 0 -0.32", hand))).links[3].mass, 0.4, 1e-15);
+}
+
+TEST(ModelFiles, MovingJointWithoutMassOrInertiaIsRejectedNamingTheJoint) {
+  // massless forearm, nothing fixed to it, or only massless frames: M(q) would have a zero row
+  for (const std::string& urdf : {forearm_as(kZeroInertial), forearm_as(""),
+                                  forearm_as(kZeroInertial, fixed_link("forearm", "tool0", "0 0 -0.32", kZeroInertial))}) {
+    EXPECT_THAT(load_error(urdf, kYaml),
+                AllOf(HasSubstr("arm.urdf"), HasSubstr("joint 'elbow_flexion'"), HasSubstr("link 'forearm'"),
+                      HasSubstr("no mass and no inertia"), HasSubstr("singular")));
+  }
+  // the same on a middle link: the upper arm without mass or inertia
+  const std::string ua = "<inertial>\n      <origin xyz=\"0 0 -0.12\" rpy=\"0 0 0\"/>\n      <mass value=\"2.5\"/>\n"
+                         "      <inertia ixx=\"0.020\" ixy=\"0\" ixz=\"0\" iyy=\"0.020\" iyz=\"0\" izz=\"0.004\"/>\n    </inertial>";
+  EXPECT_THAT(load_error(edit(kUrdf, ua, kZeroInertial), kYaml),
+              AllOf(HasSubstr("joint 'upper_arm_rotation'"), HasSubstr("singular")));
+}
+
+TEST(ModelFiles, PointMassOnTheLastJointsAxisIsRejectedAsSingularM) {
+  // the forearm as a point mass on the elbow axis (y, through the joint origin): every per-body
+  // check passes, but the elbow has no inertia about its axis at any pose
+  EXPECT_THAT(load_error(forearm_as(point_mass("1.5", "0 0.1 0")), kYaml),
+              AllOf(HasSubstr("arm.urdf"), HasSubstr("mass matrix M(q) is singular"), HasSubstr("joint 4 ('elbow_flexion')"),
+                    HasSubstr("point mass on the axis")));
+  // a massless tool frame after it does not change that
+  EXPECT_THAT(load_error(forearm_as(point_mass("1.5", "0 0.1 0"), fixed_link("forearm", "tool0", "0 0 -0.32", kZeroInertial)), kYaml),
+              HasSubstr("M(q) is singular"));
+  // the same point mass off the axis is fine
+  EXPECT_EQ(load_error(forearm_as(point_mass("1.5", "0 0.1 -0.05")), kYaml), "");
+}
+
+TEST(ModelFiles, EachLinkMustStillBePhysicallySane) {
+  // a fixed link's own inertial is checked even though the merged body would be valid
+  EXPECT_THAT(load_error(edit(kUrdf, "</robot>", fixed_link("forearm", "tip", "0 0 -0.32", point_mass("-0.1", "0 0 0")) + "</robot>"), kYaml),
+              AllOf(HasSubstr("link 'tip'"), HasSubstr("<mass>"), HasSubstr(">= 0")));
+  const std::string bad_I = "<inertial><mass value=\"0.2\"/><inertia ixx=\"0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" "
+                            "iyz=\"0\" izz=\"0.01\"/></inertial>";
+  EXPECT_THAT(load_error(edit(kUrdf, "</robot>", fixed_link("forearm", "tip", "0 0 -0.32", bad_I) + "</robot>"), kYaml),
+              AllOf(HasSubstr("link 'tip'"), HasSubstr("triangle inequality")));
+  const std::string neg_I = "<inertial><mass value=\"0\"/><inertia ixx=\"-0.001\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" "
+                            "iyz=\"0\" izz=\"0.001\"/></inertial>";
+  EXPECT_THAT(load_error(edit(kUrdf, "</robot>", fixed_link("forearm", "tool0", "0 0 -0.32", neg_I) + "</robot>"), kYaml),
+              AllOf(HasSubstr("link 'tool0'"), HasSubstr("positive semi-definite")));
+  // validate_model on a model built in code: a massless, inertia-free body is named
+  Model m = io::load_default_robot();
+  m.links[2].mass = 0.0;
+  m.links[2].inertia.setZero();
+  try {
+    validate_model(m, 64);
+    FAIL() << "accepted";
+  } catch (const ModelError& e) {
+    EXPECT_THAT(std::string(e.what()), AllOf(HasSubstr("body 'upper_arm'"), HasSubstr("no mass and no inertia")));
+  }
 }

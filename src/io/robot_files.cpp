@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -50,30 +51,30 @@ struct Body {
 };
 
 // Inertial of a URDF link expressed in a frame (R, p) relative to which the link frame sits.
+// Each link must be physically sane on its own: mass >= 0 and finite, inertia finite, positive
+// semi-definite and satisfying the triangle inequality. Zero mass, zero inertia (a `tool0`
+// frame) and a point mass are accepted here; whether the body a moving joint carries after the
+// merge is valid is decided by the caller (check_merged_body) and by validate_model (M(q) > 0).
 Body link_body(const urdf::Link& link, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, const std::string& file) {
   Body b;
   if (!link.inertial) return b;
   const urdf::Inertial& in = *link.inertial;
   const std::string where = "link '" + link.name + "' <inertial>";
-  if (!std::isfinite(in.mass) || in.mass <= 0.0)
-    throw InputError(file, where + " <mass>", "mass must be a positive number, got " + std::to_string(in.mass));
+  if (!std::isfinite(in.mass) || in.mass < 0.0)
+    throw InputError(file, where + " <mass>", "mass must be a finite number >= 0 [kg], got " + std::to_string(in.mass));
   Eigen::Matrix3d I;
   I << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
   if (!I.allFinite()) throw InputError(file, where + " <inertia>", "inertia entries must be finite numbers");
-  // urdfdom turns an unreadable <inertia> (e.g. ixx="nan") into all zeros without a word
-  if (I.isZero(0.0))
-    throw InputError(file, where + " <inertia>",
-                     "inertia is zero: each of ixx, ixy, ixz, iyy, iyz, izz must be a finite number (an unreadable "
-                     "value such as 'nan' reads as 0), and the principal moments positive");
-  // principal moments must be positive and satisfy the triangle inequality
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I);
+  // principal moments must be >= 0 (round-off allowed) and satisfy the triangle inequality
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I, Eigen::EigenvaluesOnly);
   const Eigen::Vector3d ev = es.eigenvalues();
-  if (ev.minCoeff() <= 0.0) {
+  const double slack = 1e-12 * ev.cwiseAbs().sum();
+  if (ev.minCoeff() < -slack) {
     std::ostringstream s;
-    s << "inertia must be positive definite; principal moments are " << ev.transpose();
+    s << "inertia must be positive semi-definite (principal moments >= 0 [kg m^2]); principal moments are "
+      << ev.transpose();
     throw InputError(file, where + " <inertia>", s.str());
   }
-  const double slack = 1e-12 * ev.sum();
   if (ev[0] + ev[1] < ev[2] - slack) {
     std::ostringstream s;
     s << "principal moments " << ev.transpose() << " violate the triangle inequality (I1 + I2 >= I3)";
@@ -86,10 +87,14 @@ Body link_body(const urdf::Link& link, const Eigen::Matrix3d& R, const Eigen::Ve
   return b;
 }
 
-// b += c, both in the same frame (parallel-axis theorem about the new centre of mass).
+// b += c, both in the same frame (parallel-axis theorem about the new centre of mass). A
+// massless c adds its inertia only; two massless bodies keep b's reference point.
 void lump(Body& b, const Body& c) {
-  if (c.mass <= 0.0) return;
   const double m = b.mass + c.mass;
+  if (m <= 0.0) {
+    b.inertia += c.inertia;
+    return;
+  }
   const Eigen::Vector3d com = (b.mass * b.com + c.mass * c.com) / m;
   auto shift = [](const Body& x, const Eigen::Vector3d& o) {
     const Eigen::Vector3d d = x.com - o;
@@ -98,6 +103,41 @@ void lump(Body& b, const Body& c) {
   b.inertia = shift(b, com) + shift(c, com);
   b.mass = m;
   b.com = com;
+}
+
+// The body a moving joint carries after its fixed descendants are merged: with no mass and no
+// inertia the joint's row of M(q) is zero, so M is singular and eq. (3) has no solution.
+void check_merged_body(const Body& b, const std::string& joint, const std::string& link, const std::string& file) {
+  if (b.mass > 0.0 || !b.inertia.isZero(0.0)) return;
+  throw InputError(file, "joint '" + joint + "'",
+                   "the body this joint moves (link '" + link +
+                       "' with the links fixed to it) has no mass and no inertia, so the mass matrix M(q) would be "
+                       "singular; expected an <inertial> with mass > 0 on link '" + link +
+                       "' or on a link fixed to it");
+}
+
+// URDF numbers that urdfdom reads without a word when they are unreadable: an <inertia>
+// attribute such as ixx="nan" turns the whole inertia into zeros, which is now a valid value.
+// Every <mass value> and <inertia> attribute present must therefore be a finite number.
+void check_inertial_numbers(const TiXmlElement* robot, const std::string& file) {
+  for (const TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    const TiXmlElement* in = l->FirstChildElement("inertial");
+    if (!in) continue;
+    const char* lname = l->Attribute("name");
+    const std::string where = std::string("link '") + (lname ? lname : "") + "' <inertial>";
+    auto check = [&](const TiXmlElement* e, const char* element, const char* attr) {
+      const char* v = e ? e->Attribute(attr) : nullptr;
+      if (!v) return;
+      char* end = nullptr;
+      const double x = std::strtod(v, &end);
+      while (end && (*end == ' ' || *end == '\t' || *end == '\n' || *end == '\r')) ++end;
+      if (end == v || (end && *end != '\0') || !std::isfinite(x))
+        throw InputError(file, where + " <" + element + "> " + attr,
+                         std::string("expected a finite number, got '") + v + "'");
+    };
+    check(in->FirstChildElement("mass"), "mass", "value");
+    for (const char* a : {"ixx", "ixy", "ixz", "iyy", "iyz", "izz"}) check(in->FirstChildElement("inertia"), "inertia", a);
+  }
 }
 
 // Offset of the first byte that is NUL or not part of well-formed UTF-8, npos if there is none.
@@ -139,6 +179,7 @@ void check_joint_graph(const std::string& text, const std::string& file) {
   const TiXmlElement* robot = doc.Error() ? nullptr : doc.FirstChildElement("robot");
   // XML errors and missing elements are left to urdfdom, which names them
   if (!robot) return;
+  check_inertial_numbers(robot, file);
   std::map<std::string, std::string> parent_of;  // child link → parent link
   for (const TiXmlElement* j = robot->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint")) {
     const TiXmlElement* pe = j->FirstChildElement("parent");
@@ -204,9 +245,11 @@ Model parse_urdf_chain(const std::string& text, const std::string& file) {
   Eigen::Vector3d p_pend = Eigen::Vector3d::Zero();
   Body body;  // body of the current moving link (world when there is none yet)
   bool moving = false;
+  // the merged body of the current moving joint is complete: check it and store it
   auto close_body = [&]() {
     if (!moving) return;
     Link& L = model.links.back();
+    check_merged_body(body, L.joint_name, L.body_name, file);
     L.mass = body.mass;
     L.com = body.com;
     L.inertia = body.inertia;
@@ -249,9 +292,6 @@ Model parse_urdf_chain(const std::string& text, const std::string& file) {
       // default range: the URDF limit for revolute joints, [−π, π] for continuous ones
       moving = true;
       body = link_body(*child, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), file);
-      if (body.mass <= 0.0)
-        throw InputError(file, "link '" + child->name + "' <inertial>",
-                         "a link moved by a revolute joint needs an <inertial> with a positive mass");
       R_pend.setIdentity();
       p_pend.setZero();
     } else {
