@@ -34,11 +34,11 @@ void add_export_mjcf_command(CLI::App& app) {
       std::cout << sim::mjcf_from_model(sc.model, mjcf);
       return;
     }
-    // the robot alone, at the default plant step (T = 1 ms, 2 RK4 sub-steps)
+    // the robot alone, at the default plant step (T = 1 ms, the model's default RK4 sub-steps)
     const Model model = o->robot.load();
     const ControllerParams defaults = default_params(model);
     sim::MjcfOptions mjcf;
-    mjcf.timestep = defaults.T / IntegratorOptions{}.substeps;
+    mjcf.timestep = defaults.T / auto_substeps(model, defaults.T);
     std::cout << sim::mjcf_from_model(model, mjcf);
   });
 }

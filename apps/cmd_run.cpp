@@ -49,7 +49,8 @@ void add_run_command(CLI::App& app) {
     io::write_metrics_json(dir + "/metrics.json", {&res});
     // plant and integrator: the MuJoCo plant steps with MuJoCo's RK4 at T / substeps
     const std::string integ = sc.sim.integrator.method == Integrator::rk4
-                                  ? "rk4 x" + std::to_string(sc.sim.integrator.substeps)
+                                  ? "rk4 x" + std::to_string(sc.sim.integrator.substeps) +
+                                        (sc.sim.integrator.substeps_auto ? " (auto)" : "")
                                   : std::string("dopri5");
     const std::string plant = (sc.sim.plant == PlantKind::mujoco ? "MuJoCo plant, " : "own plant, ") + integ;
     std::printf("%s: %s, %d joints, %.3g s at T = %g ms (%ld samples), %s, wall %.1f ms\n", sc.name.c_str(),

@@ -235,6 +235,8 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
     sc.sim.integrator.substeps = root["substeps"].as_int();
     if (sc.sim.integrator.substeps < 1) root["substeps"].fail("must be >= 1");
   }
+  // without `substeps:` the RK4 sub-steps follow from the model's fastest mode (docs/simulator.md)
+  sc.sim.integrator = resolve_integrator(sc.model, sc.sim.T, sc.sim.integrator);
   if (root.has("tolerances")) {
     const YamlCursor t = root["tolerances"];
     t.only_keys({"abs", "rel"});

@@ -229,6 +229,7 @@ void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& co
   }
   w.end_array();
   w.field("nr_iterations_max", m.nr_iterations_max);
+  w.field("substeps", m.substeps);
   // latched controller faults (bit mask and names) and non-finite samples: 0 / [] in a healthy run
   w.field("faults", static_cast<long>(m.faults));
   w.key("fault_names").begin_array();

@@ -21,6 +21,11 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   }
   SimOptions opt = sc.sim;
   opt.T = sc.controller.T;
+  // sub-steps chosen for the scenario's T are chosen again if T was changed since
+  if (opt.integrator.substeps_auto) {
+    opt.integrator.substeps = 0;
+    opt.integrator = resolve_integrator(sc.model, opt.T, opt.integrator);
+  }
   // the interaction metrics are computed from the samples
   if (!sc.interaction.empty()) opt.keep_trace = true;
   Simulator sim(sc.model, opt);
@@ -42,6 +47,7 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   }
   out.sim = sim.run(*controller, sc.reference, sc.x0, sc.metrics);
   out.metrics = out.sim.metrics;
+  out.metrics.substeps = opt.integrator.method == Integrator::rk4 ? sim.options().integrator.substeps : 0;
   if (inter) out.interaction = compute_interaction_metrics(*inter, out.sim.trace);
   return out;
 }
@@ -53,6 +59,7 @@ Scenario default_scenario(const Model& model, const std::string& name, double du
   sc.controller = default_params(model);
   sc.reference = ReferenceTrajectory::zero(model.k);
   sc.sim.T = sc.controller.T;
+  sc.sim.integrator = resolve_integrator(model, sc.sim.T, sc.sim.integrator);
   sc.sim.duration = duration;
   sc.x0 = equilibrium_state(model, Eigen::VectorXd::Zero(model.k));
   sc.metrics.jump = Eigen::VectorXd::Zero(model.k);

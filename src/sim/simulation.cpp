@@ -30,14 +30,16 @@ Eigen::VectorXd equilibrium_state(const Model& model, const VecRef& q0) {
 
 Simulator::Simulator(const Model& model, const SimOptions& opt)
     : model_(&model), opt_(opt), plant_(model, opt.integrator), sensors_(model.k, opt.sensors) {
+  // substeps 0: chosen from the model's fastest mode (plant.hpp)
+  opt_.integrator = resolve_integrator(model, opt.T, opt.integrator);
   if (!(opt.T > 0.0)) throw InputError("", "T", "the sample period must be > 0");
   if (!(opt.duration >= 0.0)) throw InputError("", "duration", "must be >= 0");
   if (opt.log_every < 1) throw InputError("", "output.every", "must be >= 1");
-  if (opt.integrator.substeps < 1) throw InputError("", "substeps", "must be >= 1");
+  if (opt_.integrator.substeps < 1) throw InputError("", "substeps", "must be >= 1");
   if (opt.plant == PlantKind::mujoco) {
     if (opt.integrator.method != Integrator::rk4)
       throw InputError("", "integrator", "the MuJoCo plant steps with MuJoCo's integrator at T / substeps; use rk4");
-    mujoco_ = std::make_unique<MujocoPlant>(model, opt.T, opt.integrator.substeps, opt.mujoco);
+    mujoco_ = std::make_unique<MujocoPlant>(model, opt.T, opt_.integrator.substeps, opt.mujoco);
   }
 }
 

@@ -64,7 +64,7 @@ class CsvLogStream {
 };
 
 /// One run's metrics as a JSON object: {"controller", "joints": [{"joint": i, spec §9 keys…}],
-/// "nr_iterations_max", "faults" (latched bits), "fault_names", "non_finite_samples", "wall_time_s"}; null where a metric is undefined. With interaction
+/// "nr_iterations_max", "substeps" (RK4 sub-steps per sample, 0 for dopri5), "faults" (latched bits), "fault_names", "non_finite_samples", "wall_time_s"}; null where a metric is undefined. With interaction
 /// metrics the object also holds "interaction": {...} (docs/interaction.md).
 void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
                        const InteractionMetrics* interaction = nullptr);

@@ -48,6 +48,7 @@ struct RunMetrics {
   std::uint32_t faults = 0;          ///< controller fault bits latched at the end of the run (Fault)
   long non_finite_samples = 0;       ///< samples with a non-finite q_d, q, q̇ or τ_m
   double wall_time_s = 0.0;          ///< wall-clock time of the simulation loop (no I/O)
+  int substeps = 0;                  ///< RK4 sub-steps per sample of the run (0: dopri5), set by run_scenario
 };
 
 /// Spec §9 computed on the fly, one controller sample at a time, in O(k) memory: the
