@@ -34,4 +34,7 @@ inline constexpr double metrics_exact = 1e-12;       ///< metrics of synthetic s
 inline constexpr double reference_sampler = 1e-12;   ///< ReferenceSampler vs evaluate() over 400 s of slow sines, relative to A (A ω for q̇_d); evaluate's own ψ is rounded by ~2e-13 rad there
 inline constexpr double reference_sampler_drift = 1e-13;  ///< what the sampler's phasor recurrence may add to the direct evaluation's error (relative to A)
 
+// Shipped robots (docs/robots.md)
+inline constexpr double start_pose_sigma_min = 0.02;  ///< smallest singular value of the flange Jacobian (6×k) at a scenario's start pose: away from kinematic singularities [m/rad]
+
 }  // namespace psmc::tol

@@ -1,0 +1,33 @@
+# sea7 (docs/robots.md), interaction (docs/interaction.md): from the ready pose joint 1 swings
+# the arm sideways into a padded wall. The reference ramps joint 1 from 0 to -0.7 rad over
+# 0.7 s; the flange (0.31 m from the base axis) meets the wall y = -0.12 m at q1 ≈ -0.4 rad and
+# is held there while the position error grows. At 2.5 s the reference returns to -0.3 rad (out
+# of the wall) and the arm recovers. 5 s. No controller gains set (default_params).
+name: sea7_wall
+description: sea7 swings its flange into a compliant wall, is blocked, then the reference returns
+model:
+  urdf: ../models/sea7.urdf
+  actuators: ../models/sea7.yaml
+controller:
+  kind: psmc
+initial:
+  q: [0, -0.785398, 0, -2.356194, 0, 1.570796, 0.785398]
+reference:
+  - [{type: ramp, start: 0.2, slope: -1.0, end: 0.9}, {type: ramp, start: 2.5, slope: 1.0, end: 2.9}]
+  - -0.785398
+  - 0
+  - -2.356194
+  - 0
+  - 1.570796
+  - 0.785398
+duration: 5.0
+interaction:
+  - type: wall
+    name: wall
+    body: panda_link7
+    point: [0, 0, 0.107]    # the flange (panda_link8, merged into link 7), in the link 7 frame
+    shape: plane
+    position: [0, -0.12, 0] # a point on the wall
+    normal: [0, 1, 0]       # towards the free side (the flange starts at y = 0)
+    stiffness: 2000         # N/m: a padded obstacle, as in scenarios/wall.yaml
+    damping: 100            # N s/m
