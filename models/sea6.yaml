@@ -1,7 +1,7 @@
 # Actuators of sea6 (docs/robots.md): one series elastic actuator per joint, heavier at the
 # base, lighter at the wrist. B is the rotor inertia reflected through the gear (N^2 J_r:
 # N = 100 with J_r = 1.2e-4, 6e-5 and 1.2e-6 kg m^2); K_t is the spring (about 70, 44 and
-# 7 N m/deg); D_t, D_m give the transmission modes damping ratios 0.1-0.3. torque_limit is the
+# 7 N m/deg); D_t gives the motor-side transmission modes damping ratios 0.07-0.15. torque_limit is the
 # UR5's joint torque (150 / 28 N m). Ranges: the URDF's (+-2 pi, elbow +-pi).
 name: sea6
 description: 6-DOF compliant arm of the UR5 class (UR5 kinematics, series elastic actuators)

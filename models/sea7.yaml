@@ -1,7 +1,7 @@
 # Actuators of sea7 (docs/robots.md): one series elastic actuator per joint, heavier at the
 # base, lighter at the wrist. B is the rotor inertia reflected through the gear (N^2 J_r:
 # N = 100 with J_r = 8e-5, 5e-5 and 2e-6 kg m^2); K_t is the spring (about 52, 35 and
-# 9 N m/deg); D_t, D_m give the transmission modes damping ratios 0.1-0.3. torque_limit is the
+# 9 N m/deg); D_t gives the motor-side transmission modes damping ratios 0.09-0.16. torque_limit is the
 # Panda's joint torque (87 / 12 N m). Ranges: the Panda's (from the URDF).
 name: sea7
 description: 7-DOF compliant arm of the Panda class (Panda kinematics, series elastic actuators)
