@@ -321,8 +321,15 @@ TEST(Robots, DefaultIntegrationOfTheShippedArmsMatchesDopri5) {
   EXPECT_EQ(a.metrics.substeps, auto_substeps(rk.model, 1e-3));
   EXPECT_EQ(b.metrics.substeps, 0);
   const double d = (a.sim.trace.q - b.sim.trace.q).cwiseAbs().maxCoeff();
-  std::printf("sea6_step, PSMC with gains set here: %d sub-steps, max |q_rk4 - q_dopri5| = %.2e rad\n", a.metrics.substeps, d);
+  // the old fixed default of 2 sub-steps misses the bound here: the test can tell
+  Scenario two = rk;
+  two.sim.integrator.substeps = 2;
+  two.sim.integrator.substeps_auto = false;
+  const double d2 = (run_scenario(two).sim.trace.q - b.sim.trace.q).cwiseAbs().maxCoeff();
+  std::printf("sea6_step, PSMC with gains set here: %d sub-steps, max |q_rk4 - q_dopri5| = %.2e rad (2 sub-steps: %.2e)\n",
+              a.metrics.substeps, d, d2);
   EXPECT_LT(d, tol::rk4_vs_dopri5);
+  EXPECT_GT(d2, tol::rk4_vs_dopri5);
 }
 
 TEST(Robots, DefaultIntegrationOfRandomChainsMatchesDopri5) {

@@ -21,8 +21,9 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   }
   SimOptions opt = sc.sim;
   opt.T = sc.controller.T;
-  // sub-steps chosen for the scenario's T are chosen again if T was changed since
-  if (opt.integrator.substeps_auto) {
+  // sub-steps chosen for sc.sim.T are chosen again if the controller's T was changed since
+  // (an explicit value, or one set in code with T unchanged, is kept)
+  if (opt.integrator.substeps_auto && sc.sim.T != sc.controller.T) {
     opt.integrator.substeps = 0;
     opt.integrator = resolve_integrator(sc.model, opt.T, opt.integrator);
   }
