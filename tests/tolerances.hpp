@@ -45,4 +45,7 @@ inline constexpr double reference_sampler_drift = 1e-13;  ///< what the sampler'
 /// direction at the cap); the energy still decays over the run.
 inline constexpr double safe_state_energy_transient = 0.2;
 
+// Shipped robots (docs/robots.md)
+inline constexpr double start_pose_sigma_min = 0.02;  ///< smallest singular value of the flange Jacobian (6×k) at a scenario's start pose: away from kinematic singularities [m/rad]
+
 }  // namespace psmc::tol

@@ -24,6 +24,12 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   // a run diverges where the controller's range and speed checks would fault (docs/simulator.md)
   opt.divergence.range_margin = sc.controller.range_margin;
   opt.divergence.max_speed = sc.controller.max_speed;
+  // sub-steps chosen for sc.sim.T are chosen again if the controller's T was changed since
+  // (an explicit value, or one set in code with T unchanged, is kept)
+  if (opt.integrator.substeps_auto && sc.sim.T != sc.controller.T) {
+    opt.integrator.substeps = 0;
+    opt.integrator = resolve_integrator(sc.model, opt.T, opt.integrator);
+  }
   // the interaction metrics are computed from the samples
   if (!sc.interaction.empty()) opt.keep_trace = true;
   Simulator sim(sc.model, opt);
@@ -45,6 +51,7 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   }
   out.sim = sim.run(*controller, sc.reference, sc.x0, sc.metrics);
   out.metrics = out.sim.metrics;
+  out.metrics.substeps = opt.integrator.method == Integrator::rk4 ? sim.options().integrator.substeps : 0;
   if (inter) out.interaction = compute_interaction_metrics(*inter, out.sim.trace);
   return out;
 }
@@ -56,6 +63,7 @@ Scenario default_scenario(const Model& model, const std::string& name, double du
   sc.controller = default_params(model);
   sc.reference = ReferenceTrajectory::zero(model.k);
   sc.sim.T = sc.controller.T;
+  sc.sim.integrator = resolve_integrator(model, sc.sim.T, sc.sim.integrator);
   sc.sim.duration = duration;
   sc.x0 = equilibrium_state(model, Eigen::VectorXd::Zero(model.k));
   sc.metrics.jump = Eigen::VectorXd::Zero(model.k);

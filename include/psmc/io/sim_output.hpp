@@ -69,7 +69,7 @@ class CsvLogStream {
 void write_run_health(JsonWriter& w, const RunHealth& h);
 
 /// One run's metrics as a JSON object: {"controller", the run status keys (write_run_health), "joints": [{"joint": i, spec §9 keys…}],
-/// "nr_iterations_max", "faults" (latched bits), "fault_names", "non_finite_samples", "wall_time_s"}; null where a metric is undefined. With interaction
+/// "nr_iterations_max", "substeps" (RK4 sub-steps per sample, 0 for dopri5), "faults" (latched bits), "fault_names", "non_finite_samples", "wall_time_s"}; null where a metric is undefined. With interaction
 /// metrics the object also holds "interaction": {...} (docs/interaction.md).
 void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
                        const InteractionMetrics* interaction = nullptr);
