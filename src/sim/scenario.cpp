@@ -49,7 +49,10 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   } else if (tau_ext) {
     sim.set_external_torque(tau_ext);
   }
-  out.sim = sim.run(*controller, sc.reference, sc.x0, sc.metrics);
+  // the chatter metric counts over the detector's window (the default one when the detector is off)
+  MetricsSpec metrics = sc.metrics;
+  if (sc.controller.oscillation.samples > 0) metrics.chatter_samples = sc.controller.oscillation.samples;
+  out.sim = sim.run(*controller, sc.reference, sc.x0, metrics);
   out.metrics = out.sim.metrics;
   out.metrics.substeps = opt.integrator.method == Integrator::rk4 ? sim.options().integrator.substeps : 0;
   if (inter) out.interaction = compute_interaction_metrics(*inter, out.sim.trace);
