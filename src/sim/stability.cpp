@@ -192,6 +192,13 @@ std::uint32_t SampledLoopMap::map(const VecRef& y, Eigen::VectorXd& y_next) {
   return controller_->faults();
 }
 
+void SampledLoopMap::hold_reference(const VecRef& q_d, const VecRef& dq_d) {
+  if (q_d.size() != model_->k || dq_d.size() != model_->k)
+    throw InputError("", "reference", "expected " + std::to_string(model_->k) + " joint references");
+  r_.q_d = q_d;
+  r_.dq_d = dq_d;
+}
+
 // ---- the continuous-time loop -------------------------------------------------------------
 
 ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerParams& params,
@@ -336,6 +343,11 @@ StabilityReport analyze_stability(const Model& model, const ControllerParams& pa
   rep.sampled.stable = rep.sampled.spectral_radius < 1.0;
 
   // continuous-time loop: y = [x; z], same gains
+  if (!opt.continuous) {
+    rep.continuous.available = false;
+    rep.continuous.unavailable_reason = "not requested";
+    return rep;
+  }
   std::unique_ptr<ContinuousLoopField> field;
   try {
     field = std::make_unique<ContinuousLoopField>(model, params, ref, sim, x0);

@@ -49,6 +49,9 @@ struct StabilityOptions {
   /// by Gauss–Newton before linearising, x0 kept: away from q = 0 the integrator τ̃_I that holds
   /// the arm against gravity is not 0. Off: c (z) stays at its reset value.
   bool equilibrate = true;
+  /// Also linearise the continuous-time loop (off: `continuous.available` is false with the
+  /// reason "not requested"; the sampled loop's results are the same either way).
+  bool continuous = true;
 };
 
 /// One eigenvalue of a linearised loop (one of a conjugate pair).
@@ -115,6 +118,9 @@ class SampledLoopMap {
   const Controller& controller() const { return *controller_; }
   /// y_next = Φ(y); y, y_next [size()]. Returns the controller fault bits of the sample.
   std::uint32_t map(const VecRef& y, Eigen::VectorXd& y_next);
+  /// Replaces the reference map() holds by q_d, q̇_d [k] (one map linearised at many poses;
+  /// initial() is not changed).
+  void hold_reference(const VecRef& q_d, const VecRef& dq_d);
 
  private:
   const Model* model_;
