@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/scenario_file.hpp"
+#include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/mujoco_model.hpp"
 
 namespace psmc::cli {

@@ -12,6 +12,7 @@
 #include "../tests/kdl_chain.hpp"
 #include "psmc/control/controller.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "psmc/sim/gain_design.hpp"
 
 using namespace psmc;
 

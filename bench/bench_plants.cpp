@@ -11,6 +11,7 @@
 #include <chrono>
 
 #include "psmc/io/robot_files.hpp"
+#include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/mujoco_plant.hpp"
 #include "psmc/sim/scenario.hpp"
 #include "psmc/sim/simulation.hpp"

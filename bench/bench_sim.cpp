@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include "psmc/io/robot_files.hpp"
+#include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/scenario.hpp"
 #include "psmc/sim/simulation.hpp"
 

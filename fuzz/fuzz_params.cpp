@@ -2,6 +2,7 @@
 #include "fuzz_common.hpp"
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "psmc/sim/gain_design.hpp"
 
 PSMC_FUZZ_TARGET(fuzz_params) {
   static const psmc::Model model = psmc::io::load_default_robot();

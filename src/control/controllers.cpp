@@ -30,24 +30,19 @@ Command::Command(int k)
       tau_t(Eigen::VectorXd::Zero(k)),
       tau_I(Eigen::VectorXd::Zero(k)) {}
 
-ControllerParams default_params(const Model& model) {
+ControllerParams paper_params(const Model& model) {
   const int k = model.k;
+  if (k != 4)
+    throw InputError("", "K_P", "the paper's gains are for its 4-joint arm, this robot has " + std::to_string(k) +
+                                    " joints: design them (psmc tune, docs/gain_design.md)");
   ControllerParams p;
   p.K_P.resize(k);
   p.K_D.resize(k);
   p.D_a.resize(k);
-  if (k == 4) {
-    // the paper's values (§4.2): first two joints / elbow joints
-    p.K_P << 200, 200, 100, 100;
-    p.K_D << 50, 50, 20, 20;
-    p.D_a << 20, 20, 10, 10;
-  } else {
-    // other robots: the paper's shoulder values scaled by the stiffness ratio K_t,i / 188
-    const Eigen::ArrayXd s = model.K_t.array() / 188.0;
-    p.K_P = 200.0 * s;
-    p.K_D = 50.0 * s;
-    p.D_a = 20.0 * s;
-  }
+  // the paper's values (§4.2): first two joints / elbow joints
+  p.K_P << 200, 200, 100, 100;
+  p.K_D << 50, 50, 20, 20;
+  p.D_a << 20, 20, 10, 10;
   p.K_I = Eigen::VectorXd::Zero(k);
   p.Gamma = model.Gamma;
   p.lambda = Eigen::VectorXd::Constant(k, 0.1);

@@ -1,5 +1,9 @@
 #include "psmc/io/controller_params.hpp"
 
+#include <cmath>
+#include <cstdio>
+#include "psmc/sim/gain_design.hpp"
+
 namespace psmc::io {
 
 const std::vector<std::string>& controller_param_keys() {
@@ -58,6 +62,74 @@ ControllerParams parse_controller_params(const YamlCursor& node, const Model& mo
   return p;
 }
 
+double peek_sample_period(const YamlCursor* node) {
+  if (!node || !node->has("T")) return ControllerParams{}.T;
+  const double T = (*node)["T"].as_double();
+  if (!std::isfinite(T) || T <= 0.0) (*node)["T"].fail("sample period must be > 0 and finite");
+  return T;
+}
+
+ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Model& model,
+                                                const GainDesignOptions& design) {
+  if (node) node->require_map();
+  const double T = peek_sample_period(node);
+  bool all_given = node != nullptr;
+  for (const char* key : {"K_P", "K_D", "D_a", "lambda"}) all_given = all_given && node->has(key);
+  ControllerParams base;
+  if (all_given) {
+    // the mapping sets every designed gain: sizes only, parse_controller_params fills them
+    base.T = T;
+    base.K_P = base.K_D = base.D_a = base.lambda = base.K_I = Eigen::VectorXd::Zero(model.k);
+    base.Gamma = model.Gamma;
+  } else {
+    try {
+      base = default_params(model, T, design);
+    } catch (const DesignError& e) {
+      const std::string file = node ? node->file : "";
+      throw DesignError((file.empty() ? std::string() : file + ": ") + "controller: " + e.what());
+    }
+  }
+  return node ? parse_controller_params(*node, model, base) : base;
+}
+
+namespace {
+
+// A double that reads back exactly (".inf" for +∞, YAML's spelling).
+std::string yaml_number(double v) {
+  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string yaml_vector(const Eigen::VectorXd& v) {
+  std::string s = "[";
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + yaml_number(v[i]);
+  return s + "]";
+}
+
+}  // namespace
+
+std::string controller_params_yaml(const ControllerParams& p, const std::vector<std::string>& comment) {
+  std::string s;
+  for (const std::string& c : comment) s += "# " + c + "\n";
+  const char* kind = p.kind == ControllerParams::Kind::psmc ? "psmc" : p.kind == ControllerParams::Kind::pd ? "pd" : "tomei";
+  s += "controller:\n";
+  s += std::string("  kind: ") + kind + "\n";
+  s += std::string("  form: ") + (p.form == ControllerParams::Form::discrete ? "discrete" : "continuous") + "\n";
+  s += "  T: " + yaml_number(p.T) + "\n";
+  for (auto [key, v] : {std::pair{"K_P", &p.K_P}, {"K_I", &p.K_I}, {"K_D", &p.K_D}, {"Gamma", &p.Gamma},
+                        {"lambda", &p.lambda}, {"D_a", &p.D_a}})
+    s += std::string("  ") + key + ": " + yaml_vector(*v) + "\n";
+  s += "  lq: {q_phi: " + yaml_number(p.lq.q_phi) + ", q_dphi: " + yaml_number(p.lq.q_dphi) +
+       ", q_tauI: " + yaml_number(p.lq.q_tauI) + ", r: " + yaml_number(p.lq.r) + ", mu: " + yaml_number(p.lq.mu) + "}\n";
+  s += "  qbar: {tolerance: " + yaml_number(p.qbar.tolerance) + ", residual_tolerance: " +
+       yaml_number(p.qbar.residual_tolerance) + ", r_max: " + std::to_string(p.qbar.r_max) + "}\n";
+  s += "  max_speed: " + yaml_number(p.max_speed) + "\n";
+  s += "  range_margin: " + yaml_number(p.range_margin) + "\n";
+  return s;
+}
+
 ControllerParams load_controller_params(const std::string& path, const Model& model) {
   YamlCursor root = load_yaml_file(path);
   root.require_map();
@@ -65,7 +137,7 @@ ControllerParams load_controller_params(const std::string& path, const Model& mo
     root.only_keys({"controller"});
     root = root["controller"];
   }
-  return parse_controller_params(root, model, default_params(model));
+  return parse_controller_with_defaults(&root, model);
 }
 
 }  // namespace psmc::io

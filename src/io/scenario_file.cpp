@@ -5,11 +5,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/interaction_file.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "psmc/sim/gain_design.hpp"
 
 namespace psmc::io {
 
@@ -215,15 +217,9 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
   if (root.has("description")) sc.description = root["description"].as_string();
   sc.model = parse_model(root, base_dir);
   const int k = sc.model.k;
-  // controller: the model's defaults with the scenario's overrides
-  sc.controller = root.has("controller") ? parse_controller_params(root["controller"], sc.model, default_params(sc.model))
-                                         : default_params(sc.model);
   sc.reference = parse_reference(root, k, base_dir);
-  // duration and sampling
   sc.sim.duration = root.required("duration").as_double();
   if (!(sc.sim.duration > 0) || !std::isfinite(sc.sim.duration)) root["duration"].fail("must be a finite time > 0 [s]");
-  sc.sim.T = sc.controller.T;
-  if (std::lround(sc.sim.duration / sc.sim.T) < 1) root["duration"].fail("shorter than one sample period");
   // integrator
   if (root.has("integrator")) {
     const std::string m = root["integrator"].as_string();
@@ -261,6 +257,27 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
     if (dq0) sc.x0.segment(2 * k, k) = *dq0;
     if (dth0) sc.x0.segment(3 * k, k) = *dth0;
   }
+  // controller: the robot's defaults at the scenario's T (designed for its initial pose and the
+  // poses its reference visits unless the gains are all given), with the scenario's overrides
+  {
+    std::optional<YamlCursor> c;
+    if (root.has("controller")) c = root["controller"];
+    const YamlCursor* node = c ? &*c : nullptr;
+    GainDesignOptions design;
+    design.integrator = sc.sim.integrator;
+    design.extra_poses.push_back(sc.x0.head(k));
+    const double T = peek_sample_period(node);
+    Reference r(k);
+    const long N = std::max(1L, std::lround(sc.sim.duration / T));
+    for (long j = 0; j <= 16; ++j) {
+      sc.reference.at_sample(N * j / 16, T, r);
+      if (r.q_d.allFinite()) design.extra_poses.push_back(r.q_d);
+    }
+    sc.controller = parse_controller_with_defaults(node, sc.model, design);
+  }
+  // sampling
+  sc.sim.T = sc.controller.T;
+  if (std::lround(sc.sim.duration / sc.sim.T) < 1) root["duration"].fail("shorter than one sample period");
   if (root.has("sensors")) sc.sim.sensors = parse_sensors(root["sensors"]);
   // plant: ours (default) or MuJoCo's (discrete controllers, RK4 at T / substeps)
   if (root.has("plant")) {

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "psmc/errors.hpp"
+#include "psmc/sim/gain_design.hpp"
 
 namespace psmc {
 

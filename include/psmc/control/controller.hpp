@@ -78,10 +78,11 @@ struct ControllerParams {
   double range_margin = 1.0;   ///< |θ|, |q| beyond [q_min − margin, q_max + margin] → fault [rad]
 };
 
-/// The paper's parameters for a model (spec §7): K_P = 200/100, K_D = 50/20, K_I = 0,
-/// D_a = 20/10 (first two joints / the others), Γ from the model, λ = 0.1, T = 1 ms.
-/// For a robot whose k ≠ 4 the gains are scaled from the paper's by the stiffness ratio.
-ControllerParams default_params(const Model& model);
+/// The paper's parameters for its 4-joint arm (Kashiri et al. 2014 §4.2; compact4, docs/model.md):
+/// K_P = 200, 200, 100, 100, K_D = 50, 50, 20, 20, K_I = 0, D_a = 20, 20, 10, 10, Γ from the
+/// model, λ = 0.1, T = 1 ms. Throws InputError for a model with k ≠ 4: the gains of any other
+/// robot come from the gain design (default_params in psmc/sim/gain_design.hpp, docs/gain_design.md).
+ControllerParams paper_params(const Model& model);
 
 /// Throws InputError (key named) if sizes, signs or finiteness are wrong for the chosen
 /// kind and form (spec §3: K_A > 0 discrete; λ > 0, K_D > 0 continuous; Γ > 0).

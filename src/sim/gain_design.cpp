@@ -1,0 +1,484 @@
+// Gain design for any robot: reduced single-joint search, then verification and back-off on the
+// full sampled loop over a pose set (the method is in include/psmc/sim/gain_design.hpp and
+// docs/gain_design.md).
+#include "psmc/sim/gain_design.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "psmc/control/lq_design.hpp"
+#include "psmc/dynamics/data.hpp"
+#include "psmc/dynamics/rigid_body.hpp"
+#include "psmc/errors.hpp"
+#include "psmc/sim/reference.hpp"
+#include "psmc/sim/simulation.hpp"
+#include "psmc/sim/stability.hpp"
+
+namespace psmc {
+
+namespace {
+
+// printf into a std::string.
+template <class... A>
+std::string fmt(const char* f, A... a) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, f, a...);
+  return buf;
+}
+
+// Radical inverse of i in base b (Halton sequence).
+double radical_inverse(long i, int b) {
+  double f = 1.0, r = 0.0;
+  for (long n = i; n > 0; n /= b) {
+    f /= b;
+    r += f * static_cast<double>(n % b);
+  }
+  return r;
+}
+
+constexpr int kPrimes[] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89};
+
+// Joint index (0-based) of a state name such as "q3", "dtheta3", "tauI3", "theta3_prev"; −1 if none.
+int joint_of(const std::string& name) {
+  std::string s = name.substr(0, name.find('_'));
+  std::size_t i = s.size();
+  while (i > 0 && std::isdigit(static_cast<unsigned char>(s[i - 1]))) --i;
+  if (i == s.size()) return -1;
+  return std::stoi(s.substr(i)) - 1;
+}
+
+// A reference holding q_d = q (all joints constant).
+ReferenceTrajectory hold(const Eigen::VectorXd& q) {
+  std::vector<JointReference> j(static_cast<std::size_t>(q.size()));
+  for (Eigen::Index i = 0; i < q.size(); ++i) j[static_cast<std::size_t>(i)].terms = {ReferenceTerm::constant(q[i])};
+  return ReferenceTrajectory(std::move(j));
+}
+
+// Gains of params with K_P, K_D, D_a multiplied by f (λ = K_D/K_P unchanged).
+ControllerParams scaled(ControllerParams p, double f) {
+  p.K_P *= f;
+  p.K_D *= f;
+  p.D_a *= f;
+  return p;
+}
+
+// The sampled loop linearised at rest at pose q with q_d = q: spectral radius and modes.
+struct PoseCheck {
+  double rho = 0;
+  std::vector<Mode> modes;
+};
+
+// The sampled map of (model, params) with ideal sensors and the given plant integration.
+SampledLoopMap make_map(const Model& model, const ControllerParams& p, const IntegratorOptions& integ) {
+  SimOptions sim;
+  sim.T = p.T;
+  sim.integrator = integ;
+  const Eigen::VectorXd q = Eigen::VectorXd::Zero(model.k);
+  return SampledLoopMap(model, p, ReferenceTrajectory::zero(model.k), sim, equilibrium_state(model, q));
+}
+
+// Φ's Jacobian at the equilibrium of pose q (rest at q, q_d = q held). The controller state there
+// is known in closed form: q̄ = q, τ_c = 0 (a = ȧ = 0), and eq. (31) gives τ_m = g(q) when
+// B K_τI τ̃_I = −B K_φ φ, so τ̃_I = −K_φ φ / K_τI. The residual ‖Φ(y0) − y0‖∞ is checked; if
+// it is not at round-off (another torque loop), analyze_stability's Gauss–Newton finds it.
+PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerParams& p, const LqDesign& lq,
+                     const Eigen::VectorXd& q, const IntegratorOptions& integ) {
+  const int k = model.k;
+  const Eigen::VectorXd x0 = equilibrium_state(model, q);
+  phi.hold_reference(q, Eigen::VectorXd::Zero(k));
+  // y0 = [x0; a = 0; ȧ = 0; τ̃_I; ∫e = 0]
+  Eigen::VectorXd y0 = Eigen::VectorXd::Zero(phi.size());
+  y0.head(4 * k) = x0;
+  const Eigen::ArrayXd phi0 = (x0.segment(k, k) - x0.head(k)).array();
+  y0.segment(6 * k, k) = (-lq.K_phi.array() * phi0 / lq.K_tauI.array()).matrix();
+  Eigen::VectorXd y1;
+  std::uint32_t faults = phi.map(y0, y1);
+  const double scale = std::max(1.0, y0.lpNorm<Eigen::Infinity>());
+  PoseCheck out;
+  if (phi.size() != 8 * k || faults != 0 || !((y1 - y0).lpNorm<Eigen::Infinity>() <= 1e-10 * scale)) {
+    SimOptions sim;
+    sim.T = p.T;
+    sim.integrator = integ;
+    StabilityOptions so;
+    so.continuous = false;
+    const StabilityReport r = analyze_stability(model, p, hold(q), sim, x0, so);
+    out.rho = r.sampled.spectral_radius;
+    out.modes = r.sampled.modes;
+    return out;
+  }
+  const VectorMap f = [&](const VecRef& y, Eigen::VectorXd& o) { faults |= phi.map(y, o); };
+  const Eigen::MatrixXd J = central_jacobian(f, y0, StabilityOptions{}.step);
+  if (faults != 0) throw Error("gain design: the controller faulted while the loop was linearised");
+  std::vector<DecoupledState> dec;
+  const std::vector<int> kept = split_decoupled(J, phi.state_names(), dec);
+  const auto n = static_cast<Eigen::Index>(kept.size());
+  Eigen::MatrixXd R(n, n);
+  std::vector<std::string> names;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    names.push_back(phi.state_names()[static_cast<std::size_t>(kept[static_cast<std::size_t>(i)])]);
+    for (Eigen::Index jj = 0; jj < n; ++jj)
+      R(i, jj) = J(kept[static_cast<std::size_t>(i)], kept[static_cast<std::size_t>(jj)]);
+  }
+  out.modes = sampled_modes(R, p.T, names);
+  for (const Mode& m : out.modes) out.rho = std::max(out.rho, m.magnitude);
+  return out;
+}
+
+// Smallest ζ of the dominant modes (w_lo ≤ ω_n ≤ w_dom), per joint into zeta [k] (min-updated);
+// returns the overall min.
+double dominant_damping(const std::vector<Mode>& modes, double w_lo, double w_dom, std::vector<double>& zeta) {
+  double zmin = 1.0;
+  for (const Mode& m : modes) {
+    if (!(m.natural_frequency <= w_dom && m.natural_frequency >= w_lo)) continue;
+    zmin = std::min(zmin, m.damping_ratio);
+    const int j = joint_of(m.dominant_state);
+    if (j >= 0 && j < static_cast<int>(zeta.size())) zeta[static_cast<std::size_t>(j)] = std::min(zeta[static_cast<std::size_t>(j)], m.damping_ratio);
+  }
+  return zmin;
+}
+
+// Kind psmc, discrete, period T, K_I = 0, the model's Γ; K_P, K_D, D_a, λ [k] to be filled.
+ControllerParams base_params(const Model& model, double T) {
+  ControllerParams p;
+  p.T = T;
+  p.K_P = p.K_D = p.D_a = p.lambda = p.K_I = Eigen::VectorXd::Zero(model.k);
+  p.Gamma = model.Gamma;
+  return p;
+}
+
+// Range of M_ii(q) and of 1/(M⁻¹)_ii(q) over n poses (the design pose set's construction).
+void inertia_ranges(const Model& model, int n, std::vector<JointGainDesign>& joints) {
+  const int k = model.k;
+  joints.resize(static_cast<std::size_t>(k));
+  Data d(model);
+  for (auto& j : joints) {
+    j.M_min = j.M_eff_min = std::numeric_limits<double>::infinity();
+    j.M_max = 0.0;
+  }
+  for (const Eigen::VectorXd& q : design_poses(model, std::max(n, 1))) {
+    const Eigen::MatrixXd& M = crba(model, d, q);
+    const Eigen::MatrixXd Minv = M.llt().solve(Eigen::MatrixXd::Identity(k, k));
+    for (int i = 0; i < k; ++i) {
+      JointGainDesign& j = joints[static_cast<std::size_t>(i)];
+      j.M_min = std::min(j.M_min, M(i, i));
+      j.M_max = std::max(j.M_max, M(i, i));
+      j.M_eff_min = std::min(j.M_eff_min, 1.0 / Minv(i, i));
+    }
+  }
+}
+
+// Gains of joint i from its bandwidth ω and its chosen D_a (file comment of the header), into
+// entry `at` of p.
+void joint_gains(const JointGainDesign& jd, double omega, ControllerParams& p, const GainDesignOptions& opt, int at) {
+  p.K_P[at] = jd.M_max * omega * omega;
+  p.K_D[at] = 2.0 * opt.zeta_position * jd.M_max * omega;
+  p.lambda[at] = p.K_D[at] / p.K_P[at];
+  p.D_a[at] = jd.D_a;
+}
+
+// A single joint carrying inertia m about its axis, gravity off, with actuator i of model.
+Model single_joint(const Model& model, int i, double m) {
+  Model s;
+  s.name = model.name + "_joint" + std::to_string(i + 1);
+  s.source = "reduced single-joint model of " + model.name;
+  s.k = 1;
+  Link l;
+  l.joint_name = model.links[static_cast<std::size_t>(i)].joint_name;
+  l.body_name = "reduced";
+  l.mass = 1.0;
+  l.inertia = Eigen::Vector3d(m, m, m).asDiagonal();
+  s.links = {l};
+  s.gravity.setZero();
+  for (auto [dst, src] : {std::pair{&s.K_t, &model.K_t}, {&s.D_t, &model.D_t}, {&s.B, &model.B}, {&s.D_m, &model.D_m},
+                          {&s.Gamma, &model.Gamma}})
+    *dst = Eigen::VectorXd::Constant(1, (*src)[i]);
+  s.q_min = Eigen::VectorXd::Constant(1, -3.14159265358979323846);
+  s.q_max = Eigen::VectorXd::Constant(1, 3.14159265358979323846);
+  validate_model(s, 8);
+  return s;
+}
+
+// Does joint i with bandwidth ω pass the checks on its reduced loops (inertia M_eff_min and M_max)?
+bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd, double omega, double T,
+                    const GainDesignOptions& opt) {
+  for (const Model& s : reduced) {
+    ControllerParams p = base_params(s, T);
+    joint_gains(jd, omega, p, opt, 0);
+    const LqDesign lq = design_lq(s.K_t, s.D_t, s.B, p.lq);
+    const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(1);
+    std::vector<double> zeta(1, 1.0);
+    for (double f : {1.0, opt.margin, 1.0 / opt.margin}) {
+      const ControllerParams pf = scaled(p, f);
+      SampledLoopMap phi = make_map(s, pf, opt.integrator);
+      const PoseCheck c = check_pose(s, phi, pf, lq, q0, opt.integrator);
+      if (!(c.rho < 1.0)) return false;
+      if (f == 1.0 && dominant_damping(c.modes, omega / opt.dominance, opt.dominance * omega, zeta) < opt.min_damping) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<Eigen::VectorXd> design_poses(const Model& model, int n, const std::vector<Eigen::VectorXd>& extra) {
+  const int k = model.k;
+  if (k > static_cast<int>(std::size(kPrimes))) throw InputError("", "k", "gain design supports up to 24 joints");
+  std::vector<Eigen::VectorXd> poses;
+  // the range centre: q = 0 when it lies inside the range
+  Eigen::VectorXd c = Eigen::VectorXd::Zero(k).cwiseMax(model.q_min).cwiseMin(model.q_max);
+  poses.push_back(c);
+  for (long i = 1; i < n; ++i) {
+    Eigen::VectorXd q(k);
+    for (int j = 0; j < k; ++j) q[j] = model.q_min[j] + (model.q_max[j] - model.q_min[j]) * radical_inverse(i, kPrimes[j]);
+    poses.push_back(q);
+  }
+  for (const Eigen::VectorXd& e : extra) {
+    if (e.size() != k) throw InputError("", "poses", "expected " + std::to_string(k) + " joint positions per pose");
+    if (!e.allFinite()) throw InputError("", "poses", "a pose is not finite");
+    const Eigen::VectorXd q = e.cwiseMax(model.q_min).cwiseMin(model.q_max);
+    // skip a pose already in the set
+    bool dup = false;
+    for (const Eigen::VectorXd& p : poses) dup = dup || (p - q).lpNorm<Eigen::Infinity>() < 1e-9;
+    if (!dup) poses.push_back(q);
+  }
+  return poses;
+}
+
+
+namespace {
+
+// One pass of the verification: ρ and dominant damping at every pose for the gains ×1, ×margin,
+// ×1/margin (out's figures); blame[i] counts the failures whose mode is dominated by joint i.
+bool verify(const Model& model, const ControllerParams& params, const std::vector<Eigen::VectorXd>& poses,
+            const GainDesignOptions& opt, GainDesign& out, std::vector<int>& blame) {
+  const int k = model.k;
+  const LqDesign lq = design_lq(model.K_t, model.D_t, model.B, params.lq);
+  blame.assign(static_cast<std::size_t>(k), 0);
+  std::vector<double> zeta(static_cast<std::size_t>(k), 1.0);
+  // dominant modes: the position-loop band, ω_n within a factor `dominance` of the rigid-loop
+  // bandwidths √(K_P / M̄) of the joints
+  double w_max = 0.0, w_min = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < k; ++i) {
+    const double w = std::sqrt(params.K_P[i] / out.joints[static_cast<std::size_t>(i)].M_max);
+    w_max = std::max(w_max, w);
+    w_min = std::min(w_min, w);
+  }
+  const double w_dom = opt.dominance * w_max, w_lo = w_min / opt.dominance;
+  out.spectral_radius = out.spectral_radius_high = out.spectral_radius_low = 0.0;
+  out.min_damping = 1.0;
+  out.worst_pose = poses.front();
+  // the joint owning the slowest mode (|z| largest), or the least damped dominant mode
+  auto blame_mode = [&](const std::vector<Mode>& modes, bool damping) {
+    const Mode* worst = nullptr;
+    for (const Mode& m : modes) {
+      if (damping && !(m.natural_frequency <= w_dom && m.natural_frequency >= w_lo)) continue;
+      if (!worst || (damping ? m.damping_ratio < worst->damping_ratio : m.magnitude > worst->magnitude)) worst = &m;
+    }
+    const int j = worst ? joint_of(worst->dominant_state) : -1;
+    if (j >= 0 && j < k) ++blame[static_cast<std::size_t>(j)];
+  };
+  const ControllerParams p_hi = scaled(params, opt.margin), p_lo = scaled(params, 1.0 / opt.margin);
+  SampledLoopMap phi = make_map(model, params, opt.integrator), phi_hi = make_map(model, p_hi, opt.integrator),
+                 phi_lo = make_map(model, p_lo, opt.integrator);
+  for (const Eigen::VectorXd& q : poses) {
+    const PoseCheck c = check_pose(model, phi, params, lq, q, opt.integrator);
+    if (c.rho > out.spectral_radius) {
+      out.spectral_radius = c.rho;
+      out.worst_pose = q;
+    }
+    const double z = dominant_damping(c.modes, w_lo, w_dom, zeta);
+    out.min_damping = std::min(out.min_damping, z);
+    if (!(c.rho < 1.0)) blame_mode(c.modes, false);
+    else if (z < opt.min_damping) blame_mode(c.modes, true);
+    for (double f : {opt.margin, 1.0 / opt.margin}) {
+      const PoseCheck cf = f > 1.0 ? check_pose(model, phi_hi, p_hi, lq, q, opt.integrator)
+                                   : check_pose(model, phi_lo, p_lo, lq, q, opt.integrator);
+      (f > 1.0 ? out.spectral_radius_high : out.spectral_radius_low) =
+          std::max(f > 1.0 ? out.spectral_radius_high : out.spectral_radius_low, cf.rho);
+      if (!(cf.rho < 1.0)) blame_mode(cf.modes, false);
+    }
+  }
+  for (int i = 0; i < k; ++i) out.joints[static_cast<std::size_t>(i)].damping = zeta[static_cast<std::size_t>(i)];
+  return out.spectral_radius < 1.0 && out.spectral_radius_high < 1.0 && out.spectral_radius_low < 1.0 &&
+         out.min_damping >= opt.min_damping;
+}
+
+void check_inputs(const Model& model, double T, const GainDesignOptions& opt) {
+  if (!(T > 0.0) || !std::isfinite(T)) throw InputError("", "T", "sample period must be > 0 and finite");
+  if (model.k < 1) throw InputError("", "model", "the robot has no joints");
+  if (opt.poses < 1) throw InputError("", "poses", "expected at least 1 pose");
+  if (!(opt.margin >= 1.0) || !std::isfinite(opt.margin)) throw InputError("", "margin", "expected a finite factor >= 1");
+  if (!(opt.backoff > 0.0 && opt.backoff < 1.0)) throw InputError("", "backoff", "expected a factor in (0, 1)");
+}
+
+}  // namespace
+
+bool check_gains(const Model& model, const ControllerParams& params, const std::vector<Eigen::VectorXd>& poses,
+                 const GainDesignOptions& opt, GainDesign& out) {
+  check_inputs(model, params.T, opt);
+  if (poses.empty()) throw InputError("", "poses", "expected at least 1 pose");
+  validate_params(model, params);
+  inertia_ranges(model, opt.inertia_samples, out.joints);
+  std::vector<int> blame;
+  return verify(model, params, poses, opt, out, blame);
+}
+
+GainDesign design_gains(const Model& model, double T, const GainDesignOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  check_inputs(model, T, opt);
+  const int k = model.k;
+  GainDesign out;
+  out.params = base_params(model, T);
+  out.params.lq = opt.lq;
+  out.poses = design_poses(model, opt.poses, opt.extra_poses);
+  inertia_ranges(model, opt.inertia_samples, out.joints);
+  out.account.push_back(fmt("%s: %d joints, T = %g ms, %zu poses (%d spread over the joint ranges + %zu given)",
+                            model.name.c_str(), k, T * 1e3, out.poses.size(), opt.poses,
+                            out.poses.size() - static_cast<std::size_t>(std::min<std::size_t>(out.poses.size(), static_cast<std::size_t>(opt.poses)))));
+  // 1. per joint: D_a and the largest ω that pass on the reduced single-joint loops
+  for (int i = 0; i < k; ++i) {
+    JointGainDesign& jd = out.joints[static_cast<std::size_t>(i)];
+    const std::vector<Model> reduced = {single_joint(model, i, jd.M_eff_min), single_joint(model, i, jd.M_max)};
+    const double d_cap = opt.d_max * model.B[i] / T, d0 = std::sqrt(model.K_t[i] * model.B[i]);
+    double best_w = 0.0, best_d = 0.0;
+    for (double f : {0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0}) {
+      JointGainDesign trial = jd;
+      trial.D_a = std::min(f * d0, d_cap);
+      // geometric descent from ω_max to the first passing ω, then bisection in log ω
+      double hi = opt.omega_max_T / T, lo = hi;
+      int steps = 0;
+      while (!reduced_passes(reduced, trial, lo, T, opt) && ++steps <= opt.search_steps) {
+        hi = lo;
+        lo *= 0.5;
+      }
+      if (steps > opt.search_steps) continue;
+      for (int b = 0; b < 4 && hi > lo * 1.05; ++b) {
+        const double mid = std::sqrt(hi * lo);
+        (reduced_passes(reduced, trial, mid, T, opt) ? lo : hi) = mid;
+      }
+      if (lo > best_w * 1.02) {
+        best_w = lo;
+        best_d = trial.D_a;
+      }
+      if (trial.D_a >= d_cap) break;
+    }
+    jd.D_a = best_d;
+    jd.omega_reduced = best_w;
+    if (best_w == 0.0) {
+      out.account.push_back(fmt("joint %d: no D_a and no bandwidth down to %.3g rad/s pass on its reduced loop (K_t %g, "
+                                "B %g, M_ii %.3g..%.3g kg m^2, T = %g ms)",
+                                i + 1, opt.omega_max_T / T * std::pow(0.5, opt.search_steps), model.K_t[i], model.B[i],
+                                jd.M_min, jd.M_max, T * 1e3));
+      jd.omega_reduced = opt.omega_max_T / T * std::pow(0.5, opt.search_steps);
+    }
+    jd.omega = jd.omega_reduced;
+  }
+  const double t_reduced = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // 2. the full loop over the poses; back off the joints that own the failing modes
+  // (each round screens every 4th pose first; the full set is checked when the screen passes and
+  // for the figures reported)
+  std::vector<Eigen::VectorXd> screen;
+  for (std::size_t j = 0; j < out.poses.size(); j += 4) screen.push_back(out.poses[j]);
+  std::vector<int> blame;
+  for (int round = 0;; ++round) {
+    for (int i = 0; i < k; ++i) joint_gains(out.joints[static_cast<std::size_t>(i)], out.joints[static_cast<std::size_t>(i)].omega, out.params, opt, i);
+    const bool last = round >= opt.max_backoff;
+    out.ok = verify(model, out.params, screen, opt, out, blame);
+    if (out.ok || last) out.ok = verify(model, out.params, out.poses, opt, out, blame);
+    if (out.ok || last) break;
+    bool any = false;
+    for (int i = 0; i < k; ++i)
+      if (blame[static_cast<std::size_t>(i)] > 0) {
+        out.joints[static_cast<std::size_t>(i)].omega *= opt.backoff;
+        ++out.joints[static_cast<std::size_t>(i)].backoffs;
+        any = true;
+      }
+    // no joint identified: all of them
+    if (!any)
+      for (auto& j : out.joints) {
+        j.omega *= opt.backoff;
+        ++j.backoffs;
+      }
+  }
+  for (int i = 0; i < k; ++i) {
+    const JointGainDesign& jd = out.joints[static_cast<std::size_t>(i)];
+    JointGainDesign& w = out.joints[static_cast<std::size_t>(i)];
+    w.K_P = out.params.K_P[i];
+    w.K_D = out.params.K_D[i];
+    w.D_a = out.params.D_a[i];
+    w.lambda = out.params.lambda[i];
+    out.account.push_back(fmt("joint %d: M_ii %.4g..%.4g kg m^2 (FL sees >= %.4g), K_t %g, B %g: omega %.4g rad/s "
+                              "(reduced loop %.4g, %d back-offs) -> K_P %.4g, K_D %.4g, D_a %.4g, lambda %.4g s, zeta %.3f",
+                              i + 1, jd.M_min, jd.M_max, jd.M_eff_min, model.K_t[i], model.B[i], jd.omega,
+                              jd.omega_reduced, jd.backoffs, w.K_P, w.K_D, w.D_a, w.lambda, jd.damping));
+  }
+  out.account.push_back(fmt("spectral radius over the poses: %.6f (gains x%g: %.6f, x%g: %.6f); dominant damping >= %.3f",
+                            out.spectral_radius, opt.margin, out.spectral_radius_high, 1.0 / opt.margin,
+                            out.spectral_radius_low, out.min_damping));
+  if (!out.ok)
+    out.account.push_back(fmt("targets NOT met after %d back-off rounds (stable %s, margins %s, damping %s >= %g)",
+                              opt.max_backoff, out.spectral_radius < 1 ? "yes" : "no",
+                              out.spectral_radius_high < 1 && out.spectral_radius_low < 1 ? "yes" : "no",
+                              out.min_damping >= opt.min_damping ? "yes" : "no", opt.min_damping));
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  out.account.push_back(fmt("time: %.2f s (reduced loops %.2f s, full loop %.2f s)", out.seconds, t_reduced,
+                            out.seconds - t_reduced));
+  return out;
+}
+
+bool is_compact4(const Model& m) {
+  if (m.k != 4 || m.links.size() != 4) return false;
+  auto near = [](double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(b)); };
+  auto near_v = [&](const Eigen::VectorXd& a, std::initializer_list<double> b) {
+    if (a.size() != static_cast<Eigen::Index>(b.size())) return false;
+    Eigen::Index i = 0;
+    for (double v : b)
+      if (!near(a[i++], v)) return false;
+    return true;
+  };
+  // chain and bodies (docs/model.md): axis, origin, mass, CoM, principal inertias
+  struct Body {
+    Eigen::Vector3d axis, p0;
+    double mass;
+    Eigen::Vector3d com, inertia;
+  };
+  const Body bodies[4] = {{{0, 1, 0}, {0, 0, 0}, 0.5, {0, 0, 0}, {0.001, 0.001, 0.001}},
+                          {{1, 0, 0}, {0, 0, 0}, 0.5, {0, 0, 0}, {0.001, 0.001, 0.001}},
+                          {{0, 0, 1}, {0, 0, 0}, 2.5, {0, 0, -0.12}, {0.020, 0.020, 0.004}},
+                          {{0, 1, 0}, {0, 0, -0.30}, 1.5, {0, 0, -0.16}, {0.012, 0.012, 0.0015}}};
+  for (int i = 0; i < 4; ++i) {
+    const Link& l = m.links[static_cast<std::size_t>(i)];
+    const Body& b = bodies[i];
+    const Eigen::Matrix3d I = b.inertia.asDiagonal();
+    if (!l.R0.isApprox(Eigen::Matrix3d::Identity(), 1e-12) || (l.axis - b.axis).norm() > 1e-9 ||
+        (l.p0 - b.p0).norm() > 1e-9 || !near(l.mass, b.mass) || (l.com - b.com).norm() > 1e-9 ||
+        (l.inertia - I).norm() > 1e-9 * I.norm())
+      return false;
+  }
+  const double pi = 3.14159265358979;
+  return (m.gravity - Eigen::Vector3d(0, 0, -9.81)).norm() <= 1e-9 && near_v(m.K_t, {188, 188, 103, 103}) &&
+         near_v(m.D_t, {2, 2, 1, 1}) && near_v(m.B, {0.6, 0.6, 0.1, 0.1}) && near_v(m.D_m, {1, 1, 0.5, 0.5}) &&
+         near_v(m.Gamma, {30, 30, 15, 15}) && near_v(m.q_min, {-pi, -pi, -pi, -pi}) && near_v(m.q_max, {pi, pi, pi, pi});
+}
+
+ControllerParams default_params(const Model& model, double T, const GainDesignOptions& opt) {
+  if (is_compact4(model)) {
+    ControllerParams p = paper_params(model);
+    p.T = T;
+    return p;
+  }
+  GainDesign d = design_gains(model, T, opt);
+  if (!d.ok) {
+    std::string why;
+    for (const std::string& line : d.account) why += "\n  " + line;
+    throw DesignError("default gains for " + model.name + " at T = " + fmt("%g", T) +
+                      " s: the gain design missed its targets (docs/gain_design.md); give the gains explicitly or "
+                      "choose another T:" + why);
+  }
+  return d.params;
+}
+
+}  // namespace psmc
