@@ -7,8 +7,8 @@ description: compact4 with B3 = B4 = 0.3, PSMC lambda = 0.1 at T = 0.5 ms, 0.1 r
 model:
   B: [0.6, 0.6, 0.3, 0.3]
 # The paper's gains, written out: this robot is not the built-in compact4 (its B differs), so
-# without them it would get designed gains (docs/gain_design.md), which are stable here; these
-# files exist to show the paper's gains on the heavier motors.
+# without them its defaults would come from the gain design (docs/gain_design.md), not the
+# paper; these files exist to show the paper's gains on the heavier motors.
 controller:
   kind: psmc
   form: discrete

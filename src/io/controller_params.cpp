@@ -63,6 +63,7 @@ ControllerParams parse_controller_params(const YamlCursor& node, const Model& mo
 }
 
 double peek_sample_period(const YamlCursor* node) {
+  if (node) node->require_map();
   if (!node || !node->has("T")) return ControllerParams{}.T;
   const double T = (*node)["T"].as_double();
   if (!std::isfinite(T) || T <= 0.0) (*node)["T"].fail("sample period must be > 0 and finite");
@@ -71,7 +72,6 @@ double peek_sample_period(const YamlCursor* node) {
 
 ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Model& model,
                                                 const GainDesignOptions& design) {
-  if (node) node->require_map();
   const double T = peek_sample_period(node);
   bool all_given = node != nullptr;
   for (const char* key : {"K_P", "K_D", "D_a", "lambda"}) all_given = all_given && node->has(key);

@@ -4,6 +4,7 @@
 #include "psmc/sim/gain_design.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>

@@ -7,8 +7,8 @@
 // Targets (checked on the full k-joint linearisation, SampledLoopMap, at every pose):
 //   - stable: spectral radius ρ(A_d) < 1 with the designed gains,
 //   - with margin: still ρ < 1 with every gain (K_P, K_D, D_a) ×margin and ×1/margin (default 2),
-//   - damped: every dominant mode (natural frequency ω_n ≤ dominance · the fastest designed
-//     position bandwidth) has ζ ≥ min_damping (default 0.5),
+//   - damped: every dominant mode (natural frequency ω_n in the position-loop band
+//     [min_i ω_i / dominance, dominance · max_i ω_i], ω_i = √(K_P,i / M̄_i)) has ζ ≥ min_damping (0.5),
 //   - as fast as that allows: per joint the largest bandwidth ω_i that passes these checks on a
 //     reduced single-joint loop (link inertia at the ends of the joint's range), then backed off
 //     joint by joint until the full loop passes.
@@ -16,8 +16,10 @@
 //   K_P = M̄_i ω_i²,  K_D = 2 ζ_p M̄_i ω_i  (the rigid PD loop M̄ s² + K_D s + K_P critically damped),
 //   λ = K_D / K_P (PSMC's proxy then pushes at a jump with K_D/λ = K_P, no harder than the PD of
 //   the same gains, whose saturated sliding has the time constant K_D/K_P: property (v)),
-//   D_a = 2 ζ_t √(K_t B) − D_t, at most d_max B / T (the transmission mode of eq. 22 in the
-//   feedback-linearised coordinates, φ̈ + (D_t + D_a)/B φ̇ + K_t/B φ = …, damped to ζ_t).
+//   D_a from {0, ¼, ½, 1, …, 64} · √(K_t B), at most d_max B / T, the value that lets the reduced
+//   single-joint loops (inertia min_q 1/(M⁻¹)_ii and M̄_i) pass with the largest ω_i.
+// The present method does not reach ζ ≥ 0.5 on arms whose motor inertia B exceeds the link
+// inertia (docs/gain_design.md, "Status and limits"): design_gains then returns ok = false.
 // The real-time core does not need this file: a robot loads the result as parameters.
 #include <Eigen/Core>
 #include <string>
@@ -35,7 +37,7 @@ struct GainDesignOptions {
   int inertia_samples = 512;      ///< poses sampled for the range of M_ii(q) and 1/(M⁻¹)_ii(q)
   double margin = 2.0;            ///< the loop must stay stable with all gains ×margin and ×1/margin
   double min_damping = 0.5;       ///< ζ of the dominant modes at the designed gains
-  double dominance = 4.0;         ///< dominant: ω_n ≤ dominance · max_i ω_i
+  double dominance = 4.0;         ///< dominant: min_i ω_i / dominance ≤ ω_n ≤ dominance · max_i ω_i
   double zeta_position = 1.0;     ///< ζ_p of the rigid PD loop at the largest inertia
   double d_max = 0.5;             ///< D_a ≤ d_max B / T (the discrete motor damping D_a T / B)
   double omega_max_T = 0.3;       ///< upper end of the bandwidth search: ω ≤ omega_max_T / T [rad/s]
