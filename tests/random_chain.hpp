@@ -9,6 +9,8 @@
 //   - actuators K_t ∈ [50, 300], D_t ∈ [0.5, 3], B ∈ [0.05, 1], D_m ∈ [0.1, 2], Γ ∈ [10, 50],
 //     ranges [−π, π]; K_t is doubled until validate_model() accepts the uniqueness bound of spec §2.
 // Same (k, seed) → same model (std::mt19937_64; libstdc++'s distributions).
+// random_chain(k, seed, ActuatorDraw::wide): the same chain with K_t log-uniform in [50, 5000] and
+// B log-uniform in [0.005, 2] (the gain design's test range); the default draw is unchanged.
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
@@ -47,9 +49,12 @@ inline Eigen::Vector3d random_box(std::mt19937_64& rng, double lo, double hi) {
 
 }  // namespace detail
 
+/// How random_chain draws K_t and B (see the file comment).
+enum class ActuatorDraw { narrow, wide };
+
 /// A random k-joint revolute chain with actuators, validated (see the file comment).
 /// Throws ModelError if no stiffness scaling makes it valid (does not happen for k ≤ 10).
-inline Model random_chain(int k, std::uint64_t seed) {
+inline Model random_chain(int k, std::uint64_t seed, ActuatorDraw draw = ActuatorDraw::narrow) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
@@ -82,9 +87,10 @@ inline Model random_chain(int k, std::uint64_t seed) {
   m.D_m.resize(k);
   m.Gamma.resize(k);
   for (int i = 0; i < k; ++i) {
-    m.K_t[i] = uniform(50.0, 300.0);
+    const bool wide = draw == ActuatorDraw::wide;
+    m.K_t[i] = wide ? std::exp(uniform(std::log(50.0), std::log(5000.0))) : uniform(50.0, 300.0);
     m.D_t[i] = uniform(0.5, 3.0);
-    m.B[i] = uniform(0.05, 1.0);
+    m.B[i] = wide ? std::exp(uniform(std::log(0.005), std::log(2.0))) : uniform(0.05, 1.0);
     m.D_m[i] = uniform(0.1, 2.0);
     m.Gamma[i] = uniform(10.0, 50.0);
   }

@@ -15,6 +15,7 @@
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/io/scenario_file.hpp"
+#include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/mujoco_plant.hpp"
 #include "psmc/sim/scenario.hpp"
 #include "tolerances.hpp"

@@ -24,7 +24,10 @@ constexpr double kEigenAbs = 1e-7;      // eigenvalues of two matrices that agre
 
 
 ControllerParams pid_params(const Model& m) {
-  ControllerParams p = default_params(m);
+  ControllerParams p;
+  p.Gamma = m.Gamma;
+  p.lambda = Eigen::VectorXd::Constant(m.k, 0.1);
+  p.K_P = p.K_I = p.K_D = p.D_a = Eigen::VectorXd::Zero(m.k);
   p.kind = ControllerParams::Kind::pd;
   p.K_P.setConstant(40.0);
   p.K_D.setConstant(4.0);

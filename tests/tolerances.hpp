@@ -34,4 +34,10 @@ inline constexpr double metrics_exact = 1e-12;       ///< metrics of synthetic s
 inline constexpr double reference_sampler = 1e-12;   ///< ReferenceSampler vs evaluate() over 400 s of slow sines, relative to A (A ω for q̇_d); evaluate's own ψ is rounded by ~2e-13 rad there
 inline constexpr double reference_sampler_drift = 1e-13;  ///< what the sampler's phasor recurrence may add to the direct evaluation's error (relative to A)
 
+
+// Gain design (docs/gain_design.md)
+inline constexpr double gain_design_equilibrium = 1e-9;  ///< analyze_stability's fixed-point residual at a design pose (Gauss–Newton, round-off of the held torques)
+inline constexpr double gain_design_rho = 1e-7;         ///< ρ from the design's closed-form equilibrium vs analyze_stability's Gauss–Newton one (FD Jacobians, step 1e-6)
+inline constexpr double gain_design_damping = 1e-6;      ///< ζ from the design's Jacobian vs analyze_stability's (different equilibrium solve: FD noise ~1e-8)
+
 }  // namespace psmc::tol

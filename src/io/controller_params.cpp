@@ -85,8 +85,9 @@ ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Mo
     try {
       base = default_params(model, T, design);
     } catch (const DesignError& e) {
-      const std::string file = node ? node->file : "";
-      throw DesignError((file.empty() ? std::string() : file + ": ") + "controller: " + e.what());
+      // a mapping names its file; without one the caller (the scenario reader) does
+      if (!node) throw;
+      throw DesignError((node->file.empty() ? std::string() : node->file + ": ") + "controller: " + e.what());
     }
   }
   return node ? parse_controller_params(*node, model, base) : base;

@@ -273,7 +273,12 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
       sc.reference.at_sample(N * j / 16, T, r);
       if (r.q_d.allFinite()) design.extra_poses.push_back(r.q_d);
     }
-    sc.controller = parse_controller_with_defaults(node, sc.model, design);
+    try {
+      sc.controller = parse_controller_with_defaults(node, sc.model, design);
+    } catch (const DesignError& e) {
+      if (node) throw;
+      throw DesignError((root.file.empty() ? std::string() : root.file + ": ") + "controller: " + e.what());
+    }
   }
   // sampling
   sc.sim.T = sc.controller.T;
