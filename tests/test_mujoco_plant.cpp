@@ -270,7 +270,11 @@ TEST(MujocoPlant, ExportedMjcfLoadsInMuJoCo) {
     mj_deleteModel(m);
   }
   // a scenario: its actuator overrides and its plant step
-  mjModel* m = export_and_load("--scenario " + kScenarios + "/step.yaml --set model.B=0.7 --set substeps=4", dir + "/sc.xml");
+  // (a changed robot is not compact4: its gains are given, docs/gain_design.md)
+  mjModel* m = export_and_load("--scenario " + kScenarios +
+                                   "/step.yaml --set model.B=0.7 --set substeps=4 --set controller.K_P=200 "
+                                   "--set controller.K_D=50 --set controller.D_a=20",
+                               dir + "/sc.xml");
   ASSERT_NE(m, nullptr);
   const int th1 = m->jnt_dofadr[mj_name2id(m, mjOBJ_JOINT, "theta1")];
   EXPECT_DOUBLE_EQ(m->dof_armature[th1], 0.7);

@@ -113,7 +113,10 @@ TEST(SimScenario, PaperScenariosParseWithTheirEvents) {
   // --set overrides reach nested keys and list entries before validation
   const Scenario o = io::load_scenario(kScenarios + "/step.yaml",
                                        {"controller.lambda=0.5", "duration=1", "model.B=[0.6,0.6,0.3,0.3]",
-                                        "name=other", "integrator=dopri5"});
+                                        "name=other", "integrator=dopri5",
+                                        // a changed robot is not compact4: its gains are given (docs/gain_design.md)
+                                        "controller.K_P=[200,200,100,100]", "controller.K_D=[50,50,20,20]",
+                                        "controller.D_a=[20,20,10,10]"});
   EXPECT_EQ(o.controller.lambda, Eigen::VectorXd::Constant(4, 0.5));
   EXPECT_EQ(o.sim.duration, 1.0);
   EXPECT_EQ(o.model.B[2], 0.3);
