@@ -6,7 +6,6 @@
 #include "commands.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/scenario_file.hpp"
-#include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/mujoco_model.hpp"
 
 namespace psmc::cli {
@@ -35,11 +34,12 @@ void add_export_mjcf_command(CLI::App& app) {
       std::cout << sim::mjcf_from_model(sc.model, mjcf);
       return;
     }
-    // the robot alone, at the default plant step (T = 1 ms, 2 RK4 sub-steps)
+    // the robot alone, at the default plant step (T = 1 ms, 2 RK4 sub-steps); only the default
+    // T is needed, so no gains are designed (default_params would run the design for a robot
+    // that is not compact4, docs/gain_design.md)
     const Model model = o->robot.load();
-    const ControllerParams defaults = default_params(model);
     sim::MjcfOptions mjcf;
-    mjcf.timestep = defaults.T / IntegratorOptions{}.substeps;
+    mjcf.timestep = ControllerParams{}.T / IntegratorOptions{}.substeps;
     std::cout << sim::mjcf_from_model(model, mjcf);
   });
 }
