@@ -34,11 +34,12 @@ void add_export_mjcf_command(CLI::App& app) {
       std::cout << sim::mjcf_from_model(sc.model, mjcf);
       return;
     }
-    // the robot alone, at the default plant step (T = 1 ms, the model's default RK4 sub-steps)
+    // the robot alone, at the default plant step (T = 1 ms, the model's default RK4 sub-steps);
+    // only the default T is needed, so no gains are designed (docs/gain_design.md)
     const Model model = o->robot.load();
-    const ControllerParams defaults = default_params(model);
     sim::MjcfOptions mjcf;
-    mjcf.timestep = defaults.T / auto_substeps(model, defaults.T);
+    const double T = ControllerParams{}.T;
+    mjcf.timestep = T / auto_substeps(model, T);
     std::cout << sim::mjcf_from_model(model, mjcf);
   });
 }

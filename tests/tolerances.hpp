@@ -48,4 +48,9 @@ inline constexpr double safe_state_energy_transient = 0.2;
 // Shipped robots (docs/robots.md)
 inline constexpr double start_pose_sigma_min = 0.02;  ///< smallest singular value of the flange Jacobian (6×k) at a scenario's start pose: away from kinematic singularities [m/rad]
 
+// Gain design (docs/gain_design.md)
+inline constexpr double gain_design_equilibrium = 1e-9;  ///< analyze_stability's fixed-point residual at a design pose (Gauss–Newton, round-off of the held torques)
+inline constexpr double gain_design_rho = 1e-7;         ///< ρ from the design's closed-form equilibrium vs analyze_stability's Gauss–Newton one (FD Jacobians, step 1e-6)
+inline constexpr double gain_design_damping = 1e-6;      ///< ζ from the design's Jacobian vs analyze_stability's (different equilibrium solve: FD noise ~1e-8)
+
 }  // namespace psmc::tol

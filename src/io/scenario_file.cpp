@@ -6,11 +6,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/interaction_file.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "psmc/sim/gain_design.hpp"
 
 namespace psmc::io {
 
@@ -180,7 +182,7 @@ ReferenceTrajectory parse_reference(const YamlCursor& root, int k, const std::st
 void check_reference_range(const YamlCursor& root, const Scenario& sc) {
   const Model& m = sc.model;
   const int k = m.k;
-  const double T = sc.controller.T, D = sc.sim.duration;
+  const double T = sc.sim.T, D = sc.sim.duration;
   const long N = std::lround(D / T);
   const ReferenceTrajectory& ref = sc.reference;
   auto refuse = [&](int j, double v, double t, const std::string& how) {
@@ -308,14 +310,15 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
   if (root.has("description")) sc.description = root["description"].as_string();
   sc.model = parse_model(root, base_dir);
   const int k = sc.model.k;
-  // controller: the model's defaults with the scenario's overrides
-  sc.controller = root.has("controller") ? parse_controller_params(root["controller"], sc.model, default_params(sc.model))
-                                         : default_params(sc.model);
   sc.reference = parse_reference(root, k, base_dir);
-  // duration and sampling
   sc.sim.duration = root.required("duration").as_double();
   if (!(sc.sim.duration > 0) || !std::isfinite(sc.sim.duration)) root["duration"].fail("must be a finite time > 0 [s]");
-  sc.sim.T = sc.controller.T;
+  // the controller's sample period, read ahead: the reference check, the sub-steps and the gain
+  // design depend on it (a bad reference is refused before any design runs)
+  std::optional<YamlCursor> controller_node;
+  if (root.has("controller")) controller_node = root["controller"];
+  const YamlCursor* controller = controller_node ? &*controller_node : nullptr;
+  sc.sim.T = peek_sample_period(controller);
   if (std::lround(sc.sim.duration / sc.sim.T) < 1) root["duration"].fail("shorter than one sample period");
   check_reference_range(root, sc);
   // integrator
@@ -356,6 +359,27 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
     if (th0) sc.x0.segment(k, k) = *th0;
     if (dq0) sc.x0.segment(2 * k, k) = *dq0;
     if (dth0) sc.x0.segment(3 * k, k) = *dth0;
+  }
+  // controller: the robot's defaults at the scenario's T (designed for its initial pose and the
+  // poses its reference visits unless the gains are all given), with the scenario's overrides
+  {
+    const YamlCursor* node = controller;
+    GainDesignOptions design;
+    design.integrator = sc.sim.integrator;
+    design.extra_poses.push_back(sc.x0.head(k));
+    const double T = sc.sim.T;
+    Reference r(k);
+    const long N = std::max(1L, std::lround(sc.sim.duration / T));
+    for (long j = 0; j <= 16; ++j) {
+      sc.reference.at_sample(N * j / 16, T, r);
+      if (r.q_d.allFinite()) design.extra_poses.push_back(r.q_d);
+    }
+    try {
+      sc.controller = parse_controller_with_defaults(node, sc.model, design);
+    } catch (const DesignError& e) {
+      if (node) throw;
+      throw DesignError((root.file.empty() ? std::string() : root.file + ": ") + "controller: " + e.what());
+    }
   }
   if (root.has("sensors")) sc.sim.sensors = parse_sensors(root["sensors"]);
   // plant: ours (default) or MuJoCo's (discrete controllers, RK4 at T / substeps)
