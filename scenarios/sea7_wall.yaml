@@ -2,14 +2,20 @@
 # the arm sideways into a padded wall. The reference ramps joint 1 from 0 to -0.7 rad over
 # 0.7 s; the flange (0.31 m from the base axis) meets the wall y = -0.12 m at q1 ≈ -0.4 rad and
 # is held there while the position error grows. At 2.5 s the reference returns to -0.3 rad (out
-# of the wall) and the arm recovers. 5 s. No controller gains set (default_params).
+# of the wall) and the arm recovers. 5 s. Gains set below (docs/robots.md).
 name: sea7_wall
 description: sea7 swings its flange into a compliant wall, is blocked, then the reference returns
 model:
   urdf: ../models/sea7.urdf
   actuators: ../models/sea7.yaml
 controller:
-  kind: psmc
+  # Tomei's motor PD, hand-tuned (psmc analyze: spectral radius 0.987): no stable gains of the
+  # PSMC cascade were found for this arm, designed or by hand (docs/robots.md)
+  kind: tomei
+  K_P: [1500, 1500, 1000, 1000, 250, 250, 250]
+  K_D: [84, 84, 54, 54, 5.4, 5.4, 5.4]
+  D_a: [0, 0, 0, 0, 0, 0, 0]
+  lambda: 0.1
 initial:
   q: [0, -0.785398, 0, -2.356194, 0, 1.570796, 0.785398]
 reference:

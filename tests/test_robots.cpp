@@ -5,6 +5,7 @@
 // 1e-6 rad of a tight dopri5 run on them, on compact4 and on random chains (docs/simulator.md).
 #include <gtest/gtest.h>
 #include <urdf_parser/urdf_parser.h>
+#include <yaml-cpp/yaml.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -230,12 +231,12 @@ TEST(Robots, ShippedScenariosParseWithReferencesInsideTheJointRanges) {
     }
     const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd>(Jac).singularValues();
     EXPECT_GT(sv[5], tol::start_pose_sigma_min) << "singular values " << sv.transpose();
-    // no gains set: the controller is the robot's default_params apart from the kind
-    const ControllerParams def = default_params(m);
-    EXPECT_EQ(sc.controller.K_P, def.K_P);
-    EXPECT_EQ(sc.controller.K_D, def.K_D);
-    EXPECT_EQ(sc.controller.lambda, def.lambda);
-    EXPECT_EQ(sc.controller.D_a, def.D_a);
+    // the gains are the file's own (docs/robots.md), read here with yaml-cpp directly
+    const YAML::Node ctl = YAML::LoadFile(kScenarios + "/" + file + ".yaml")["controller"];
+    for (int i = 0; i < m.k; ++i) {
+      EXPECT_EQ(sc.controller.K_P[i], ctl["K_P"][i].as<double>());
+      EXPECT_EQ(sc.controller.K_D[i], ctl["K_D"][i].as<double>());
+    }
   }
 }
 
