@@ -6,6 +6,9 @@
 #include "psmc/io/paths.hpp"
 #include "psmc/io/scenario_file.hpp"
 
+// the reader is fuzzed, not the gain design (seconds per robot that is not compact4)
+static const psmc::io::ScenarioReadOptions kSetRead{false};
+
 PSMC_FUZZ_TARGET(fuzz_set) {
   static const std::string dir = psmc::io::data_dir("PSMC_SCENARIOS_DIR", "scenarios", "step.yaml");
   static const std::string step = [] {
@@ -18,5 +21,5 @@ PSMC_FUZZ_TARGET(fuzz_set) {
   std::vector<std::string> overrides;
   std::stringstream lines(psmc::fuzz::text(data, size));
   for (std::string l; std::getline(lines, l);) overrides.push_back(l);
-  return psmc::fuzz::guarded([&] { psmc::io::parse_scenario(step, "step.yaml", dir, overrides); });
+  return psmc::fuzz::guarded([&] { psmc::io::parse_scenario(step, "step.yaml", dir, overrides, kSetRead); });
 }

@@ -132,3 +132,19 @@ TEST(FuzzFindings, UrdfJointsThatDoNotFormATreeAreRejectedBeforeUrdfdom) {
                        "<inertia ixx=\"0.1\" ixy=\"0\" ixz=\"0\" iyy=\"0.1\" iyz=\"0\" izz=\"0.1\"/></inertial></link>" +
                        joint("j1", "base", "a") + "</robot>"));
 }
+
+TEST(FuzzFindings, WithTheDesignOffAChangedRobotNeedsItsGains) {
+  // the fuzz harnesses read scenarios with the gain design off: a robot that is not compact4
+  // and leaves gains out is refused by name; with every gain given it is read as usual
+  const psmc::io::ScenarioReadOptions off{false};
+  const std::string dir = std::string(PSMC_SOURCE_DIR) + "/scenarios";
+  const std::string text = "duration: 0.1\nmodel: {K_t: [1e4, 1e4, 2e4, 2e4]}\n";
+  expect_input_error([&](const std::string& t) { psmc::io::parse_scenario(t, "s.yaml", dir, {}, off); }, text,
+                     "s.yaml", "give K_P, K_D, D_a and lambda");
+  const psmc::Scenario sc = psmc::io::parse_scenario(
+      text + "controller: {K_P: 200, K_D: 50, D_a: 20, lambda: 0.1}\n", "s.yaml", dir, {}, off);
+  EXPECT_EQ(sc.controller.K_P[3], 200.0);
+  EXPECT_EQ(sc.model.K_t[3], 2e4);
+  // compact4 itself keeps the paper's defaults
+  EXPECT_EQ(psmc::io::parse_scenario("duration: 0.1\n", "s.yaml", dir, {}, off).controller.K_P[0], 200.0);
+}

@@ -291,7 +291,7 @@ SensorParams parse_sensors(const YamlCursor& c) {
 
 }  // namespace
 
-Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir) {
+Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir, const ScenarioReadOptions& read) {
   root.require_map();
   root.only_keys(scenario_keys());
   Scenario sc;
@@ -374,6 +374,10 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir)
       sc.reference.at_sample(N * j / 16, T, r);
       if (r.q_d.allFinite()) design.extra_poses.push_back(r.q_d);
     }
+    if (!read.design_gains && !is_compact4(sc.model) &&
+        !(node && node->has("K_P") && node->has("K_D") && node->has("D_a") && node->has("lambda")))
+      throw InputError(root.file, "controller",
+                       "this robot is not compact4 and the gain design is off: give K_P, K_D, D_a and lambda");
     try {
       sc.controller = parse_controller_with_defaults(node, sc.model, design);
     } catch (const DesignError& e) {
@@ -479,10 +483,10 @@ void apply_override(YamlCursor& root, const std::string& assignment) {
 }
 
 Scenario parse_scenario(const std::string& yaml_text, const std::string& name, const std::string& base_dir,
-                        const std::vector<std::string>& overrides) {
+                        const std::vector<std::string>& overrides, const ScenarioReadOptions& read) {
   YamlCursor root = load_yaml_string(yaml_text, name);
   for (const auto& o : overrides) apply_override(root, o);
-  return scenario_from_yaml(root, base_dir);
+  return scenario_from_yaml(root, base_dir, read);
 }
 
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {

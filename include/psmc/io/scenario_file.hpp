@@ -17,6 +17,14 @@ namespace psmc::io {
 /// their hidden temporaries), which file systems limit to 255 bytes.
 inline constexpr std::size_t kMaxScenarioName = 200;
 
+/// How a scenario is read. design_gains = false: a robot other than the built-in compact4 whose
+/// K_P, K_D, D_a and lambda are not all given is refused (InputError naming `controller`) instead of
+/// getting designed gains (docs/gain_design.md) — for the fuzz harnesses, which test the reader,
+/// not the seconds-long design.
+struct ScenarioReadOptions {
+  bool design_gains = true;
+};
+
 /// Reads and validates a scenario. overrides: "dotted.key=value" assignments (the value is
 /// parsed as YAML; numeric path parts index lists, e.g. "reference.2=0.3") applied to the
 /// document before validation.
@@ -24,10 +32,10 @@ Scenario load_scenario(const std::string& path, const std::vector<std::string>& 
 
 /// Same from text; `name` stands for the file in messages, relative paths resolve from base_dir.
 Scenario parse_scenario(const std::string& yaml_text, const std::string& name, const std::string& base_dir,
-                        const std::vector<std::string>& overrides = {});
+                        const std::vector<std::string>& overrides = {}, const ScenarioReadOptions& read = {});
 
 /// Validates a parsed document (root: mapping) into a Scenario; base_dir resolves relative paths.
-Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir);
+Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir, const ScenarioReadOptions& read = {});
 
 /// Applies one "dotted.key=value" override to the document (creating missing mappings).
 /// Throws InputError(file, "--set", …) for a malformed assignment.
