@@ -17,6 +17,8 @@
 #include <thread>
 #include <vector>
 
+#include "psmc/io/robot_files.hpp"
+
 extern char** environ;
 
 namespace {
@@ -205,3 +207,26 @@ TEST(ExitCodes, SignalStopsPaperCleanly) {
 }
 
 }  // namespace
+
+// The gains psmc gave any robot with k != 4 before the gain design (compact4's shoulder values
+// scaled by K_t,i / 188): on the 6-DOF sea6 arm the 1 ms sampled loop is unstable.
+TEST(ExitCodes, OldStiffnessScaledGainsOnSea6AreRefusedAndDivergeWhenAllowed) {
+  const psmc::Model m =
+      psmc::io::load_robot(std::string(PSMC_SOURCE_DIR) + "/models/sea6.urdf", std::string(PSMC_SOURCE_DIR) + "/models/sea6.yaml");
+  auto scaled = [&](double base) {
+    std::string v = "[";
+    for (int i = 0; i < m.k; ++i) v += (i ? ", " : "") + std::to_string(base * m.K_t[i] / 188.0);
+    return v + "]";
+  };
+  const fs::path d = fresh_dir("sea6_old");
+  const std::string run = "run " + kScenarios + "/sea6_step.yaml --out '" + d.string() + "' --set duration=1.0" +
+                          " --set 'controller.K_P=" + scaled(200) + "' --set 'controller.K_D=" + scaled(50) +
+                          "' --set 'controller.D_a=" + scaled(20) + "'";
+  std::string err;
+  EXPECT_EQ(cli(run, err), 3) << err;
+  EXPECT_TRUE(has(err, "psmc tune")) << err;
+  EXPECT_EQ(cli(run + " --allow-unstable", err), 4) << err;
+  const std::string json = slurp(d / "metrics.json");
+  EXPECT_TRUE(has(json, "\"status\": \"diverged\"") || has(json, "\"status\": \"faulted\"")) << json;
+  fs::remove_all(d);
+}
