@@ -83,7 +83,8 @@ TEST(RunGuard, FindsALoopUnstableOnlyAtAPoseTheReferenceVisitsLater) {
   // unstable about rest at q = 0. Start at 0.5, go back to 0 at t = 1 s.
   const std::string yaml =
       "model: {B: [0.6, 0.6, 0.3, 0.3]}\n"
-      "controller: {kind: psmc, lambda: 0.1, T: 0.001}\n"
+      "controller: {kind: psmc, lambda: 0.1, T: 0.001, K_P: [200, 200, 100, 100], K_D: [50, 50, 20, 20],\n"
+      "             D_a: [20, 20, 10, 10]}\n"  // the paper's gains: a changed robot gets no defaults
       "initial: {q: 0.5}\n"
       "reference: {all: [0.5, {type: step, time: 1.0, size: -0.5}]}\n"
       "duration: 2.0\n";
