@@ -31,7 +31,7 @@ bench: build
 clean:
 	rm -rf $(BUILD) out
 
-# --- hardening (issue 6) -------------------------------------------------------------------
+# --- hardening (docs/hardening.md) -------------------------------------------------------------------
 # AddressSanitizer + UndefinedBehaviorSanitizer build of the library and the whole test suite
 # (clang, its own build directory; any report fails the run), plus the libFuzzer harnesses,
 # which reuse the same build. Kept lean for CI: -O1 and line tables only (enough for

@@ -1,4 +1,4 @@
-// psmc lq: the LQ design of the torque loop (spec §5, eq. 29–30) as JSON.
+// psmc lq: the LQ design of the torque loop (docs/method.md §5, eq. 29–30) as JSON.
 #include <iostream>
 #include <memory>
 

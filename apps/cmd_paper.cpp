@@ -67,7 +67,7 @@ void add_paper_command(CLI::App& app) {
     std::vector<const ScenarioResult*> results;
     for (const PaperOutcome& o : outcomes) results.push_back(&o.result);
     io::write_metrics_json(dir + "/metrics.json", results);
-    // interaction runs (issue 5): wall, push, clamp × four controllers, in DIR/interaction/
+    // interaction runs (docs/interaction.md): wall, push, clamp × four controllers, in DIR/interaction/
     std::vector<io::InteractionOutcome> inter;
     try {
       inter = io::run_interaction_experiments(dir + "/interaction", {*allow_unstable, stop.flag()});

@@ -1,4 +1,4 @@
-// One full controller sample on compact4 (issue 3): q̄ by Newton–Raphson, position law,
+// One full controller sample on compact4 (docs/controllers.md): q̄ by Newton–Raphson, position law,
 // FL+LQ torque loop — ours, against the same sample computed with KDL's dynamics.
 #include <benchmark/benchmark.h>
 

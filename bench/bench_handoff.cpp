@@ -1,4 +1,4 @@
-// The cost of handing work between two threads (issue 6, soak speed): one round trip between
+// The cost of handing work between two threads (docs/hardening.md, soak speed): one round trip between
 // the benchmark thread and a worker spinning on an atomic. A plant split over two cores (the
 // τ_m-independent part of an RK4 step computed while the controller runs) pays at least one
 // such round trip per sample; compare it in the same run with BM_PlantSample_RK4 and

@@ -1,5 +1,5 @@
-// Our plant against the MuJoCo plant (issue 5): wall time per simulated second of compact4 on
-// each, with the same controller (discrete PSMC, λ = 0.1) on the step experiment of spec §8,
+// Our plant against the MuJoCo plant (docs/mujoco.md): wall time per simulated second of compact4 on
+// each, with the same controller (discrete PSMC, λ = 0.1) on the step experiment of docs/method.md §8,
 // RK4 at the same step (T = 1 ms, 2 sub-steps) in both, so at equal accuracy (the two agree to
 // round-off, tests/test_mujoco_plant.cpp). BM_Plants_Ratio times both in one run and reports:
 //   own_ms_per_s, mujoco_ms_per_s, ratio              closed loop (controller + plant)

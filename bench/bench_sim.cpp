@@ -1,4 +1,4 @@
-// Simulator benchmarks (issue 4): one 10 s closed-loop run of compact4 at T = 1 ms with the
+// Simulator benchmarks (docs/simulator.md): one 10 s closed-loop run of compact4 at T = 1 ms with the
 // default integrator (RK4, default sub-steps), aim ≤ 20 ms; the pieces that make it up
 // (one plant sample, one controller update); and the dopri5 reference for comparison.
 #include <benchmark/benchmark.h>
@@ -15,7 +15,7 @@ const psmc::Model& robot() {
   return model;
 }
 
-// The step experiment of spec §8 with the given controller kind, 10 s.
+// The step experiment of docs/method.md §8 with the given controller kind, 10 s.
 psmc::Scenario step_scenario(psmc::ControllerParams::Kind kind, psmc::Integrator method) {
   psmc::Scenario sc = psmc::default_scenario(robot(), "bench", 10.0);
   sc.controller.kind = kind;

@@ -1,4 +1,4 @@
-// psmc_soak [SCENARIO] [--minutes M] [--set key=value ...]: the long run of issue 6 item 5, outside `make test`.
+// psmc_soak [SCENARIO] [--minutes M] [--set key=value ...]: the long run of docs/hardening.md ("Long run"), outside `make test`.
 // Runs the soak scenario (default scenarios/soak.yaml, one simulated hour of compact4 with
 // random smooth references and random steps) and checks every sample: no non-finite value in
 // the trace or the log, Newton–Raphson iterations bounded by r_max, no latched fault, and the

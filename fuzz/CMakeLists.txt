@@ -1,4 +1,4 @@
-# libFuzzer harnesses, one per input the tool reads (issue 6). Built with clang:
+# libFuzzer harnesses, one per input the tool reads (docs/hardening.md). Built with clang:
 #   make fuzz FUZZ_SECONDS=N   — runs each for N seconds on a corpus seeded from models/ and scenarios/
 file(GLOB PSMC_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 foreach(src ${PSMC_FUZZ_SOURCES})

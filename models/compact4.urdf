@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- compact4: a 4-DOF anthropomorphic compliant arm (shoulder flexion/extension,
-     shoulder abduction/adduction, upper-arm rotation, elbow flexion), spec §7.
+     shoulder abduction/adduction, upper-arm rotation, elbow flexion), docs/method.md §7.
      Only the joint stiffnesses (in compact4.yaml) come from the paper (Kashiri et al. 2014);
      every geometric and inertial value here is a reconstruction of an arm of that class.
      z up; at q = 0 the arm hangs straight down. -->

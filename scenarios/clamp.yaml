@@ -1,4 +1,4 @@
-# Interaction (issue 5, docs/interaction.md): a person grabs the forearm while the arm moves.
+# Interaction (docs/interaction.md): a person grabs the forearm while the arm moves.
 # The arm holds shoulder 0.3 rad, elbow 0.8 rad; at 0.8 s the forearm's middle is clamped by a
 # stiff spring-damper to where it is; the reference then moves the shoulder by +0.4 rad
 # (1.0–1.4 s) against the hand; at 2.5 s the forearm is released and the arm catches up.

@@ -1,7 +1,7 @@
-# The step experiment with realistic sensors (spec §6): 17-bit motor and 14-bit link encoders,
+# The step experiment with realistic sensors (docs/method.md §6): 17-bit motor and 14-bit link encoders,
 # Gaussian velocity noise, and a one-sample delay. Seeded, so two runs are bit-identical.
 name: noisy_step
-description: step of spec §8 with quantised encoders, velocity noise and a one-sample delay
+description: step of docs/method.md §8 with quantised encoders, velocity noise and a one-sample delay
 controller: {kind: psmc, lambda: 0.1}
 reference:
   all: {type: step, time: 0.1, size: 0.5}

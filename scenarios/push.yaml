@@ -1,4 +1,4 @@
-# Interaction (issue 5, docs/interaction.md): the arm holds a pose (shoulder forward 0.4 rad,
+# Interaction (docs/interaction.md): the arm holds a pose (shoulder forward 0.4 rad,
 # elbow bent 0.8 rad) and someone pushes the forearm sideways: a 60 N half-sine pulse of 0.2 s
 # at 1.0 s on the middle of the forearm, along +y (it loads shoulder abduction and upper-arm
 # rotation). `psmc paper` runs it with PD (K_I = 0), PID, PSMC λ = 0.1 and Tomei.

@@ -1,4 +1,4 @@
-# The paper's sine experiment (Fig. 6-8, spec §8): joints 1, 2 hold 0; joints 3, 4 track
+# The paper's sine experiment (Fig. 6-8, docs/method.md §8): joints 1, 2 hold 0; joints 3, 4 track
 # 0.5 sin(2π·0.5·t) rad from t = 0 with a +0.6 rad discontinuity at t = 2.7 s that stays; 5 s.
 name: sine
 description: joints 3-4 track 0.5 sin(pi t) with a +0.6 rad jump at 2.7 s (Kashiri et al. 2014, Fig. 6-8)

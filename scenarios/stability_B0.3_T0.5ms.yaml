@@ -1,4 +1,4 @@
-# Spec §7: compact4 with B3 = B4 = 0.3 kg m^2 and the paper's PSMC (lambda = 0.1), as in
+# docs/method.md §7: compact4 with B3 = B4 = 0.3 kg m^2 and the paper's PSMC (lambda = 0.1), as in
 # scenarios/stability_B0.3_T1ms.yaml, but sampled at 2 kHz. `psmc analyze` reports a spectral
 # radius below 1 (the joint-3 mode near 130 rad/s now decays at about 1.2 1/s) and the run
 # settles.

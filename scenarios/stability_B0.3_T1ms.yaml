@@ -2,7 +2,7 @@
 # run it with `psmc run scenarios/stability_B0.3_T1ms.yaml --allow-unstable` (it then ends with
 # exit 4, status "diverged"; add --allow-faults for exit 0).
 #
-# Spec §7: compact4 with the elbow-side motor inertias B3 = B4 = 0.3 kg m^2 (instead of 0.1) and
+# docs/method.md §7: compact4 with the elbow-side motor inertias B3 = B4 = 0.3 kg m^2 (instead of 0.1) and
 # the paper's PSMC (lambda = 0.1) sampled at 1 kHz. Linearised about the initial rest state
 # (`psmc analyze`), the continuous-time loop is stable but the 1 ms sampled loop is not: one mode
 # of joint 3 near 130 rad/s has |z| slightly above 1 (a slow growth, about 0.16 1/s). The small

@@ -1,4 +1,4 @@
-# Interaction (issue 5, docs/interaction.md): the shoulder swings the straight arm forward into
+# Interaction (docs/interaction.md): the shoulder swings the straight arm forward into
 # a compliant (padded) wall in front of it. The reference ramps joint 1 from 0 to 0.9 rad over 0.6 s; the
 # forearm tip (0.62 m from the shoulder) meets the wall x = -0.35 m at q1 ≈ 0.6 rad and is held
 # there while the position error grows. At 2.5 s the reference returns to 0.3 rad (out of the

@@ -1,4 +1,4 @@
-// Adversarial tests (issue 6 item 3): every controller fed with more than 10⁶ sensor samples
+// Adversarial tests (docs/hardening.md): every controller fed with more than 10⁶ sensor samples
 // in total, drawn from plausible motion, extreme values, NaN, ±Inf, denormals, exact range
 // boundaries and sudden jumps; and the LQ design on random valid and invalid actuator sets.
 //

@@ -1,4 +1,4 @@
-// Controllers (issue 3): interface contract, safe state, zero allocation, determinism,
+// Controllers (docs/controllers.md): interface contract, safe state, zero allocation, determinism,
 // the feedback linearisation of eq. (20)–(22) and the torque loop's tracking.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -216,7 +216,7 @@ TEST(Controllers, PositionTorqueNeverExceedsGamma) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-3.0, 3.0);
   for (const Case& cs : kCases) {
-    if (cs.kind == Kind::tomei) continue;  // Tomei's law has no torque limit (spec §4)
+    if (cs.kind == Kind::tomei) continue;  // Tomei's law has no torque limit (docs/method.md §4)
     auto c = make_controller(robot(), params(cs.kind, cs.form));
     Command out(robot().k);
     Eigen::VectorXd z = Eigen::VectorXd::Zero(c->continuous_state_size()), dz = z;

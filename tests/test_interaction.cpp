@@ -1,4 +1,4 @@
-// Physical interaction (issue 5, items 3–4): the point Jacobian against finite differences,
+// Physical interaction (docs/interaction.md): the point Jacobian against finite differences,
 // the contact models (zero outside the window and when not penetrating, no adhesion, clamp
 // anchor), no allocation in the hook, every interaction scenario end to end with finite
 // safety metrics on our plant and on MuJoCo's, metrics.json, and the rejections of the

@@ -1,4 +1,4 @@
-// LQ design of the torque loop (spec §5, paper eq. 22–30): Riccati residual, closed-loop
+// LQ design of the torque loop (docs/method.md §5, paper eq. 22–30): Riccati residual, closed-loop
 // spectrum, gains against an independent Hamiltonian-eigenvector solution, decoupling,
 // closed forms and rejections.
 #include <gtest/gtest.h>
@@ -26,7 +26,7 @@ using Eigen::VectorXcd;
 using Eigen::VectorXd;
 using psmc::DesignError;
 
-// compact4 actuator values (spec §7).
+// compact4 actuator values (docs/method.md §7).
 VectorXd Kt4() { return (VectorXd(4) << 188, 188, 103, 103).finished(); }
 VectorXd Dt4() { return (VectorXd(4) << 2, 2, 1, 1).finished(); }
 VectorXd B4() { return (VectorXd(4) << 0.6, 0.6, 0.1, 0.1).finished(); }
@@ -42,7 +42,7 @@ MatrixXd default_Q(int k) {
   return q.asDiagonal();
 }
 
-// Ā [3k×3k] written element by element from spec §5 (independent of the library's blocks).
+// Ā [3k×3k] written element by element from docs/method.md §5 (independent of the library's blocks).
 MatrixXd A_bar_by_hand(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B) {
   const int k = static_cast<int>(K_t.size());
   MatrixXd A = MatrixXd::Zero(3 * k, 3 * k);
@@ -136,7 +136,7 @@ TEST(LqDesign, Compact4DefaultsResidualAndPositiveDefiniteP) {
   const Eigen::SelfAdjointEigenSolver<MatrixXd> es(d.P);
   EXPECT_GT(es.eigenvalues().minCoeff(), 0.0);
   EXPECT_DOUBLE_EQ(d.mu, 1.0);
-  // Ā and F̄ as written in spec §5.
+  // Ā and F̄ as written in docs/method.md §5.
   EXPECT_EQ(d.A_bar, A_bar_by_hand(Kt4(), Dt4(), B4()));
   MatrixXd F = MatrixXd::Zero(12, 4);
   F.block(4, 0, 4, 4).setIdentity();

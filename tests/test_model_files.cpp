@@ -1,4 +1,4 @@
-// Robot files (issue 2 item 2): the built-in robot loads; every malformed URDF or actuator
+// Robot files (docs/model.md): the built-in robot loads; every malformed URDF or actuator
 // file is rejected with a message naming the file, the element or key, and what was expected.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -68,7 +68,7 @@ TEST(ModelFiles, Compact4LoadsWithSpecValues) {
   EXPECT_EQ(m.links[3].p0, Eigen::Vector3d(0, 0, -0.30));
   EXPECT_DOUBLE_EQ(m.links[2].mass, 2.5);
   EXPECT_EQ(m.links[3].com, Eigen::Vector3d(0, 0, -0.16));
-  // spec §7: link inertia about the upper-arm axis at q = 0 is about 0.0055 kg m²
+  // docs/method.md §7: link inertia about the upper-arm axis at q = 0 is about 0.0055 kg m²
   Data d(m);
   crba(m, d, Eigen::VectorXd::Zero(4));
   EXPECT_NEAR(d.M(2, 2), 0.0055, 1e-12);

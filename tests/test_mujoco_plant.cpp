@@ -1,4 +1,4 @@
-// The MuJoCo plant (issue 5 items 1–2): with contacts off, our plant and MuJoCo's, driven by
+// The MuJoCo plant (docs/mujoco.md): with contacts off, our plant and MuJoCo's, driven by
 // the same controller on the paper scenarios, agree to ≤ 1e-6 rad over the whole run (RK4 at
 // the same step in both); the external torque hook acts identically on both; `plant: mujoco`
 // runs through load_scenario + run_scenario; `psmc export-mjcf` writes a model MuJoCo loads.

@@ -1,4 +1,4 @@
-// `psmc paper` end to end (issue 4): the CLI runs into a fresh temporary directory and the
+// `psmc paper` end to end (docs/paper.md): the CLI runs into a fresh temporary directory and the
 // files it must write are checked: nine CSV logs with the specified header, metrics.json with
 // every key finite for every run, report.md with a verdict per claim, and the figures when
 // /usr/bin/python3 has matplotlib. Plus the library side: the run list and the extras.

@@ -1,5 +1,5 @@
-// Tests of the per-sample PSMC laws (spec §3, eq. 10–19) and the torque-limited PID (spec §4):
-// properties (i)–(v) of spec §3, the identity of eq. (17), eq. (18)–(19) against a direct solution
+// Tests of the per-sample PSMC laws (docs/method.md §3, eq. 10–19) and the torque-limited PID (docs/method.md §4):
+// properties (i)–(v) of docs/method.md §3, the identity of eq. (17), eq. (18)–(19) against a direct solution
 // of eq. (16), input validation and the absence of heap allocation.
 #include <gtest/gtest.h>
 
@@ -76,7 +76,7 @@ DiscreteCase random_discrete_case(Rng& r, int k) {
   return c;
 }
 
-// Spec §3 literally, on the states a_{n−1}, a_{n−2}: returns τ* and fills a_n.
+// docs/method.md §3 literally, on the states a_{n−1}, a_{n−2}: returns τ* and fills a_n.
 double spec_tau_star(double K_P, double K_I, double K_D, double lambda, double T, double sigma,
                      double a1, double a2) {
   const double K_A = K_D + K_P * T + K_I * T * T;
@@ -142,7 +142,7 @@ TEST(PsmcLaw, Eq17IdentitySolvesTheSignumEquation) {
   EXPECT_GT(at_limit, kCases);
 }
 
-// The implementation (states a_{n−1}, ȧ_{n−1}) against spec §3 written on a_{n−1}, a_{n−2}.
+// The implementation (states a_{n−1}, ȧ_{n−1}) against docs/method.md §3 written on a_{n−1}, a_{n−2}.
 TEST(PsmcLaw, DiscreteMatchesSpecFormulas) {
   Rng r(3);
   psmc::DiscretePsmcOutput out;
@@ -228,7 +228,7 @@ TEST(PsmcLaw, PropertyII_DiscreteSlidingVariable) {
           std::abs(out.tau_c[j]) + K_D * (std::abs(out.da[j]) + std::abs(da1[j])) / T +
           K_I * (std::abs(a1[j]) + std::abs(out.a[j]));
       const double tol = psmc::tol::psmc_identity * scale;
-      // τ* of spec §3 written on the states a_{n−1}, ȧ_{n−1}.
+      // τ* of docs/method.md §3 written on the states a_{n−1}, ȧ_{n−1}.
       const double ts = K_A * c.sigma[j] / (T + lambda) + K_I * a1[j] +
                         ((K_P + K_I * T) * lambda - K_D) * da1[j] / (T + lambda);
       ASSERT_NEAR(S, ts - out.tau_c[j], tol + psmc::tol::psmc_identity * std::abs(ts));
@@ -553,7 +553,7 @@ TEST(PsmcLaw, ContinuousInfiniteGamma) {
   }
 }
 
-// The baseline of spec §4, by hand: backward-Euler integral, Γ sat(Γ^{-1}(·)), no anti-windup.
+// The baseline of docs/method.md §4, by hand: backward-Euler integral, Γ sat(Γ^{-1}(·)), no anti-windup.
 TEST(PsmcLaw, SaturatedPidByHand) {
   psmc::PsmcGains g;
   g.K_P = (VectorXd(2) << 100.0, 10.0).finished();

@@ -77,7 +77,7 @@ KDL::Chain kdl_chain_from_urdf(const std::string& text) {
   return chain;
 }
 
-// Motor PD gains from the actuators (Tomei's law, spec §4): K_P = K_t/2, K_D for a damping
+// Motor PD gains from the actuators (Tomei's law, docs/method.md §4): K_P = K_t/2, K_D for a damping
 // ratio ≈ 0.7 of the motor against K_P + K_t, capped at K_D T/B = 0.3 (the sampled motor damping
 // stays far from its bound 2): stable on any robot at T = 1 ms.
 void motor_pd_gains(const Model& m, double T, Eigen::VectorXd& K_P, Eigen::VectorXd& K_D) {
@@ -348,7 +348,7 @@ TEST(Robots, DefaultIntegrationOfRandomChainsMatchesDopri5) {
       m.D_t[i] = 2.0 * (0.02 + 0.2 * u(rng)) * std::sqrt(m.K_t[i] * m.B[i]);
       m.D_m[i] = (0.5 + 5.0 * u(rng)) * m.B[i];
     }
-    // stiffen until q̄ is unique (spec §2), as random_chain does
+    // stiffen until q̄ is unique (docs/method.md §2), as random_chain does
     for (int attempt = 0;; ++attempt) {
       try {
         validate_model(m, 512);

@@ -1,4 +1,4 @@
-// Safe outputs (issue 6 item 4): result files appear under their final name only when
+// Safe outputs (docs/hardening.md): result files appear under their final name only when
 // complete; a bad --out (a file, unwritable, holding another run's results) is refused with a
 // clear message unless --force; two runs of one scenario write identical files (wall time aside).
 // Every writer (CSV log, streamed CSV log, metrics.json, force CSV, report.md, the plot tool's

@@ -1,4 +1,4 @@
-// Plant integrators (issue 4 item 1): RK4 order on a linear SEA with a known exact solution,
+// Plant integrators (docs/simulator.md): RK4 order on a linear SEA with a known exact solution,
 // dopri5 accuracy and the zero-order hold, energy conservation and dissipation, no allocation.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Scenario files and the closed loop (issue 4 items 1–3): malformed input rejected before a
+// Scenario files and the closed loop (docs/simulator.md): malformed input rejected before a
 // run with the key named, --set overrides, determinism, RK4 vs the dopri5 reference on the
 // paper's scenarios, discrete PSMC at T = 0.1 ms vs the continuous form, `psmc run` end to end.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Reference trajectories (spec §6 sampling), sensor models and the metrics of spec §9 on
+// Reference trajectories (docs/method.md §6 sampling), sensor models and the metrics of docs/method.md §9 on
 // synthetic signals with hand-computed answers.
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Stability analysis of the sampled loop (issue 4 item 4, spec §7): the finite-difference
+// Stability analysis of the sampled loop (docs/stability.md, docs/method.md §7): the finite-difference
 // linearisation against a hand-derived linear loop, and the B3 = B4 = 0.3 arm at 1 ms / 0.5 ms
 // against the simulation.
 #include <gtest/gtest.h>

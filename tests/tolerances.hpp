@@ -11,23 +11,23 @@ inline constexpr double crba_vs_rnea = 1e-12;      ///< M from CRBA vs columns o
 inline constexpr double mujoco_rel = 1e-9;         ///< our dynamics vs MuJoCo 2.2.2 (issue: 1e-9 relative)
 inline constexpr double kdl_rel = 1e-9;            ///< our dynamics vs KDL ChainDynParam (relative)
 
-// Equivalent position (spec §2)
+// Equivalent position (docs/method.md §2)
 inline constexpr double qbar_residual = 1e-12;     ///< ‖g(q̄) − K_t(θ − q̄)‖∞ [N m]
 
-// Control (spec §3, §5)
+// Control (docs/method.md §3, §5)
 inline constexpr double psmc_identity = 1e-9;      ///< discrete PSMC identities (relative to the torque scale)
 inline constexpr double riccati_rel = 1e-9;        ///< Riccati residual relative to ‖Q‖
 inline constexpr double lq_gain_rel = 1e-8;        ///< LQ gains vs an independent Hamiltonian solution
 inline constexpr double riccati_scaled = 1e-9;     ///< scaled CARE residual ‖Res‖/(‖Q‖+2‖AᵀP‖+‖PGR⁻¹GᵀP‖): solve_care's acceptance tolerance
 
-// Simulator (issue 4)
+// Simulator (docs/simulator.md)
 inline constexpr double rk4_order_ratio_min = 14.0;  ///< RK4 error ratio when halving h (4th order: 16; pre-asymptotic spread)
 inline constexpr double rk4_order_ratio_max = 18.0;
 inline constexpr double rk4_energy_ratio_max = 36.0;  ///< passive energy drift ratio: O(h^5) on oscillatory motion (32) + spread
 inline constexpr double dopri5_vs_exact = 1e-9;      ///< dopri5 (tol 1e-12) vs the matrix exponential [rad]
-inline constexpr double rk4_vs_dopri5 = 1e-6;        ///< default fixed-step vs the reference on the paper scenarios [rad] (issue 4)
-inline constexpr double discrete_vs_continuous = 1e-3;  ///< discrete PSMC at T = 0.1 ms vs the continuous form [rad] (issue 4)
-inline constexpr double plant_agreement = 1e-6;      ///< our plant vs the MuJoCo plant, same controller, RK4 at the same step [rad] (issue 5)
+inline constexpr double rk4_vs_dopri5 = 1e-6;        ///< default fixed-step vs the reference on the paper scenarios [rad] (docs/simulator.md)
+inline constexpr double discrete_vs_continuous = 1e-3;  ///< discrete PSMC at T = 0.1 ms vs the continuous form [rad] (docs/simulator.md)
+inline constexpr double plant_agreement = 1e-6;      ///< our plant vs the MuJoCo plant, same controller, RK4 at the same step [rad] (docs/mujoco.md)
 inline constexpr double energy_rel_dopri5 = 1e-9;    ///< passive energy drift over 1 s with dopri5 (tol 1e-12), relative
 inline constexpr double energy_monotone_slack = 1e-12;  ///< allowed rise of the damped energy per sample, relative to E0 (round-off)
 inline constexpr double metrics_exact = 1e-12;       ///< metrics of synthetic signals vs hand-computed values

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Draws the interaction figure of `psmc paper` (issue 5, docs/interaction.md).
+"""Draws the interaction figure of `psmc paper` (docs/interaction.md).
 
 usage: plot_interaction.py DIR
 

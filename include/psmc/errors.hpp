@@ -28,7 +28,7 @@ struct InputError : Error {
 };
 
 /// A model that parses but is physically invalid or violates an assumption of the method
-/// (e.g. the uniqueness condition of spec §2).
+/// (e.g. the uniqueness condition of docs/method.md §2).
 struct ModelError : Error {
   using Error::Error;
 };

@@ -1,5 +1,5 @@
-// The real-time controllers: the cascade of spec §3–5 (q̄ → PSMC or saturated PD → τ_r →
-// feedback-linearising LQ torque loop, eq. 31) and Tomei's motor PD (spec §4).
+// The real-time controllers: the cascade of docs/method.md §3–5 (q̄ → PSMC or saturated PD → τ_r →
+// feedback-linearising LQ torque loop, eq. 31) and Tomei's motor PD (docs/method.md §4).
 // configure = constructor (validates, designs, allocates); reset; update (noexcept, no allocation).
 #include <cmath>
 #include <string>
@@ -244,18 +244,18 @@ class CascadeController final : public ControllerBase {
   void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override {
     if (!begin_sample(s, r, out)) return;
     if (params_.kind == ControllerParams::Kind::psmc) {
-      // one backward-Euler PSMC sample (spec §3)
+      // one backward-Euler PSMC sample (docs/method.md §3)
       discrete_psmc_step(gains_, params_.T, sliding_error(r), qd_.qbar, psmc_state_, psmc_out_);
       out.tau_c = psmc_out_.tau_c;
       out.p = psmc_out_.p;
     } else {
-      // τ_c = Γ sat(Γ⁻¹(K_P e + K_D ė + K_I ∫e))   (spec §4)
+      // τ_c = Γ sat(Γ⁻¹(K_P e + K_D ė + K_I ∫e))   (docs/method.md §4)
       tracking_error(r);
       saturated_pid_step(gains_, params_.T, e_, de_, pd_state_, out.tau_c);
       out.p = r.q_d;
     }
     reference_torque(s, out);
-    // τ̃_I(n) = τ̃_I(n−1) + T (τ_r(n) − τ_t(n))   (eq. 26, backward Euler, spec §6)
+    // τ̃_I(n) = τ̃_I(n−1) + T (τ_r(n) − τ_t(n))   (eq. 26, backward Euler, docs/method.md §6)
     tau_I_ += params_.T * (out.tau_r - out.tau_t);
     out.tau_I = tau_I_;
     end_sample(s, out);

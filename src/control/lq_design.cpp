@@ -1,4 +1,4 @@
-// LQ design of the torque loop (spec §5, paper eq. 22–30) on top of SLICOT's SB02OD.
+// LQ design of the torque loop (docs/method.md §5, paper eq. 22–30) on top of SLICOT's SB02OD.
 #include "psmc/control/lq_design.hpp"
 
 #include <Eigen/Cholesky>

@@ -1,4 +1,4 @@
-// Per-sample PSMC laws (eq. 10–19, spec §3) and the torque-limited PID (spec §4).
+// Per-sample PSMC laws (eq. 10–19, docs/method.md §3) and the torque-limited PID (docs/method.md §4).
 // All loops are over scalars so that nothing here can allocate.
 #include "psmc/control/psmc_law.hpp"
 

@@ -226,7 +226,7 @@ std::vector<InteractionOutcome> run_interaction_experiments(const std::string& d
 
 void write_interaction_section(std::ostream& md, const std::vector<InteractionOutcome>& out, const std::string& subdir,
                                bool figures_drawn, const std::string& figures_note) {
-  md << "## 6. Interaction: a wall, a push, a clamp (issue 5)\n\n"
+  md << "## 6. Interaction: a wall, a push, a clamp (docs/interaction.md)\n\n"
      << "The paper argues for PSMC in unintended physical contact but only emulates contact by a jump in the reference. "
         "Here the contact itself is simulated (docs/interaction.md): a force on a point of the forearm, τ_ext = Jᵀ F, "
         "from a penalty wall, a force pulse or a stiff spring-damper clamp. Each scenario runs with PD (K_I = 0), PID "

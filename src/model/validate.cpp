@@ -1,4 +1,4 @@
-// Model validation and the uniqueness condition of spec §2.
+// Model validation and the uniqueness condition of docs/method.md §2.
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -187,11 +187,11 @@ void validate_model(Model& m, int uniqueness_samples) {
       << m.links[mr.joint].body_name << "' a mass off the axis or an inertia about it)";
     throw ModelError(s.str());
   }
-  // uniqueness of q̄ (spec §2): λ_min(K_t) > max ‖∂g/∂q‖₂ over the joint range
+  // uniqueness of q̄ (docs/method.md §2): λ_min(K_t) > max ‖∂g/∂q‖₂ over the joint range
   const UniquenessReport u = check_uniqueness(m, uniqueness_samples);
   if (!u.ok()) {
     std::ostringstream s;
-    s << m.source << ": the equivalent link position is not guaranteed unique (spec §2): lambda_min(K_t) = "
+    s << m.source << ": the equivalent link position is not guaranteed unique (docs/method.md §2): lambda_min(K_t) = "
       << u.lambda_min_K_t << " N m/rad but max ||dg/dq||_2 = " << u.max_dgdq_norm << " N m/rad at q = ["
       << u.q_worst.transpose() << "]; short by " << -u.margin()
       << " N m/rad (stiffen the transmissions or lighten the links)";

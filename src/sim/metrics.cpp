@@ -1,4 +1,4 @@
-// Metrics of spec §9.
+// Metrics of docs/method.md §9.
 #include "psmc/sim/metrics.hpp"
 
 #include <algorithm>

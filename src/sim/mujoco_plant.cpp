@@ -1,4 +1,4 @@
-// The plant of spec §1 integrated by MuJoCo (docs/mujoco.md, "The MuJoCo plant").
+// The plant of docs/method.md §1 integrated by MuJoCo (docs/mujoco.md, "The MuJoCo plant").
 #include "psmc/sim/mujoco_plant.hpp"
 
 #include <mujoco/mujoco.h>

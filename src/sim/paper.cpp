@@ -1,4 +1,4 @@
-// The paper's experiments (spec §8), the report's extra measures and the claim verdicts.
+// The paper's experiments (docs/method.md §8), the report's extra measures and the claim verdicts.
 #include "psmc/sim/paper.hpp"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// The simulated plant (spec §1) with zero-order hold on τ_m (spec §6).
+// The simulated plant (docs/method.md §1) with zero-order hold on τ_m (docs/method.md §6).
 #include "psmc/sim/plant.hpp"
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Reference trajectories (spec §6 sampling rules).
+// Reference trajectories (docs/method.md §6 sampling rules).
 #include "psmc/sim/reference.hpp"
 
 #include <algorithm>
@@ -144,7 +144,7 @@ void ReferenceTrajectory::evaluate_with(long n, double t, double T, Reference& o
           v += term.value;
           break;
         case ReferenceTerm::Kind::step:
-          // active from sample round(t_e/T) on; q̇_d of a step is 0 (spec §6)
+          // active from sample round(t_e/T) on; q̇_d of a step is 0 (docs/method.md §6)
           if (n >= event_sample(term.time, T)) v += term.size;
           break;
         case ReferenceTerm::Kind::ramp: {

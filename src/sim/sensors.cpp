@@ -1,4 +1,4 @@
-// Sensor models (spec §6).
+// Sensor models (docs/method.md §6).
 #include "psmc/sim/sensors.hpp"
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// The sampled closed loop (spec §6) and its log.
+// The sampled closed loop (docs/method.md §6) and its log.
 #include "psmc/sim/simulation.hpp"
 
 #include <algorithm>

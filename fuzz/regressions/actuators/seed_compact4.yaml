@@ -1,4 +1,4 @@
-# Actuators of compact4 (spec §7): one series viscoelastic actuator per joint.
+# Actuators of compact4 (docs/method.md §7): one series viscoelastic actuator per joint.
 # K_t is the paper's (188, 188, 103, 103 N m/rad, Kashiri et al. 2014 §4.1); D_t, B, D_m
 # and the torque limits are a reconstruction of an arm of that class (not published).
 # B3 = B4 = 0.1 kg m^2: with 0.3 the paper's scheme is unstable sampled at 1 kHz (see

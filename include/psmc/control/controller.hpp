@@ -16,7 +16,7 @@
 
 namespace psmc {
 
-/// What the controller reads each sample (spec §6). All [k].
+/// What the controller reads each sample (docs/method.md §6). All [k].
 struct Sensors {
   Eigen::VectorXd theta, dtheta;  ///< motor position θ [rad] and velocity θ̇ [rad/s]
   Eigen::VectorXd q, dq;          ///< link position q [rad] and velocity q̇ [rad/s] (φ = θ − q)
@@ -37,7 +37,7 @@ enum Fault : std::uint32_t {
   kFaultSensorNonFinite = 1u << 0,    ///< a sensor value is NaN or ±Inf
   kFaultSensorOutOfRange = 1u << 1,   ///< |θ|, |q| beyond range + margin, or a speed beyond max_speed
   kFaultReferenceNonFinite = 1u << 2, ///< q_d or q̇_d is NaN or ±Inf
-  kFaultQbarNotConverged = 1u << 3,   ///< Newton–Raphson did not converge within r_max (spec §2)
+  kFaultQbarNotConverged = 1u << 3,   ///< Newton–Raphson did not converge within r_max (docs/method.md §2)
   kFaultOutputNonFinite = 1u << 4,    ///< the computed torque was not finite (never sent)
   kFaultOscillation = 1u << 5,        ///< τ_m alternated at sample rate above its threshold (OscillationDetector)
 };
@@ -63,7 +63,7 @@ struct Command {
   explicit Command(int k = 0);
 };
 
-/// Parameters of every controller (spec §3–5, §7); defaults are the paper's.
+/// Parameters of every controller (docs/method.md §3–5, §7); defaults are the paper's.
 struct ControllerParams {
   enum class Kind { psmc, pd, tomei };
   enum class Form { discrete, continuous };
@@ -75,7 +75,7 @@ struct ControllerParams {
   Eigen::VectorXd lambda;      ///< [k] sliding time constant Λ [s]
   Eigen::VectorXd D_a;         ///< [k] active damping of eq. (31) [N m s/rad]
   LqWeights lq;                ///< Q, R, μ of eq. (29)–(30)
-  QbarOptions qbar;            ///< Newton–Raphson tolerance and r_max (spec §2)
+  QbarOptions qbar;            ///< Newton–Raphson tolerance and r_max (docs/method.md §2)
   double max_speed = 100.0;    ///< |θ̇|, |q̇| above this [rad/s] are implausible → fault
   double range_margin = 1.0;   ///< |θ|, |q| beyond [q_min − margin, q_max + margin] → fault [rad]
   /// Sample-rate chatter of τ_m → kFaultOscillation (discrete form; docs/controllers.md). The
@@ -90,7 +90,7 @@ struct ControllerParams {
 ControllerParams paper_params(const Model& model);
 
 /// Throws InputError (key named) if sizes, signs or finiteness are wrong for the chosen
-/// kind and form (spec §3: K_A > 0 discrete; λ > 0, K_D > 0 continuous; Γ > 0), or if the
+/// kind and form (docs/method.md §3: K_A > 0 discrete; λ > 0, K_D > 0 continuous; Γ > 0), or if the
 /// oscillation thresholds are out of range (amplitude finite and > 0, samples in [0, 10⁶]).
 void validate_params(const Model& model, const ControllerParams& params);
 
@@ -104,7 +104,7 @@ class Controller {
   virtual std::string name() const = 0;
   /// Sets the internal state: integrators and proxy to zero, q̄ cold-started from θ, faults cleared.
   virtual void reset(const Sensors& s) = 0;
-  /// One sample at time t (spec §6 discretisation rules). noexcept, no allocation.
+  /// One sample at time t (docs/method.md §6 discretisation rules). noexcept, no allocation.
   virtual void update(double t, const Sensors& s, const Reference& r, Command& out) noexcept = 0;
 
   /// True when the controller runs in continuous-time form: the simulator then integrates z

@@ -1,5 +1,5 @@
 #pragma once
-// Offline LQ design of the torque loop (spec §5, paper eq. 22–30): the augmented
+// Offline LQ design of the torque loop (docs/method.md §5, paper eq. 22–30): the augmented
 // transmission model (Ā, F̄), the Riccati solution P with prescribed degree of
 // stability μ, the gain K_LQ = R⁻¹F̄ᵀP split into its blocks K_φ, K_φ̇, K_τI, and the
 // checks that make the design trustworthy (Riccati residual, closed-loop spectrum).
@@ -7,7 +7,7 @@
 
 namespace psmc {
 
-/// Scalar weights of the default LQ cost (spec §5; the paper's "Q = diag(10³K_I, 10²D_I,
+/// Scalar weights of the default LQ cost (docs/method.md §5; the paper's "Q = diag(10³K_I, 10²D_I,
 /// 10 I_4)" is garbled, the project reads it as below):
 ///   Q = diag(q_phi I_k, q_dphi I_k, q_tauI I_k) [3k×3k],  R = r I_k [k×k],
 /// and mu is the prescribed degree of stability μ of eq. (29).
@@ -41,7 +41,7 @@ struct LqDesign {
 };
 
 /// LQ design of the torque loop with degree of stability μ, eq. (29)–(30), general weights.
-/// Model (spec §5, eq. 22–27): Ǩ = B⁻¹K_t, Ď = B⁻¹D_t, A = [[0, I], [−Ǩ, −Ď]], F = [0; I],
+/// Model (docs/method.md §5, eq. 22–27): Ǩ = B⁻¹K_t, Ď = B⁻¹D_t, A = [[0, I], [−Ǩ, −Ď]], F = [0; I],
 /// C = [K_t, D_t]; Ā = [[A, 0], [−C, 0]], F̄ = [F; 0]. Solves the CARE for (Ā + μI, F̄, Q, R)
 /// on the full 3k-state system (solve_care: balancing, SB02OD, Newton refinement, scaled
 /// residual ≤ 1e-9) and checks every eigenvalue of Ā − F̄K has real part < −μ.

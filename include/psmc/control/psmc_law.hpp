@@ -1,6 +1,6 @@
 #pragma once
 // Proxy-based sliding mode control (PSMC, eq. 10–19) as pure per-sample laws, and the
-// torque-limited PID of the baseline (spec §4). Everything is per joint (diagonal gains held as
+// torque-limited PID of the baseline (docs/method.md §4). Everything is per joint (diagonal gains held as
 // vectors of k entries); no model, no gravity: the controllers that add g(q̄) and form σ from
 // q_d, q̄ wrap these functions. The step functions never allocate: outputs go into
 // caller-provided vectors or a preallocated state/output struct. docs/psmc.md has the maths.
@@ -27,7 +27,7 @@ struct PsmcGains {
 };
 
 /// State of the discrete PSMC: the proxy integral and its rate at the previous sample.
-/// ȧ_{n−1} is kept instead of a_{n−2} (spec §3 names these two states) so that the rate is
+/// ȧ_{n−1} is kept instead of a_{n−2} (docs/method.md §3 names these two states) so that the rate is
 /// never recovered as a difference of two large integrals. Reset = zeros.
 struct DiscretePsmcState {
   Eigen::VectorXd a1;   ///< [k] a_{n−1} = ∫(p − q̄) dt at the previous sample [rad s]
@@ -58,13 +58,13 @@ struct DiscretePsmcOutput {
   }
 };
 
-/// One sample of the discrete-time PSMC (spec §3; backward Euler of eq. 16 solved exactly with
+/// One sample of the discrete-time PSMC (docs/method.md §3; backward Euler of eq. 16 solved exactly with
 /// the identity of eq. 17, after Kikuuwe et al. 2010). Per joint, with ȧ_{n−1} = state.da1:
 ///   K_A  = K_D + K_P T + K_I T²
 ///   τ*   = K_A σ_n/(T+λ) + K_I a_{n−1} + ((K_P + K_I T) λ − K_D) ȧ_{n−1}/(T+λ)
 ///   τ_c  = Γ sat(τ*/Γ)
 ///   ȧ_n  = ((τ_c − K_I a_{n−1}) T + K_D ȧ_{n−1}) / K_A,   a_n = a_{n−1} + T ȧ_n
-/// (the last line is the spec's a_n = (T²τ_c + (2K_D + K_P T) a_{n−1} − K_D a_{n−2})/K_A
+/// (the last line is docs/method.md §3's a_n = (T²τ_c + (2K_D + K_P T) a_{n−1} − K_D a_{n−2})/K_A
 /// rewritten in the rate), ä_n = (ȧ_n − ȧ_{n−1})/T, p_n = q̄_n + ȧ_n. Then the state advances
 /// (a_{n−1} ← a_n, ȧ_{n−1} ← ȧ_n).
 /// sigma, qbar [k]; state and out must already have size k (reset/resize), gains validated by
@@ -91,7 +91,7 @@ struct PdState {
   void reset(Eigen::Index k) { integral.setZero(k); }
 };
 
-/// One sample of the torque-limited PD(+I) on q̄ (spec §4, after Albu-Schäffer et al. 2012):
+/// One sample of the torque-limited PD(+I) on q̄ (docs/method.md §4, after Albu-Schäffer et al. 2012):
 ///   I_n = I_{n−1} + T e_n   (backward Euler, the current sample included; no anti-windup)
 ///   τ   = Γ sat(Γ^{-1}(K_P e_n + K_D ė_n + K_I I_n))
 /// with e = q_d − q̄, ė = q̇_d − q̄̇ [k]. λ is not used. tau [k]; state sized by reset(k).

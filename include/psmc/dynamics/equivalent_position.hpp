@@ -47,7 +47,7 @@ struct QbarData {
 bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const VecRef& dtheta,
                 const QbarOptions& opt = {});
 
-/// Cold start: sets the warm start to θ (spec §6, n = 0).
+/// Cold start: sets the warm start to θ (docs/method.md §6, n = 0).
 void reset_qbar(QbarData& qd, const VecRef& theta);
 
 }  // namespace psmc

@@ -1,5 +1,5 @@
 #pragma once
-// Controller parameters in YAML (issue 3 item 5). Every gain takes one value for all joints
+// Controller parameters in YAML (docs/controllers.md). Every gain takes one value for all joints
 // or a list of k values; keys are documented in docs/controllers.md:
 //   kind: psmc | pd | tomei      form: discrete | continuous      T: 0.001
 //   K_P, K_I, K_D, Gamma, lambda, D_a: number or [k numbers]

@@ -1,5 +1,5 @@
 #pragma once
-// The interaction part of `psmc paper` (issue 5, docs/interaction.md): the wall, push and clamp
+// The interaction part of `psmc paper` (docs/interaction.md): the wall, push and clamp
 // scenarios with four controllers each, their CSV logs and metrics.json in DIR/interaction/,
 // the figure (tools/plot_interaction.py) and the "interaction" section of report.md.
 #include <atomic>

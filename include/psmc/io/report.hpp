@@ -37,7 +37,7 @@ struct ReportContext {
   bool figures_drawn = false;  ///< plot_paper.py succeeded
   std::string figures_note;    ///< why not, when not
   double total_wall_s = 0.0;   ///< wall time of the whole `psmc paper` (simulation, files, plots)
-  /// The interaction runs (issue 5) for their report section; null: no such section.
+  /// The interaction runs (docs/interaction.md) for their report section; null: no such section.
   const std::vector<InteractionOutcome>* interaction = nullptr;
   std::string interaction_dir = "interaction";  ///< their files, relative to the report
   bool interaction_figures_drawn = false;       ///< plot_interaction.py succeeded
@@ -46,7 +46,7 @@ struct ReportContext {
 
 /// Writes DIR/report.md: the setup (which values are the paper's and which reconstructed), the
 /// interpretation choices of the spec, a metrics table per experiment, the figures, the verdict
-/// on each claim and the discussion of spec §3 property (v). Written atomically
+/// on each claim and the discussion of docs/method.md §3 property (v). Written atomically
 /// (io::write_file_atomically): PATH appears only complete, and a failure leaves an earlier
 /// PATH as it was and no temporary. Throws InputError naming PATH if it cannot be written.
 void write_paper_report(const std::string& path, const std::vector<PaperOutcome>& outcomes,

@@ -68,7 +68,7 @@ class CsvLogStream {
 /// "divergence_time_s", "divergence" (what diverged); null where unset (docs/simulator.md).
 void write_run_health(JsonWriter& w, const RunHealth& h);
 
-/// One run's metrics as a JSON object: {"controller", the run status keys (write_run_health), "joints": [{"joint": i, spec §9 keys…}],
+/// One run's metrics as a JSON object: {"controller", the run status keys (write_run_health), "joints": [{"joint": i, docs/method.md §9 keys…}],
 /// "nr_iterations_max", "substeps" (RK4 sub-steps per sample, 0 for dopri5), "faults" (latched bits), "fault_names", "non_finite_samples", "wall_time_s"}; null where a metric is undefined. With interaction
 /// metrics the object also holds "interaction": {...} (docs/interaction.md).
 void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
@@ -83,7 +83,7 @@ void write_metrics_json(const std::string& path, const std::vector<const Scenari
 /// Creates the directory (and parents); throws InputError naming it on failure.
 void ensure_directory(const std::string& dir);
 
-/// Safe outputs (issue 6): a result file is written under a temporary name in its own
+/// Safe outputs (docs/hardening.md): a result file is written under a temporary name in its own
 /// directory (".NAME.partial-PID") and renamed to its final name only when complete, so a
 /// failed or interrupted run never leaves a truncated file under a result's name.
 /// `write` fills the open file; it is then flushed, fsync'ed and renamed. If `write` throws,

@@ -1,6 +1,6 @@
 #pragma once
 // The robot description: an immutable serial chain of revolute joints with one
-// series viscoelastic actuator per joint (spec §1, §7). Built by io/robot_files.hpp
+// series viscoelastic actuator per joint (docs/method.md §1, §7). Built by io/robot_files.hpp
 // (URDF + actuator YAML) or in code; validated by validate_model().
 #include <Eigen/Core>
 #include <functional>
@@ -38,10 +38,10 @@ struct Model {
   Eigen::VectorXd q_min;  ///< [k] joint range lower bound [rad]
   Eigen::VectorXd q_max;  ///< [k] joint range upper bound [rad]
 
-  /// Lower bound of λ_min(J_U) = λ_min(K_t) − max_q ‖∂g/∂q‖₂ over the sampled range (spec §2);
+  /// Lower bound of λ_min(J_U) = λ_min(K_t) − max_q ‖∂g/∂q‖₂ over the sampled range (docs/method.md §2);
   /// > 0 for a valid model. Filled by validate_model(); used by the Newton–Raphson stop rule.
   double J_U_min = 0.0;
-  /// max_q ‖∂g/∂q‖₂ found by sampling the joint range (spec §2).
+  /// max_q ‖∂g/∂q‖₂ found by sampling the joint range (docs/method.md §2).
   double max_dgdq_norm = 0.0;
   /// Largest |Im s| of the plant eq. (3)–(5) linearised at rest, over the sampled poses
   /// [rad/s] (find_fastest_mode); with fastest_mode_rate it sets the default RK4 sub-steps
@@ -62,7 +62,7 @@ struct FastestMode {
   int samples = 0;          ///< poses sampled
 };
 
-/// Result of the uniqueness check of spec §2.
+/// Result of the uniqueness check of docs/method.md §2.
 struct UniquenessReport {
   double lambda_min_K_t = 0.0;     ///< λ_min(K_t)
   double max_dgdq_norm = 0.0;      ///< max ‖∂g/∂q‖₂ over the samples
@@ -110,7 +110,7 @@ FastestMode find_fastest_mode(const Model& model, int samples = 64);
 MassMatrixReport check_mass_matrix(const Model& model, int samples = 512);
 
 /// Samples the joint range (corners, centre and a deterministic pseudo-random set) and
-/// returns max ‖∂g/∂q‖₂ against λ_min(K_t) (spec §2).
+/// returns max ‖∂g/∂q‖₂ against λ_min(K_t) (docs/method.md §2).
 UniquenessReport check_uniqueness(const Model& model, int samples = 4096);
 
 }  // namespace psmc

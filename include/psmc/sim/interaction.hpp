@@ -1,5 +1,5 @@
 #pragma once
-// Physical interaction with the arm (issue 5, docs/interaction.md): contact and force models on
+// Physical interaction with the arm (docs/interaction.md): contact and force models on
 // a point of a link, turned into the external joint torque τ_ext of eq. (3), and the safety
 // metrics of a run with them. Everything here works on the plant state x = [q; θ; q̇; θ̇] only,
 // so the same model drives our plant (psmc::Plant) and MuJoCo's (psmc::MujocoPlant) through
@@ -173,7 +173,7 @@ struct InteractionJointMetrics {
   std::optional<double> settling_time_after_release_s;  ///< t_{m+1} − t_r, m the last sample ≥ n_r outside the band (null: never)
 };
 
-/// The safety metrics of an interaction run (issue 5, item 4; docs/interaction.md). The release
+/// The safety metrics of an interaction run (docs/interaction.md). The release
 /// time t_r = n_r T is the latest contact end over the items; every "after release" metric
 /// is over n_r ≤ n ≤ N and null when there is no release.
 struct InteractionMetrics {

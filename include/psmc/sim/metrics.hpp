@@ -1,5 +1,5 @@
 #pragma once
-// Metrics of spec §9, per joint and per run, computed on every controller sample (not only
+// Metrics of docs/method.md §9, per joint and per run, computed on every controller sample (not only
 // the logged rows).
 #include <Eigen/Core>
 #include <cstdint>
@@ -22,7 +22,7 @@ struct SampleTrace {
   void resize(long n_samples, int k);
 };
 
-/// The event the after-event metrics refer to (spec §9).
+/// The event the after-event metrics refer to (docs/method.md §9).
 struct MetricsSpec {
   double event_time = -1.0;   ///< t_e [s]; < 0: no event (the W-based metrics are null)
   Eigen::VectorXd jump;       ///< [k] J per joint (0: no jump; the J-based metrics are null)
@@ -32,7 +32,7 @@ struct MetricsSpec {
   int chatter_samples = 30;   ///< L of tau_m_chatter_amplitude (the oscillation detector's default samples)
 };
 
-/// Metrics of one joint; std::nullopt where spec §9 says null.
+/// Metrics of one joint; std::nullopt where docs/method.md §9 says null.
 struct JointMetrics {
   std::optional<double> overshoot_pct;       ///< max_W (q − q_d) sign(J)/|J|·100, floored at 0
   std::optional<double> rise_time_s;         ///< 10 % → 90 % of the jump (linear interpolation between samples)
@@ -77,7 +77,7 @@ struct RunMetrics {
   int substeps = 0;                  ///< RK4 sub-steps per sample of the run (0: dopri5), set by run_scenario
 };
 
-/// Spec §9 computed on the fly, one controller sample at a time, in O(k) memory: the
+/// docs/method.md §9 computed on the fly, one controller sample at a time, in O(k) memory: the
 /// simulator feeds every sample n = 0..N to it, so a run of any length (the one-hour soak)
 /// keeps no per-sample trace. Same definitions as compute_metrics() below (which feeds a
 /// stored trace through it). add() does not allocate.
@@ -108,7 +108,7 @@ class MetricsAccumulator {
   RunMetrics result() const;
 
  private:
-  /// Rise-time search of one joint: 10 % crossing, then 90 % crossing (spec §9).
+  /// Rise-time search of one joint: 10 % crossing, then 90 % crossing (docs/method.md §9).
   enum class Rise { before_10, before_90, done };
   struct Joint {
     double J = 0.0;             // jump (0: the J-based metrics are null)
@@ -139,10 +139,10 @@ class MetricsAccumulator {
   std::vector<Joint> joints_;   // [k]
 };
 
-/// Spec §9 on the samples. The event sample is n_e = round(t_e / T); W holds the samples
+/// docs/method.md §9 on the samples. The event sample is n_e = round(t_e / T); W holds the samples
 /// n_e ≤ n < n_e + round(window / T). The progress of a jump is measured against the
 /// moving reference: p(n) = 1 − (q_d(n) − q(n)) / J, so a constant pre-event reference gives
-/// the usual (q − q_0)/J and a sine (spec §8 `sine`) is handled the same way. Rise time: from
+/// the usual (q − q_0)/J and a sine (docs/method.md §8 `sine`) is handled the same way. Rise time: from
 /// the first crossing of p = 0.1 at or after n_e to the first later crossing of p = 0.9
 /// (searched to the end of the run). Settling: t_{m+1} − t_e where m ≥ n_e is the last sample with
 /// |q − q_d| > band·|J| (0 if none, null if m is the final sample).

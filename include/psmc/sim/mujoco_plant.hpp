@@ -1,5 +1,5 @@
 #pragma once
-// The plant of spec §1 (eq. 3–5) integrated by MuJoCo 2.2.2 instead of our own dynamics: the
+// The plant of docs/method.md §1 (eq. 3–5) integrated by MuJoCo 2.2.2 instead of our own dynamics: the
 // independent check of the simulator (docs/mujoco.md, "The MuJoCo plant"). Same interface as
 // psmc::Plant for the discrete loop: state x = [q; θ; q̇; θ̇] (4k), advance over one sample with
 // τ_m held (ZOH), an external joint torque hook τ_ext(t, x).

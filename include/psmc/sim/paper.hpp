@@ -1,5 +1,5 @@
 #pragma once
-// The paper's experiments (spec §8) as data, and the numbers the report of `psmc paper`
+// The paper's experiments (docs/method.md §8) as data, and the numbers the report of `psmc paper`
 // derives from them: extra per-joint measures that are not in metrics.json, and the verdict on
 // each claim of the paper's §4.2, computed from the metrics so that it stays true when the
 // numbers change. No files are read or written here (the report writer is io/report.hpp).
@@ -30,7 +30,7 @@ struct PaperRun {
 /// tomei}, then sine_{pd, psmc_lambda0.1, psmc_lambda0.5, tomei}.
 const std::vector<PaperRun>& paper_runs();
 
-/// Per-joint measures of the report beyond spec §9 (all on the controller samples; W, n_e and
+/// Per-joint measures of the report beyond docs/method.md §9 (all on the controller samples; W, n_e and
 /// the band as in compute_metrics).
 struct PaperJointExtras {
   double rms_error_before_event = 0.0;      ///< RMS of q_d − q over the samples n < n_e [rad] (0 if none)

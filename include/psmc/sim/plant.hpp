@@ -1,5 +1,5 @@
 #pragma once
-// The simulated plant: the flexible-joint manipulator of spec §1 (eq. 3–5) with state
+// The simulated plant: the flexible-joint manipulator of docs/method.md §1 (eq. 3–5) with state
 // x = [q; θ; q̇; θ̇] (4k), advanced over one controller sample with τ_m held (zero-order
 // hold), by fixed-step RK4 (the default) or error-controlled Dormand–Prince (the reference).
 #include <Eigen/Core>

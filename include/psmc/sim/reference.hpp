@@ -1,8 +1,8 @@
 #pragma once
-// Reference trajectories q_d(t), q̇_d(t) per joint (issue 4 item 2, spec §6).
+// Reference trajectories q_d(t), q̇_d(t) per joint (docs/simulator.md, docs/method.md §6).
 //
 // A joint's reference is a sum of terms (constant, step, ramp, sine) or one column of a
-// table (CSV, linear interpolation). Sampling rule of spec §6: a step (a jump) at time t_e
+// table (CSV, linear interpolation). Sampling rule of docs/method.md §6: a step (a jump) at time t_e
 // takes effect from sample n_e = round(t_e / T) on, and q̇_d of a step is 0; the smooth
 // terms are evaluated analytically at the sample time t_n = n T.
 #include <Eigen/Core>
@@ -74,7 +74,7 @@ class ReferenceTrajectory {
   /// instead of visiting every step term (the soak has ~100 per joint). Same values as this
   /// trajectory; allocates (call before a run's loop).
   ReferenceTrajectory sampled(double T) const;
-  /// Sample form of spec §6: evaluate(n, n T, T).
+  /// Sample form of docs/method.md §6: evaluate(n, n T, T).
   void at_sample(long n, double T, Reference& out) const { evaluate(n, static_cast<double>(n) * T, T, out); }
 
   /// Time of the earliest step term of any joint (the default event of the metrics); < 0 if none.
@@ -135,7 +135,7 @@ class ReferenceSampler {
   double T_;
 };
 
-/// Sample index of an event time: n_e = round(t_e / T) (spec §6).
+/// Sample index of an event time: n_e = round(t_e / T) (docs/method.md §6).
 long event_sample(double t_e, double T);
 
 }  // namespace psmc

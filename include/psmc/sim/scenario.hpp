@@ -24,14 +24,14 @@ struct Scenario {
   ReferenceTrajectory reference;
   SimOptions sim;              ///< sim.T == controller.T
   Eigen::VectorXd x0;          ///< [4k] initial plant state [q; θ; q̇; θ̇]
-  MetricsSpec metrics;         ///< event time and jump per joint (spec §9)
+  MetricsSpec metrics;         ///< event time and jump per joint (docs/method.md §9)
   InteractionSpec interaction; ///< contacts and forces on link points (docs/interaction.md); empty: none
 };
 
 struct ScenarioResult {
   std::string name;
   SimResult sim;
-  RunMetrics metrics;  ///< spec §9 (wall_time_s = sim.wall_time_s)
+  RunMetrics metrics;  ///< docs/method.md §9 (wall_time_s = sim.wall_time_s)
   std::optional<InteractionMetrics> interaction;  ///< set when the scenario has interactions
 };
 

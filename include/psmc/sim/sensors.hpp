@@ -1,5 +1,5 @@
 #pragma once
-// Sensor models of spec §6: encoder quantisation of θ and q, Gaussian noise on θ̇ and q̇,
+// Sensor models of docs/method.md §6: encoder quantisation of θ and q, Gaussian noise on θ̇ and q̇,
 // a one-sample delay. The default (all off) is ideal sensing: the controller reads the
 // plant state exactly.
 #include <Eigen/Core>

@@ -1,5 +1,5 @@
 #pragma once
-// The sampled closed loop (spec §6): sensors → controller → τ_m held → plant integrator, with
+// The sampled closed loop (docs/method.md §6): sensors → controller → τ_m held → plant integrator, with
 // a preallocated log. One run:
 //   for n = 0..N (t_n = n T from the index, N = round(duration / T)):
 //     sensors read x(t_n); q_d, q̇_d at sample n; the controller computes τ_m(n);
@@ -91,7 +91,7 @@ struct SimResult {
   std::string controller;      ///< controller.name()
   SimLog log;                  ///< logged rows (empty when SimOptions::log_sink is set)
   SampleTrace trace;           ///< every sample (SimOptions::keep_trace; else 0 rows)
-  RunMetrics metrics;          ///< spec §9 on every sample (wall_time_s set), for the MetricsSpec given to run()
+  RunMetrics metrics;          ///< docs/method.md §9 on every sample (wall_time_s set), for the MetricsSpec given to run()
   Eigen::VectorXd x_final;     ///< [4k] plant state at t_N
   double wall_time_s = 0.0;    ///< the loop only (allocation of the result before, metrics after)
   int nr_iterations_max = 0;   ///< largest Newton–Raphson step count of any sample

@@ -1,5 +1,5 @@
 #pragma once
-// Small-signal stability of the closed loop (issue 4 item 4, spec §7), found numerically.
+// Small-signal stability of the closed loop (docs/stability.md, docs/method.md §7), found numerically.
 //
 // Sampled loop. One controller period maps y_n = [x_n; c_{n−1}] to y_{n+1} = Φ(y_n):
 //   sensors read x_n (ideal; with the one-sample delay, x_{n−1}, kept as an extra state);
