@@ -4,7 +4,6 @@
 #include "psmc/sim/gain_design.hpp"
 
 #include <algorithm>
-#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -42,14 +41,6 @@ double radical_inverse(long i, int b) {
 
 constexpr int kPrimes[] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89};
 
-// Joint index (0-based) of a state name such as "q3", "dtheta3", "tauI3", "theta3_prev"; −1 if none.
-int joint_of(const std::string& name) {
-  std::string s = name.substr(0, name.find('_'));
-  std::size_t i = s.size();
-  while (i > 0 && std::isdigit(static_cast<unsigned char>(s[i - 1]))) --i;
-  if (i == s.size()) return -1;
-  return std::stoi(s.substr(i)) - 1;
-}
 
 // A reference holding q_d = q (all joints constant).
 ReferenceTrajectory hold(const Eigen::VectorXd& q) {
@@ -135,8 +126,9 @@ double dominant_damping(const std::vector<Mode>& modes, double w_lo, double w_do
   for (const Mode& m : modes) {
     if (!(m.natural_frequency <= w_dom && m.natural_frequency >= w_lo)) continue;
     zmin = std::min(zmin, m.damping_ratio);
-    const int j = joint_of(m.dominant_state);
-    if (j >= 0 && j < static_cast<int>(zeta.size())) zeta[static_cast<std::size_t>(j)] = std::min(zeta[static_cast<std::size_t>(j)], m.damping_ratio);
+    // the joint of the mode's dominant state (joint_of_state: 1-based, 0 for none)
+    const int j = joint_of_state(m.dominant_state, static_cast<int>(zeta.size())) - 1;
+    if (j >= 0) zeta[static_cast<std::size_t>(j)] = std::min(zeta[static_cast<std::size_t>(j)], m.damping_ratio);
   }
   return zmin;
 }
@@ -278,8 +270,8 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
       if (damping && !(m.natural_frequency <= w_dom && m.natural_frequency >= w_lo)) continue;
       if (!worst || (damping ? m.damping_ratio < worst->damping_ratio : m.magnitude > worst->magnitude)) worst = &m;
     }
-    const int j = worst ? joint_of(worst->dominant_state) : -1;
-    if (j >= 0 && j < k) ++blame[static_cast<std::size_t>(j)];
+    const int j = worst ? joint_of_state(worst->dominant_state, k) - 1 : -1;
+    if (j >= 0) ++blame[static_cast<std::size_t>(j)];
   };
   const ControllerParams p_hi = scaled(params, opt.margin), p_lo = scaled(params, 1.0 / opt.margin);
   SampledLoopMap phi = make_map(model, params, opt.integrator), phi_hi = make_map(model, p_hi, opt.integrator),
