@@ -7,13 +7,14 @@ model:
   urdf: ../models/sea6.urdf
   actuators: ../models/sea6.yaml
 controller:
-  # hand-tuned gains, stable at the start pose (psmc analyze: spectral radius 0.9988): the gain
-  # design misses its damping target on this arm, so the defaults refuse it (docs/robots.md)
+  # designed by `psmc tune --urdf models/sea6.urdf --actuators models/sea6.yaml` at T = 1 ms
+  # (worst spectral radius 0.997023 over 64 poses (x2: 0.997557, x0.5: 0.998174), min zeta 0.538; docs/gain_design.md, docs/robots.md)
   kind: psmc
-  K_P: [635, 1080, 268, 4, 1.5, 0.12]
-  K_D: [63, 108, 27, 0.4, 0.15, 0.012]
-  D_a: [36, 36, 18, 0.05, 0.05, 0.05]
-  lambda: 0.1
+  K_P: [380.537, 403.587, 60.7568, 0.557174, 0.0709583, 0.0170869]
+  K_D: [78.5287, 79.7542, 12.7938, 0.150186, 0.0324938, 0.00446827]
+  D_a: [0, 0, 0, 0, 0, 0]
+  lambda: [0.206363, 0.197614, 0.210574, 0.269549, 0.457928, 0.261503]
+  lq: {mu: 100}
 initial:
   q: [0, -1.2, 1.4, -1.77, -1.5708, 0]
 reference: [0, -1.2, 1.4, -1.77, -1.5708, 0]

@@ -7,13 +7,14 @@ model:
   urdf: ../models/sea7.urdf
   actuators: ../models/sea7.yaml
 controller:
-  # Tomei's motor PD, hand-tuned (psmc analyze: spectral radius 0.987): no stable gains of the
-  # PSMC cascade were found for this arm, designed or by hand (docs/robots.md)
-  kind: tomei
-  K_P: [1500, 1500, 1000, 1000, 250, 250, 250]
-  K_D: [84, 84, 54, 54, 5.4, 5.4, 5.4]
-  D_a: [0, 0, 0, 0, 0, 0, 0]
-  lambda: 0.1
+  # designed by `psmc tune --urdf models/sea7.urdf --actuators models/sea7.yaml` at T = 1 ms
+  # (worst spectral radius 0.996468 over 64 poses (x2: 0.996478, x0.5: 0.997438), min zeta 0.504; docs/gain_design.md, docs/robots.md)
+  kind: psmc
+  K_P: [144.677, 629.313, 171.011, 414.614, 3.242, 3.37485, 0.136091]
+  K_D: [41.7982, 87.0525, 28.1317, 35.6123, 0.555308, 0.507612, 0.0213757]
+  D_a: [400, 195.959, 250, 250, 0.790569, 0, 0]
+  lambda: [0.288908, 0.13833, 0.164502, 0.0858928, 0.171285, 0.15041, 0.157069]
+  lq: {mu: 100}
 initial:
   q: [0, -0.785398, 0, -2.356194, 0, 1.570796, 0.785398]
 reference:

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <utility>
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/dynamics/data.hpp"
@@ -119,15 +120,26 @@ PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerPa
   return out;
 }
 
-// Smallest ζ of the dominant modes (w_lo ≤ ω_n ≤ w_dom), per joint into zeta [k] (min-updated);
-// returns the overall min.
-double dominant_damping(const std::vector<Mode>& modes, double w_lo, double w_dom, std::vector<double>& zeta) {
+// The joint a mode belongs to (0-based, that of its dominant state; −1 for none).
+int mode_joint(const Mode& m, int k) { return joint_of_state(m.dominant_state, k) - 1; }
+
+// Is the mode dominant: ω_n ≤ dominance · ω_j, ω_j [k] the position bandwidth of the mode's joint
+// (of the fastest joint for a mode of no joint)? Slower modes shape the response; faster ones
+// only have to be stable.
+bool is_dominant(const Mode& m, const std::vector<double>& omega, double dominance) {
+  const int j = mode_joint(m, static_cast<int>(omega.size()));
+  const double w = j >= 0 ? omega[static_cast<std::size_t>(j)] : *std::max_element(omega.begin(), omega.end());
+  return m.natural_frequency <= dominance * w;
+}
+
+// Smallest ζ of the dominant modes, per joint into zeta [k] (min-updated); returns the overall min.
+double dominant_damping(const std::vector<Mode>& modes, const std::vector<double>& omega, double dominance,
+                        std::vector<double>& zeta) {
   double zmin = 1.0;
   for (const Mode& m : modes) {
-    if (!(m.natural_frequency <= w_dom && m.natural_frequency >= w_lo)) continue;
+    if (!is_dominant(m, omega, dominance)) continue;
     zmin = std::min(zmin, m.damping_ratio);
-    // the joint of the mode's dominant state (joint_of_state: 1-based, 0 for none)
-    const int j = joint_of_state(m.dominant_state, static_cast<int>(zeta.size())) - 1;
+    const int j = mode_joint(m, static_cast<int>(zeta.size()));
     if (j >= 0) zeta[static_cast<std::size_t>(j)] = std::min(zeta[static_cast<std::size_t>(j)], m.damping_ratio);
   }
   return zmin;
@@ -158,7 +170,10 @@ void inertia_ranges(const Model& model, int n, std::vector<JointGainDesign>& joi
       JointGainDesign& j = joints[static_cast<std::size_t>(i)];
       j.M_min = std::min(j.M_min, M(i, i));
       j.M_max = std::max(j.M_max, M(i, i));
-      j.M_eff_min = std::min(j.M_eff_min, 1.0 / Minv(i, i));
+      // the inertia of joint i's link mode with the coupling of M⁻¹ (Gershgorin row of K_t^½ M⁻¹ K_t^½)
+      double row = 0.0;
+      for (int c = 0; c < k; ++c) row += std::abs(Minv(i, c)) * std::sqrt(model.K_t[c] / model.K_t[i]);
+      j.M_eff_min = std::min(j.M_eff_min, 1.0 / row);
     }
   }
 }
@@ -196,22 +211,55 @@ Model single_joint(const Model& model, int i, double m) {
 
 // Does joint i with bandwidth ω pass the checks on its reduced loops (inertia M_eff_min and M_max)?
 bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd, double omega, double T,
-                    const GainDesignOptions& opt) {
+                    const LqWeights& w, const GainDesignOptions& opt) {
   for (const Model& s : reduced) {
     ControllerParams p = base_params(s, T);
+    p.lq = w;
     joint_gains(jd, omega, p, opt, 0);
     const LqDesign lq = design_lq(s.K_t, s.D_t, s.B, p.lq);
     const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(1);
     std::vector<double> zeta(1, 1.0);
-    for (double f : {1.0, opt.margin, 1.0 / opt.margin}) {
+    const double mr = opt.margin * opt.reduced_margin;
+    for (double f : {1.0, mr, 1.0 / mr}) {
       const ControllerParams pf = scaled(p, f);
       SampledLoopMap phi = make_map(s, pf, opt.integrator);
       const PoseCheck c = check_pose(s, phi, pf, lq, q0, opt.integrator);
       if (!(c.rho < 1.0)) return false;
-      if (f == 1.0 && dominant_damping(c.modes, omega / opt.dominance, opt.dominance * omega, zeta) < opt.min_damping) return false;
+      if (f == 1.0 && dominant_damping(c.modes, {omega}, opt.dominance, zeta) < opt.min_damping) return false;
     }
   }
   return true;
+}
+
+// The D_a (from {0, ¼, 1, 4, 16}·√(K_t B), at most d_max B/T) and the largest ω with which joint
+// i passes its reduced loops (inertia M_eff_min and M_max) under LQ weights w; ω = 0 if none.
+std::pair<double, double> search_joint(const Model& model, int i, const JointGainDesign& jd0, double T,
+                                       const LqWeights& w, const GainDesignOptions& opt, double omega_cap) {
+  const std::vector<Model> reduced = {single_joint(model, i, jd0.M_eff_min), single_joint(model, i, jd0.M_max)};
+  const double d_cap = opt.d_max * model.B[i] / T, d0 = std::sqrt(model.K_t[i] * model.B[i]);
+  double best_w = 0.0, best_d = 0.0;
+  for (double f : opt.damping_factors) {
+    JointGainDesign trial = jd0;
+    trial.D_a = std::min(f * d0, d_cap);
+    // geometric descent from ω_max to the first passing ω, then bisection in log ω
+    double hi = omega_cap, lo = hi;
+    int steps = 0;
+    while (!reduced_passes(reduced, trial, lo, T, w, opt) && ++steps <= opt.search_steps) {
+      hi = lo;
+      lo *= 0.5;
+    }
+    if (steps > opt.search_steps) continue;
+    for (int b = 0; b < 4 && hi > lo * 1.05; ++b) {
+      const double mid = std::sqrt(hi * lo);
+      (reduced_passes(reduced, trial, mid, T, w, opt) ? lo : hi) = mid;
+    }
+    if (lo > best_w * 1.02) {
+      best_w = lo;
+      best_d = trial.D_a;
+    }
+    if (trial.D_a >= d_cap) break;
+  }
+  return {best_w, best_d};
 }
 
 }  // namespace
@@ -251,27 +299,23 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
   const LqDesign lq = design_lq(model.K_t, model.D_t, model.B, params.lq);
   blame.assign(static_cast<std::size_t>(k), 0);
   std::vector<double> zeta(static_cast<std::size_t>(k), 1.0);
-  // dominant modes: the position-loop band, ω_n within a factor `dominance` of the rigid-loop
-  // bandwidths √(K_P / M̄) of the joints
-  double w_max = 0.0, w_min = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < k; ++i) {
-    const double w = std::sqrt(params.K_P[i] / out.joints[static_cast<std::size_t>(i)].M_max);
-    w_max = std::max(w_max, w);
-    w_min = std::min(w_min, w);
-  }
-  const double w_dom = opt.dominance * w_max, w_lo = w_min / opt.dominance;
+  // dominant modes: slower than `dominance` times the rigid-loop bandwidth √(K_P / M̄) of their joint
+  std::vector<double> omega(static_cast<std::size_t>(k));
+  for (int i = 0; i < k; ++i) omega[static_cast<std::size_t>(i)] = std::sqrt(params.K_P[i] / out.joints[static_cast<std::size_t>(i)].M_max);
   out.spectral_radius = out.spectral_radius_high = out.spectral_radius_low = 0.0;
   out.min_damping = 1.0;
   out.worst_pose = poses.front();
-  // the joint owning the slowest mode (|z| largest), or the least damped dominant mode
+  // the joints owning the failing modes: every mode with |z| ≥ 1, or every dominant mode with
+  // ζ < min_damping (each joint counted once per pose)
   auto blame_mode = [&](const std::vector<Mode>& modes, bool damping) {
-    const Mode* worst = nullptr;
+    std::vector<bool> hit(static_cast<std::size_t>(k), false);
     for (const Mode& m : modes) {
-      if (damping && !(m.natural_frequency <= w_dom && m.natural_frequency >= w_lo)) continue;
-      if (!worst || (damping ? m.damping_ratio < worst->damping_ratio : m.magnitude > worst->magnitude)) worst = &m;
+      const bool fails = damping ? is_dominant(m, omega, opt.dominance) && m.damping_ratio < opt.min_damping
+                                 : !(m.magnitude < 1.0);
+      const int j = fails ? mode_joint(m, k) : -1;
+      if (j >= 0) hit[static_cast<std::size_t>(j)] = true;
     }
-    const int j = worst ? joint_of_state(worst->dominant_state, k) - 1 : -1;
-    if (j >= 0) ++blame[static_cast<std::size_t>(j)];
+    for (int j = 0; j < k; ++j) blame[static_cast<std::size_t>(j)] += hit[static_cast<std::size_t>(j)] ? 1 : 0;
   };
   const ControllerParams p_hi = scaled(params, opt.margin), p_lo = scaled(params, 1.0 / opt.margin);
   SampledLoopMap phi = make_map(model, params, opt.integrator), phi_hi = make_map(model, p_hi, opt.integrator),
@@ -282,7 +326,7 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
       out.spectral_radius = c.rho;
       out.worst_pose = q;
     }
-    const double z = dominant_damping(c.modes, w_lo, w_dom, zeta);
+    const double z = dominant_damping(c.modes, omega, opt.dominance, zeta);
     out.min_damping = std::min(out.min_damping, z);
     if (!(c.rho < 1.0)) blame_mode(c.modes, false);
     else if (z < opt.min_damping) blame_mode(c.modes, true);
@@ -331,44 +375,48 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
   out.account.push_back(fmt("%s: %d joints, T = %g ms, %zu poses (%d spread over the joint ranges + %zu given)",
                             model.name.c_str(), k, T * 1e3, out.poses.size(), opt.poses,
                             out.poses.size() - static_cast<std::size_t>(std::min<std::size_t>(out.poses.size(), static_cast<std::size_t>(opt.poses)))));
-  // 1. per joint: D_a and the largest ω that pass on the reduced single-joint loops
+  // 1. per candidate μ and per joint: D_a and the largest ω that pass on the reduced single-joint
+  // loops; the μ with the largest geometric mean of the joints' ω (every joint passing) is kept
+  std::vector<double> mus;
+  for (double m : opt.mu_T) mus.push_back(m / T);
+  if (mus.empty()) mus.push_back(opt.lq.mu);
+  double best_score = -std::numeric_limits<double>::infinity();
+  std::vector<JointGainDesign> best_joints;
+  for (double mu : mus) {
+    LqWeights w = opt.lq;
+    w.mu = mu;
+    std::vector<JointGainDesign> joints = out.joints;
+    double score = 0.0;
+    int failed = 0;
+    for (int i = 0; i < k; ++i) {
+      JointGainDesign& jd = joints[static_cast<std::size_t>(i)];
+      const auto [best_w, best_d] = search_joint(model, i, jd, T, w, opt, opt.omega_max_T / T);
+      jd.D_a = best_d;
+      jd.omega_reduced = jd.omega = best_w;
+      if (best_w == 0.0) ++failed;
+      else score += std::log(best_w);
+    }
+    score -= 1e3 * failed;
+    out.account.push_back(fmt("mu = %.4g 1/s: %d of %d joints pass their reduced loops, mean log omega %.3f", mu, k - failed,
+                              k, score / k));
+    if (score > best_score) {
+      best_score = score;
+      best_joints = joints;
+      out.params.lq = w;
+    }
+  }
+  out.joints = best_joints;
   for (int i = 0; i < k; ++i) {
     JointGainDesign& jd = out.joints[static_cast<std::size_t>(i)];
-    const std::vector<Model> reduced = {single_joint(model, i, jd.M_eff_min), single_joint(model, i, jd.M_max)};
-    const double d_cap = opt.d_max * model.B[i] / T, d0 = std::sqrt(model.K_t[i] * model.B[i]);
-    double best_w = 0.0, best_d = 0.0;
-    for (double f : {0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0}) {
-      JointGainDesign trial = jd;
-      trial.D_a = std::min(f * d0, d_cap);
-      // geometric descent from ω_max to the first passing ω, then bisection in log ω
-      double hi = opt.omega_max_T / T, lo = hi;
-      int steps = 0;
-      while (!reduced_passes(reduced, trial, lo, T, opt) && ++steps <= opt.search_steps) {
-        hi = lo;
-        lo *= 0.5;
-      }
-      if (steps > opt.search_steps) continue;
-      for (int b = 0; b < 4 && hi > lo * 1.05; ++b) {
-        const double mid = std::sqrt(hi * lo);
-        (reduced_passes(reduced, trial, mid, T, opt) ? lo : hi) = mid;
-      }
-      if (lo > best_w * 1.02) {
-        best_w = lo;
-        best_d = trial.D_a;
-      }
-      if (trial.D_a >= d_cap) break;
-    }
-    jd.D_a = best_d;
-    jd.omega_reduced = best_w;
-    if (best_w == 0.0) {
-      out.account.push_back(fmt("joint %d: no D_a and no bandwidth down to %.3g rad/s pass on its reduced loop (K_t %g, "
-                                "B %g, M_ii %.3g..%.3g kg m^2, T = %g ms)",
-                                i + 1, opt.omega_max_T / T * std::pow(0.5, opt.search_steps), model.K_t[i], model.B[i],
-                                jd.M_min, jd.M_max, T * 1e3));
-      jd.omega_reduced = opt.omega_max_T / T * std::pow(0.5, opt.search_steps);
-    }
-    jd.omega = jd.omega_reduced;
+    if (jd.omega_reduced > 0.0) continue;
+    const double w_floor = opt.omega_max_T / T * std::pow(0.5, opt.search_steps);
+    out.account.push_back(fmt("joint %d: no D_a and no bandwidth down to %.3g rad/s pass on its reduced loop (K_t %g, "
+                              "B %g, M_ii %.3g..%.3g kg m^2, T = %g ms)",
+                              i + 1, w_floor, model.K_t[i], model.B[i], jd.M_min, jd.M_max, T * 1e3));
+    jd.omega_reduced = jd.omega = w_floor;
   }
+  out.account.push_back(fmt("torque loop: LQ with mu = %.4g 1/s (q_phi %g, q_dphi %g, q_tauI %g, r %g)", out.params.lq.mu,
+                            out.params.lq.q_phi, out.params.lq.q_dphi, out.params.lq.q_tauI, out.params.lq.r));
   const double t_reduced = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // 2. the full loop over the poses; back off the joints that own the failing modes
   // (each round screens every 4th pose first; the full set is checked when the screen passes and
@@ -383,10 +431,14 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
     if (out.ok || last) out.ok = verify(model, out.params, out.poses, opt, out, blame);
     if (out.ok || last) break;
     bool any = false;
+    // a blamed joint searches its reduced loops again below backoff · ω (D_a chosen anew)
     for (int i = 0; i < k; ++i)
       if (blame[static_cast<std::size_t>(i)] > 0) {
-        out.joints[static_cast<std::size_t>(i)].omega *= opt.backoff;
-        ++out.joints[static_cast<std::size_t>(i)].backoffs;
+        JointGainDesign& jd = out.joints[static_cast<std::size_t>(i)];
+        const auto [w, d] = search_joint(model, i, jd, T, out.params.lq, opt, opt.backoff * jd.omega);
+        jd.omega = w > 0.0 ? w : opt.backoff * jd.omega;
+        if (w > 0.0) jd.D_a = d;
+        ++jd.backoffs;
         any = true;
       }
     // no joint identified: all of them

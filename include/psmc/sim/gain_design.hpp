@@ -36,6 +36,7 @@ struct GainDesignOptions {
   std::vector<Eigen::VectorXd> extra_poses;  ///< [k] each: also checked (a scenario's initial pose, its reference)
   int inertia_samples = 512;      ///< poses sampled for the range of M_ii(q) and 1/(M⁻¹)_ii(q)
   double margin = 2.0;            ///< the loop must stay stable with all gains ×margin and ×1/margin
+  double reduced_margin = 1.0;    ///< the reduced single-joint loops must pass ×(margin·reduced_margin)^±1 (the coupling the full loop adds)
   double min_damping = 0.5;       ///< ζ of the dominant modes at the designed gains
   double dominance = 4.0;         ///< dominant: min_i ω_i / dominance ≤ ω_n ≤ dominance · max_i ω_i
   double zeta_position = 1.0;     ///< ζ_p of the rigid PD loop at the largest inertia
@@ -43,9 +44,11 @@ struct GainDesignOptions {
   double omega_max_T = 0.3;       ///< upper end of the bandwidth search: ω ≤ omega_max_T / T [rad/s]
   int search_steps = 12;          ///< halvings of ω below omega_max_T / T before a D_a is given up
   double backoff = 0.7;           ///< bandwidth factor per back-off step of a joint
-  int max_backoff = 4;           ///< back-off steps before the design gives up (ok = false)
+  int max_backoff = 8;            ///< back-off rounds before the design gives up (ok = false)
   IntegratorOptions integrator;   ///< plant integration of the sampled map (the scenario's)
-  LqWeights lq;                   ///< the torque loop's LQ weights (kept as they are)
+  LqWeights lq;                   ///< the torque loop's LQ weights Q, R (kept); μ is chosen from mu_T
+  std::vector<double> mu_T = {0.01, 0.03, 0.1};  ///< candidate degrees of stability μ·T of the torque loop (empty: lq.mu)
+  std::vector<double> damping_factors = {0.0, 0.25, 1.0, 4.0, 16.0};  ///< candidate D_a / √(K_t B)
 };
 
 /// What the design found for one joint.
