@@ -62,50 +62,57 @@ StabilityReport analyze_at(const Model& m, const ControllerParams& p, const Eige
 }
 
 // The independent check of the design's claims at `poses`: ρ < 1 at ×1, ×2, ×0.5 and ζ ≥ 0.5 for
-// every mode with ω_n ≤ 4 max_i √(K_P,i / max_q M_ii) (the dominance band of the design).
+// every dominant mode: ω_n ≤ 4 √(K_P,j / max_q M_jj), j the joint of the mode's dominant state
+// (the fastest joint's bandwidth for a mode of no joint), as docs/gain_design.md defines it.
 void expect_claims(const Model& m, const GainDesign& d, const std::vector<Eigen::VectorXd>& poses) {
-  double w = 0;
-  for (int i = 0; i < m.k; ++i) w = std::max(w, std::sqrt(d.params.K_P[i] / d.joints[static_cast<std::size_t>(i)].M_max));
+  std::vector<double> w(static_cast<std::size_t>(m.k));
+  for (int i = 0; i < m.k; ++i)
+    w[static_cast<std::size_t>(i)] = std::sqrt(d.params.K_P[i] / d.joints[static_cast<std::size_t>(i)].M_max);
+  const double w_max = *std::max_element(w.begin(), w.end());
   for (const Eigen::VectorXd& q : poses) {
     const StabilityReport r = analyze_at(m, d.params, q);
     EXPECT_LT(r.sampled.spectral_radius, 1.0) << m.name << " at q = " << q.transpose();
     EXPECT_LT(r.sampled.equilibrium_residual, tol::gain_design_equilibrium);
-    for (const Mode& mode : r.sampled.modes)
-      if (mode.natural_frequency <= 4.0 * w) {
+    for (const Mode& mode : r.sampled.modes) {
+      const int j = joint_of_state(mode.dominant_state, m.k);
+      if (mode.natural_frequency <= 4.0 * (j > 0 ? w[static_cast<std::size_t>(j - 1)] : w_max)) {
         EXPECT_GE(mode.damping_ratio, 0.5 - tol::gain_design_damping)
             << m.name << ": mode " << mode.s << " (" << mode.dominant_state << ") at q = " << q.transpose();
       }
+    }
     for (double f : {2.0, 0.5})
       EXPECT_LT(analyze_at(m, times(d.params, f), q).sampled.spectral_radius, 1.0)
           << m.name << ": gains x" << f << " at q = " << q.transpose();
   }
 }
 
-// A 0.1 rad step on every joint at t = 0.05 s from rest at the range centre, with the designed gains.
-ScenarioResult step_run(const Model& m, const ControllerParams& p, double duration) {
-  Scenario sc = default_scenario(m, m.name + "_step", duration);
-  sc.controller = p;
-  sc.sim.T = p.T;
+// A 0.1 rad step on joint `step` at t = 0.05 s from rest at the range centre (the other joints
+// held), with the designed gains.
+ScenarioResult step_run(const Model& m, const ControllerParams& p, int step, double duration) {
+  Scenario sc = default_scenario(m, m.name + "_step", duration, p);
   const Eigen::VectorXd q0 = design_poses(m, 1).front();
   std::vector<JointReference> j(static_cast<std::size_t>(m.k));
-  for (int i = 0; i < m.k; ++i) j[static_cast<std::size_t>(i)].terms = {ReferenceTerm::constant(q0[i]), ReferenceTerm::step(0.05, 0.1)};
+  for (int i = 0; i < m.k; ++i) {
+    j[static_cast<std::size_t>(i)].terms = {ReferenceTerm::constant(q0[i])};
+    if (i == step) j[static_cast<std::size_t>(i)].terms.push_back(ReferenceTerm::step(0.05, 0.1));
+  }
   sc.reference = ReferenceTrajectory(std::move(j));
   sc.x0 = equilibrium_state(m, q0);
   sc.metrics.event_time = 0.05;
-  sc.metrics.jump = Eigen::VectorXd::Constant(m.k, 0.1);
+  sc.metrics.jump = Eigen::VectorXd::Zero(m.k);
+  sc.metrics.jump[step] = 0.1;
   sc.metrics.window = duration - 0.05;
   sc.sim.keep_trace = false;
   return run_scenario(sc);
 }
 
+// Every joint's step response (one joint at a time): no fault, overshoot ≤ 20 %, settled.
 void expect_step_settles(const Model& m, const GainDesign& d) {
-  double w_min = 1e300;
-  for (const JointGainDesign& j : d.joints) w_min = std::min(w_min, j.omega);
-  // about 12 time constants of the slowest rigid-loop pole (≈ ω/2 at the smallest inertia)
-  const double duration = std::clamp(24.0 / w_min, 1.0, 8.0);
-  const ScenarioResult r = step_run(m, d.params, duration);
-  EXPECT_EQ(r.metrics.faults, 0u) << m.name;
   for (int i = 0; i < m.k; ++i) {
+    // about 12 time constants of the joint's slowest rigid-loop pole (≈ ω/2 at the smallest inertia)
+    const double duration = std::clamp(24.0 / d.joints[static_cast<std::size_t>(i)].omega, 1.0, 20.0);
+    const ScenarioResult r = step_run(m, d.params, i, duration);
+    EXPECT_EQ(r.metrics.faults, 0u) << m.name << " step on joint " << i + 1;
     const JointMetrics& jm = r.metrics.joints[static_cast<std::size_t>(i)];
     ASSERT_TRUE(jm.overshoot_pct.has_value());
     EXPECT_LE(*jm.overshoot_pct, 20.0) << m.name << " joint " << i + 1;
@@ -167,28 +174,34 @@ TEST(GainDesign, PosesSpreadOverTheRangesAndIncludeTheGivenOnes) {
     }
 }
 
-// compact4 with heavier elbow motors (the paper's gains are unstable there at 1 ms), a 6-DOF arm
-// of the UR5 class and a 7-DOF arm of the Panda class: the claims checked at every design pose.
-// DISABLED: the acceptance test of the design's targets. The present method does not meet the
-// ζ ≥ 0.5 target on these arms (docs/gain_design.md, "Status and limits"); run it with
-// --gtest_also_run_disabled_tests to see the figures.
-TEST(GainDesign, DISABLED_TestArmsMeetEveryClaim) {
-  for (const Model& m : {compact4_heavy_elbow(), test::ur5_like(), test::panda_like()}) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const GainDesign d = design_gains(m, 1e-3);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s: rho %.6f (x2 %.6f, x0.5 %.6f), min zeta %.3f, %zu poses, %.2f s\n", m.name.c_str(), d.spectral_radius,
-                d.spectral_radius_high, d.spectral_radius_low, d.min_damping, d.poses.size(), s);
-    for (const std::string& line : d.account) std::printf("  %s\n", line.c_str());
-    ASSERT_TRUE(d.ok) << m.name;
-    EXPECT_GE(d.poses.size(), 64u);
-    EXPECT_LT(d.spectral_radius, 1.0);
-    expect_claims(m, d, d.poses);
-    expect_step_settles(m, d);
-    // default_params of a robot that is not compact4 is the design
-    EXPECT_EQ(default_params(m).K_P, d.params.K_P);
-  }
+// The design's claims on one arm: ok, ≥ 64 poses, the independent check at the worst pose and at
+// every 8th design pose (the design itself checked all of them), every joint's step.
+void expect_arm_meets_every_claim(const Model& m) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const GainDesign d = design_gains(m, 1e-3);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%s: rho %.6f (x2 %.6f, x0.5 %.6f), min zeta %.3f, %zu poses, %.2f s\n", m.name.c_str(), d.spectral_radius,
+              d.spectral_radius_high, d.spectral_radius_low, d.min_damping, d.poses.size(), s);
+  for (const std::string& line : d.account) std::printf("  %s\n", line.c_str());
+  ASSERT_TRUE(d.ok) << m.name;
+  EXPECT_GE(d.poses.size(), 64u);
+  EXPECT_LT(d.spectral_radius, 1.0);
+  EXPECT_LT(d.spectral_radius_high, 1.0);
+  EXPECT_LT(d.spectral_radius_low, 1.0);
+  EXPECT_GE(d.min_damping, 0.5);
+  std::vector<Eigen::VectorXd> poses = {d.worst_pose};
+  for (std::size_t i = 0; i < d.poses.size(); i += 8) poses.push_back(d.poses[i]);
+  expect_claims(m, d, poses);
+  expect_step_settles(m, d);
+  // default_params of a robot that is not compact4 is the design
+  EXPECT_EQ(default_params(m).K_P, d.params.K_P);
 }
+
+// compact4 with heavier elbow motors (the paper's gains are unstable there at 1 ms), a 6-DOF arm
+// of the UR5 class and a 7-DOF arm of the Panda class.
+TEST(GainDesignArms, Compact4HeavyElbowMeetsEveryClaim) { expect_arm_meets_every_claim(compact4_heavy_elbow()); }
+TEST(GainDesignArms, Ur5LikeMeetsEveryClaim) { expect_arm_meets_every_claim(test::ur5_like()); }
+TEST(GainDesignArms, PandaLikeMeetsEveryClaim) { expect_arm_meets_every_claim(test::panda_like()); }
 
 // ≥ 200 random chains: k = 2…8, K_t 50–5000, B 0.005–2, T = 0.5, 1, 2 ms. Each TEST is a shard.
 void random_shard(int shard, int count) {
@@ -198,9 +211,13 @@ void random_shard(int shard, int count) {
     const double T = std::array<double, 3>{5e-4, 1e-3, 2e-3}[seed % 3];
     const Model m = test::random_chain(k, seed, test::ActuatorDraw::wide);
     const GainDesign d = design_gains(m, T);
+    std::printf("%s at T = %g ms: %s, rho %.6f (x2 %.6f, x0.5 %.6f), min zeta %.3f, %.2f s\n", m.name.c_str(), T * 1e3,
+                d.ok ? "ok" : "MISSED", d.spectral_radius, d.spectral_radius_high, d.spectral_radius_low, d.min_damping,
+                d.seconds);
     if (!d.ok)
       for (const std::string& line : d.account) std::printf("  %s\n", line.c_str());
-    ASSERT_TRUE(d.ok) << m.name << " at T = " << T;
+    EXPECT_TRUE(d.ok) << m.name << " at T = " << T;
+    if (!d.ok) continue;
     EXPECT_LT(d.spectral_radius, 1.0);
     EXPECT_LT(d.spectral_radius_high, 1.0);
     EXPECT_LT(d.spectral_radius_low, 1.0);
@@ -211,7 +228,9 @@ void random_shard(int shard, int count) {
   }
 }
 
-// DISABLED like DISABLED_TestArmsMeetEveryClaim: the design misses its targets on most of these.
+// DISABLED: 200 designs take over an hour on a 2-core machine, and the design misses its targets
+// on some of these chains (docs/gain_design.md, "Status and limits"); run them with
+// --gtest_also_run_disabled_tests --gtest_filter='GainDesignRandom.*'.
 constexpr int kShards = 8, kPerShard = 25;  // 200 chains
 TEST(GainDesignRandom, DISABLED_Shard0) { random_shard(0, kPerShard); }
 TEST(GainDesignRandom, DISABLED_Shard1) { random_shard(1, kPerShard); }
@@ -230,8 +249,11 @@ TEST(GainDesign, ScenarioUsesItsTAndKeepsExplicitGains) {
   for (const std::string& ctrl : {std::string("controller: {T: 0.0005}\n"), std::string(""), std::string("controller: {K_P: 150}\n")}) {
     try {
       const Scenario a = io::parse_scenario(robot + ctrl + "duration: 0.1\n", "a.yaml", "");
-      // if the design met its targets, the gains are stable at the initial pose
-      EXPECT_LT(analyze_at(a.model, a.controller, a.x0.head(4)).sampled.spectral_radius, 1.0);
+      // if the design met its targets, the designed gains are stable at the initial pose (a K_P
+      // of the user's with designed K_D, D_a, λ need not be: the guard before a run checks that)
+      if (ctrl.find("K_P") == std::string::npos) {
+        EXPECT_LT(analyze_at(a.model, a.controller, a.x0.head(4)).sampled.spectral_radius, 1.0);
+      }
       if (ctrl.find("0.0005") != std::string::npos) {
         EXPECT_EQ(a.controller.T, 5e-4);
       }

@@ -73,12 +73,72 @@ SampledLoopMap make_map(const Model& model, const ControllerParams& p, const Int
   return SampledLoopMap(model, p, ReferenceTrajectory::zero(model.k), sim, equilibrium_state(model, q));
 }
 
+// The plant half of Φ linearised at (x0, τ_m0): x_{n+1} ≈ P_x δx_n + P_u δτ_m by central
+// differences with the steps of central_jacobian. It does not depend on the gains, so one serves
+// every gain set and every back-off round at a pose.
+struct PlantLinearisation {
+  Eigen::MatrixXd P_x;  // [4k×4k]
+  Eigen::MatrixXd P_u;  // [4k×k]
+};
+
+PlantLinearisation linearise_plant(SampledLoopMap& phi, const Eigen::VectorXd& x0, const Eigen::VectorXd& u0, double step) {
+  const auto nx = x0.size(), nu = u0.size();
+  PlantLinearisation L{Eigen::MatrixXd(nx, nx), Eigen::MatrixXd(nx, nu)};
+  Eigen::VectorXd x = x0, u = u0, fp, fm;
+  for (Eigen::Index j = 0; j < nx; ++j) {
+    const double h = step * std::max(1.0, std::abs(x0[j]));
+    x[j] = x0[j] + h;
+    phi.advance(x, u0, fp);
+    x[j] = x0[j] - h;
+    phi.advance(x, u0, fm);
+    x[j] = x0[j];
+    L.P_x.col(j) = (fp - fm) / (2.0 * h);
+  }
+  for (Eigen::Index j = 0; j < nu; ++j) {
+    const double h = step * std::max(1.0, std::abs(u0[j]));
+    u[j] = u0[j] + h;
+    phi.advance(x0, u, fp);
+    u[j] = u0[j] - h;
+    phi.advance(x0, u, fm);
+    u[j] = u0[j];
+    L.P_u.col(j) = (fp - fm) / (2.0 * h);
+  }
+  return L;
+}
+
+// Φ's Jacobian at y0 by the chain rule over its two halves: the controller half (τ_m and c_n
+// against every entry of y, central differences; cheap) and the plant half `plant`. It equals
+// central_jacobian of Φ to O(h²). No sensor delay: y = [x; c]. Returns the fault bits seen.
+std::uint32_t chain_jacobian(SampledLoopMap& phi, const VecRef& y0, const PlantLinearisation& plant, double step,
+                             Eigen::MatrixXd& J) {
+  const auto n = y0.size(), nx = plant.P_x.rows(), nc = n - nx;
+  Eigen::MatrixXd U(plant.P_u.cols(), n), C(nc, n);
+  Eigen::VectorXd y = y0, up, um, cp, cm;
+  std::uint32_t faults = 0;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double h = step * std::max(1.0, std::abs(y0[j]));
+    y[j] = y0[j] + h;
+    faults |= phi.control(y, up, cp);
+    y[j] = y0[j] - h;
+    faults |= phi.control(y, um, cm);
+    y[j] = y0[j];
+    U.col(j) = (up - um) / (2.0 * h);
+    C.col(j) = (cp - cm) / (2.0 * h);
+  }
+  J.resize(n, n);
+  J.topRows(nx) = plant.P_u * U;
+  J.topLeftCorner(nx, nx) += plant.P_x;
+  J.bottomRows(nc) = C;
+  return faults;
+}
+
 // Φ's Jacobian at the equilibrium of pose q (rest at q, q_d = q held). The controller state there
 // is known in closed form: q̄ = q, τ_c = 0 (a = ȧ = 0), and eq. (31) gives τ_m = g(q) when
 // B K_τI τ̃_I = −B K_φ φ, so τ̃_I = −K_φ φ / K_τI. The residual ‖Φ(y0) − y0‖∞ is checked; if
 // it is not at round-off (another torque loop), analyze_stability's Gauss–Newton finds it.
+// `plant` is the pose's plant linearisation (computed here when empty).
 PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerParams& p, const LqDesign& lq,
-                     const Eigen::VectorXd& q, const IntegratorOptions& integ) {
+                     const Eigen::VectorXd& q, const IntegratorOptions& integ, PlantLinearisation& plant) {
   const int k = model.k;
   const Eigen::VectorXd x0 = equilibrium_state(model, q);
   phi.hold_reference(q, Eigen::VectorXd::Zero(k));
@@ -102,8 +162,14 @@ PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerPa
     out.modes = r.sampled.modes;
     return out;
   }
-  const VectorMap f = [&](const VecRef& y, Eigen::VectorXd& o) { faults |= phi.map(y, o); };
-  const Eigen::MatrixXd J = central_jacobian(f, y0, StabilityOptions{}.step);
+  const double step = StabilityOptions{}.step;
+  if (plant.P_x.size() == 0) {
+    Eigen::VectorXd u0, c0;
+    phi.control(y0, u0, c0);
+    plant = linearise_plant(phi, x0, u0, step);
+  }
+  Eigen::MatrixXd J;
+  faults |= chain_jacobian(phi, y0, plant, step, J);
   if (faults != 0) throw Error("gain design: the controller faulted while the loop was linearised");
   std::vector<DecoupledState> dec;
   const std::vector<int> kept = split_decoupled(J, phi.state_names(), dec);
@@ -211,19 +277,21 @@ Model single_joint(const Model& model, int i, double m) {
 
 // Does joint i with bandwidth ω pass the checks on its reduced loops (inertia M_eff_min and M_max)?
 bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd, double omega, double T,
-                    const LqWeights& w, const GainDesignOptions& opt) {
-  for (const Model& s : reduced) {
+                    const LqWeights& w, const GainDesignOptions& opt, std::vector<PlantLinearisation>& plants) {
+  plants.resize(reduced.size());
+  for (std::size_t r = 0; r < reduced.size(); ++r) {
+    const Model& s = reduced[r];
     ControllerParams p = base_params(s, T);
     p.lq = w;
     joint_gains(jd, omega, p, opt, 0);
     const LqDesign lq = design_lq(s.K_t, s.D_t, s.B, p.lq);
     const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(1);
     std::vector<double> zeta(1, 1.0);
-    const double mr = opt.margin * opt.reduced_margin;
+    const double mr = opt.margin;
     for (double f : {1.0, mr, 1.0 / mr}) {
       const ControllerParams pf = scaled(p, f);
       SampledLoopMap phi = make_map(s, pf, opt.integrator);
-      const PoseCheck c = check_pose(s, phi, pf, lq, q0, opt.integrator);
+      const PoseCheck c = check_pose(s, phi, pf, lq, q0, opt.integrator, plants[r]);
       if (!(c.rho < 1.0)) return false;
       if (f == 1.0 && dominant_damping(c.modes, {omega}, opt.dominance, zeta) < opt.min_damping) return false;
     }
@@ -236,6 +304,7 @@ bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd
 std::pair<double, double> search_joint(const Model& model, int i, const JointGainDesign& jd0, double T,
                                        const LqWeights& w, const GainDesignOptions& opt, double omega_cap) {
   const std::vector<Model> reduced = {single_joint(model, i, jd0.M_eff_min), single_joint(model, i, jd0.M_max)};
+  std::vector<PlantLinearisation> plants;
   const double d_cap = opt.d_max * model.B[i] / T, d0 = std::sqrt(model.K_t[i] * model.B[i]);
   double best_w = 0.0, best_d = 0.0;
   for (double f : opt.damping_factors) {
@@ -244,14 +313,14 @@ std::pair<double, double> search_joint(const Model& model, int i, const JointGai
     // geometric descent from ω_max to the first passing ω, then bisection in log ω
     double hi = omega_cap, lo = hi;
     int steps = 0;
-    while (!reduced_passes(reduced, trial, lo, T, w, opt) && ++steps <= opt.search_steps) {
+    while (!reduced_passes(reduced, trial, lo, T, w, opt, plants) && ++steps <= opt.search_steps) {
       hi = lo;
       lo *= 0.5;
     }
     if (steps > opt.search_steps) continue;
     for (int b = 0; b < 4 && hi > lo * 1.05; ++b) {
       const double mid = std::sqrt(hi * lo);
-      (reduced_passes(reduced, trial, mid, T, w, opt) ? lo : hi) = mid;
+      (reduced_passes(reduced, trial, mid, T, w, opt, plants) ? lo : hi) = mid;
     }
     if (lo > best_w * 1.02) {
       best_w = lo;
@@ -294,10 +363,11 @@ namespace {
 // One pass of the verification: ρ and dominant damping at every pose for the gains ×1, ×margin,
 // ×1/margin (out's figures); blame[i] counts the failures whose mode is dominated by joint i.
 bool verify(const Model& model, const ControllerParams& params, const std::vector<Eigen::VectorXd>& poses,
-            const GainDesignOptions& opt, GainDesign& out, std::vector<int>& blame) {
+            const GainDesignOptions& opt, GainDesign& out, std::vector<int>& blame, std::vector<PlantLinearisation>& plants) {
   const int k = model.k;
   const LqDesign lq = design_lq(model.K_t, model.D_t, model.B, params.lq);
   blame.assign(static_cast<std::size_t>(k), 0);
+  plants.resize(poses.size());
   std::vector<double> zeta(static_cast<std::size_t>(k), 1.0);
   // dominant modes: slower than `dominance` times the rigid-loop bandwidth √(K_P / M̄) of their joint
   std::vector<double> omega(static_cast<std::size_t>(k));
@@ -321,7 +391,8 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
   SampledLoopMap phi = make_map(model, params, opt.integrator), phi_hi = make_map(model, p_hi, opt.integrator),
                  phi_lo = make_map(model, p_lo, opt.integrator);
   for (const Eigen::VectorXd& q : poses) {
-    const PoseCheck c = check_pose(model, phi, params, lq, q, opt.integrator);
+    PlantLinearisation& plant = plants[static_cast<std::size_t>(&q - poses.data())];
+    const PoseCheck c = check_pose(model, phi, params, lq, q, opt.integrator, plant);
     if (c.rho > out.spectral_radius) {
       out.spectral_radius = c.rho;
       out.worst_pose = q;
@@ -331,8 +402,8 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
     if (!(c.rho < 1.0)) blame_mode(c.modes, false);
     else if (z < opt.min_damping) blame_mode(c.modes, true);
     for (double f : {opt.margin, 1.0 / opt.margin}) {
-      const PoseCheck cf = f > 1.0 ? check_pose(model, phi_hi, p_hi, lq, q, opt.integrator)
-                                   : check_pose(model, phi_lo, p_lo, lq, q, opt.integrator);
+      const PoseCheck cf = f > 1.0 ? check_pose(model, phi_hi, p_hi, lq, q, opt.integrator, plant)
+                                   : check_pose(model, phi_lo, p_lo, lq, q, opt.integrator, plant);
       (f > 1.0 ? out.spectral_radius_high : out.spectral_radius_low) =
           std::max(f > 1.0 ? out.spectral_radius_high : out.spectral_radius_low, cf.rho);
       if (!(cf.rho < 1.0)) blame_mode(cf.modes, false);
@@ -360,7 +431,8 @@ bool check_gains(const Model& model, const ControllerParams& params, const std::
   validate_params(model, params);
   inertia_ranges(model, opt.inertia_samples, out.joints);
   std::vector<int> blame;
-  return verify(model, params, poses, opt, out, blame);
+  std::vector<PlantLinearisation> plants;
+  return verify(model, params, poses, opt, out, blame, plants);
 }
 
 GainDesign design_gains(const Model& model, double T, const GainDesignOptions& opt) {
@@ -396,9 +468,11 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
       if (best_w == 0.0) ++failed;
       else score += std::log(best_w);
     }
-    score -= 1e3 * failed;
-    out.account.push_back(fmt("mu = %.4g 1/s: %d of %d joints pass their reduced loops, mean log omega %.3f", mu, k - failed,
-                              k, score / k));
+    const double gmean = failed < k ? std::exp(score / (k - failed)) : 0.0;
+    out.account.push_back(fmt("mu = %.4g 1/s: %d of %d joints pass their reduced loops, geometric mean omega %.4g rad/s", mu,
+                              k - failed, k, gmean));
+    // fewer failing joints first, then the larger geometric mean
+    score = -1e3 * failed + score / k;
     if (score > best_score) {
       best_score = score;
       best_joints = joints;
@@ -424,11 +498,13 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
   std::vector<Eigen::VectorXd> screen;
   for (std::size_t j = 0; j < out.poses.size(); j += 4) screen.push_back(out.poses[j]);
   std::vector<int> blame;
+  // the plant linearisation of each pose, shared by every gain set and round
+  std::vector<PlantLinearisation> plants_screen, plants_all;
   for (int round = 0;; ++round) {
     for (int i = 0; i < k; ++i) joint_gains(out.joints[static_cast<std::size_t>(i)], out.joints[static_cast<std::size_t>(i)].omega, out.params, opt, i);
     const bool last = round >= opt.max_backoff;
-    out.ok = verify(model, out.params, screen, opt, out, blame);
-    if (out.ok || last) out.ok = verify(model, out.params, out.poses, opt, out, blame);
+    out.ok = verify(model, out.params, screen, opt, out, blame, plants_screen);
+    if (out.ok || last) out.ok = verify(model, out.params, out.poses, opt, out, blame, plants_all);
     if (out.ok || last) break;
     bool any = false;
     // a blamed joint searches its reduced loops again below backoff · ω (D_a chosen anew)

@@ -61,10 +61,14 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
 }
 
 Scenario default_scenario(const Model& model, const std::string& name, double duration) {
+  return default_scenario(model, name, duration, default_params(model));
+}
+
+Scenario default_scenario(const Model& model, const std::string& name, double duration, const ControllerParams& params) {
   Scenario sc;
   sc.name = name;
   sc.model = model;
-  sc.controller = default_params(model);
+  sc.controller = params;
   sc.reference = ReferenceTrajectory::zero(model.k);
   sc.sim.T = sc.controller.T;
   sc.sim.integrator = resolve_integrator(model, sc.sim.T, sc.sim.integrator);

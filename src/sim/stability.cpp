@@ -181,19 +181,31 @@ std::uint32_t SampledLoopMap::map(const VecRef& y, Eigen::VectorXd& y_next) {
   const int k = model_->k;
   const int nx = delay_ ? 8 * k : 4 * k;
   y_next.resize(y.size());
+  const std::uint32_t faults = control(y, cmd_.tau_m, c_);
+  // x_{n+1}: the plant over one period with τ_m(n) held
+  advance(y.head(4 * k), cmd_.tau_m, x_);
+  y_next.head(4 * k) = x_;
+  if (delay_) y_next.segment(4 * k, 4 * k) = y.head(4 * k);
+  y_next.segment(nx, nc_) = c_;
+  return faults;
+}
+
+std::uint32_t SampledLoopMap::control(const VecRef& y, Eigen::VectorXd& tau_m, Eigen::VectorXd& c_next) {
+  const int k = model_->k;
   // sensors read x_n (or x_{n−1} with the delay); a fresh reset, then the state c_{n−1}
   SensorModel::ideal(delay_ ? y.segment(4 * k, 4 * k) : y.head(4 * k), s_);
   controller_->reset(s_);
   controller_->set_discrete_state(y.tail(nc_));
   controller_->update(0.0, s_, r_, cmd_);
-  controller_->get_discrete_state(c_);
-  // x_{n+1}: the plant over one period with τ_m(n) held
-  x_ = y.head(4 * k);
-  plant_.advance(0.0, T_, cmd_.tau_m, x_);
-  y_next.head(4 * k) = x_;
-  if (delay_) y_next.segment(4 * k, 4 * k) = y.head(4 * k);
-  y_next.segment(nx, nc_) = c_;
+  c_next.resize(nc_);
+  controller_->get_discrete_state(c_next);
+  tau_m = cmd_.tau_m;
   return controller_->faults();
+}
+
+void SampledLoopMap::advance(const VecRef& x, const VecRef& tau_m, Eigen::VectorXd& x_next) {
+  x_next = x;
+  plant_.advance(0.0, T_, tau_m, x_next);
 }
 
 void SampledLoopMap::hold_reference(const VecRef& q_d, const VecRef& dq_d) {

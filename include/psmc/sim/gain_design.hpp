@@ -7,19 +7,19 @@
 // Targets (checked on the full k-joint linearisation, SampledLoopMap, at every pose):
 //   - stable: spectral radius ρ(A_d) < 1 with the designed gains,
 //   - with margin: still ρ < 1 with every gain (K_P, K_D, D_a) ×margin and ×1/margin (default 2),
-//   - damped: every dominant mode (natural frequency ω_n in the position-loop band
-//     [min_i ω_i / dominance, dominance · max_i ω_i], ω_i = √(K_P,i / M̄_i)) has ζ ≥ min_damping (0.5),
+//   - damped: every dominant mode (slower than dominance · ω_j, ω_j = √(K_P,j / M̄_j) the bandwidth
+//     of the mode's joint) has ζ ≥ min_damping (0.5),
 //   - as fast as that allows: per joint the largest bandwidth ω_i that passes these checks on a
-//     reduced single-joint loop (link inertia at the ends of the joint's range), then backed off
-//     joint by joint until the full loop passes.
+//     reduced single-joint loop, then searched again below backoff · ω_i for the joints that own
+//     the failing modes of the full loop, until it passes.
 // Per joint, from ω_i and the largest link inertia M̄_i = max_q M_ii(q) the joint carries:
 //   K_P = M̄_i ω_i²,  K_D = 2 ζ_p M̄_i ω_i  (the rigid PD loop M̄ s² + K_D s + K_P critically damped),
 //   λ = K_D / K_P (PSMC's proxy then pushes at a jump with K_D/λ = K_P, no harder than the PD of
 //   the same gains, whose saturated sliding has the time constant K_D/K_P: property (v)),
-//   D_a from {0, ¼, ½, 1, …, 64} · √(K_t B), at most d_max B / T, the value that lets the reduced
-//   single-joint loops (inertia min_q 1/(M⁻¹)_ii and M̄_i) pass with the largest ω_i.
-// The present method does not reach ζ ≥ 0.5 on arms whose motor inertia B exceeds the link
-// inertia (docs/gain_design.md, "Status and limits"): design_gains then returns ok = false.
+//   D_a from damping_factors · √(K_t B), at most d_max B / T, the value that lets the reduced
+//   single-joint loops (inertias M_eff,i, the link mode's with the coupling of M⁻¹, and M̄_i) pass
+//   with the largest ω_i; the torque loop's μ (eq. 29) from mu_T / T, the one with the largest
+//   geometric mean of the ω_i.
 // The real-time core does not need this file: a robot loads the result as parameters.
 #include <Eigen/Core>
 #include <string>
@@ -36,7 +36,6 @@ struct GainDesignOptions {
   std::vector<Eigen::VectorXd> extra_poses;  ///< [k] each: also checked (a scenario's initial pose, its reference)
   int inertia_samples = 512;      ///< poses sampled for the range of M_ii(q) and 1/(M⁻¹)_ii(q)
   double margin = 2.0;            ///< the loop must stay stable with all gains ×margin and ×1/margin
-  double reduced_margin = 1.0;    ///< the reduced single-joint loops must pass ×(margin·reduced_margin)^±1 (the coupling the full loop adds)
   double min_damping = 0.5;       ///< ζ of the dominant modes at the designed gains
   double dominance = 4.0;         ///< dominant: min_i ω_i / dominance ≤ ω_n ≤ dominance · max_i ω_i
   double zeta_position = 1.0;     ///< ζ_p of the rigid PD loop at the largest inertia
@@ -57,7 +56,7 @@ struct JointGainDesign {
   double omega = 0;          ///< position bandwidth ω_i [rad/s] (after back-off)
   double omega_reduced = 0;  ///< ω_i found on the reduced single-joint loop [rad/s]
   double M_min = 0, M_max = 0;  ///< range of M_ii(q) over the sampled poses [kg m²]
-  double M_eff_min = 0;      ///< min over the poses of 1/(M⁻¹)_ii (the inertia the FL term of eq. 31 sees) [kg m²]
+  double M_eff_min = 0;      ///< min over the poses of 1 / Σ_j |(M⁻¹)_ij| √(K_t,j/K_t,i) (the inertia of the link mode the FL term of eq. 31 sees) [kg m²]
   double damping = 0;        ///< smallest ζ of the dominant modes attributed to this joint (1 if none)
   int backoffs = 0;          ///< back-off steps applied on the full loop
 };

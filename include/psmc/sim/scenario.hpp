@@ -42,5 +42,7 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext = 
 
 /// A scenario in code: the model's default controller, zero reference, rest at q = 0.
 Scenario default_scenario(const Model& model, const std::string& name, double duration);
+/// The same with the given controller parameters (no design runs; the sub-steps for params.T).
+Scenario default_scenario(const Model& model, const std::string& name, double duration, const ControllerParams& params);
 
 }  // namespace psmc

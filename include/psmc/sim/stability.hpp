@@ -117,7 +117,13 @@ class SampledLoopMap {
   const std::vector<std::string>& state_names() const { return names_; }
   const Controller& controller() const { return *controller_; }
   /// y_next = Φ(y); y, y_next [size()]. Returns the controller fault bits of the sample.
+  /// Φ is control() followed by advance().
   std::uint32_t map(const VecRef& y, Eigen::VectorXd& y_next);
+  /// The controller half of Φ: the sample's τ_m [k] and the controller state c_n [size() − nx]
+  /// from y [size()]. Returns the controller fault bits.
+  std::uint32_t control(const VecRef& y, Eigen::VectorXd& tau_m, Eigen::VectorXd& c_next);
+  /// The plant half of Φ: x_{n+1} [4k] from x_n [4k] with τ_m [k] held over T.
+  void advance(const VecRef& x, const VecRef& tau_m, Eigen::VectorXd& x_next);
   /// Replaces the reference map() holds by q_d, q̇_d [k] (one map linearised at many poses;
   /// initial() is not changed).
   void hold_reference(const VecRef& q_d, const VecRef& dq_d);
