@@ -262,6 +262,8 @@ void write_metrics_json(const std::string& path, const std::vector<const Scenari
   std::ostringstream out;
   JsonWriter w(out);
   w.begin_object();
+  // the layout of this file (docs/units.md); raised when a key changes meaning or is removed
+  w.field("schema_version", kMetricsSchemaVersion);
   w.key("runs").begin_object();
   for (const ScenarioResult* r : runs) {
     w.key(r->name);

@@ -77,7 +77,10 @@ void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& co
 /// The "interaction" object of a run (docs/interaction.md); null where a metric is undefined.
 void write_interaction_metrics(JsonWriter& w, const InteractionMetrics& m);
 
-/// {"runs": {NAME: run object, …}} for every result, in the given order.
+/// metrics.json's top-level "schema_version" (docs/units.md).
+inline constexpr int kMetricsSchemaVersion = 1;
+
+/// {"schema_version": 1, "runs": {NAME: run object, …}} for every result, in the given order.
 void write_metrics_json(const std::string& path, const std::vector<const ScenarioResult*>& runs);
 
 /// Creates the directory (and parents); throws InputError naming it on failure.
