@@ -33,13 +33,26 @@ std::string resolve(const std::string& base_dir, const std::string& p) {
 
 // ---- model --------------------------------------------------------------------------------
 
-Model parse_model(const YamlCursor& root, const std::string& base_dir) {
-  if (!root.has("model")) return load_default_robot();
+// The robot from the command line (ScenarioReadOptions::urdf, actuators), checked like the
+// scenario's own files but named by their options.
+Model load_robot_from_options(const ScenarioReadOptions& read) {
+  if (read.urdf.empty() != read.actuators.empty())
+    throw InputError("", "--urdf/--actuators", "give both or neither (default: the scenario's robot)");
+  for (auto [opt, file] : {std::pair{"--urdf", &read.urdf}, {"--actuators", &read.actuators}})
+    if (!std::filesystem::exists(*file)) throw InputError("", opt, "file not found: " + *file);
+  return load_robot(read.urdf, read.actuators);
+}
+
+Model parse_model(const YamlCursor& root, const std::string& base_dir, const ScenarioReadOptions& read) {
+  const bool from_options = !read.urdf.empty() || !read.actuators.empty();
+  if (!root.has("model")) return from_options ? load_robot_from_options(read) : load_default_robot();
   const YamlCursor m = root["model"];
   m.only_keys({"urdf", "actuators", "K_t", "D_t", "B", "D_m", "Gamma", "gravity"});
   if (m.has("urdf") != m.has("actuators")) m.fail("give both urdf and actuators, or neither (default: compact4)");
   Model model;
-  if (m.has("urdf")) {
+  if (from_options) {
+    model = load_robot_from_options(read);
+  } else if (m.has("urdf")) {
     const std::string urdf = resolve(base_dir, m["urdf"].as_string());
     const std::string act = resolve(base_dir, m["actuators"].as_string());
     if (!std::filesystem::exists(urdf)) m["urdf"].fail("file not found: " + urdf);
@@ -308,7 +321,7 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
   if (std::any_of(sc.name.begin(), sc.name.end(), [](char ch) { return static_cast<unsigned char>(ch) < 0x20; }))
     root["name"].fail("expected a name without control characters (it names the output files)");
   if (root.has("description")) sc.description = root["description"].as_string();
-  sc.model = parse_model(root, base_dir);
+  sc.model = parse_model(root, base_dir, read);
   const int k = sc.model.k;
   sc.reference = parse_reference(root, k, base_dir);
   sc.sim.duration = root.required("duration").as_double();
@@ -486,13 +499,17 @@ Scenario parse_scenario(const std::string& yaml_text, const std::string& name, c
                         const std::vector<std::string>& overrides, const ScenarioReadOptions& read) {
   YamlCursor root = load_yaml_string(yaml_text, name);
   for (const auto& o : overrides) apply_override(root, o);
+  // a value that came from a --set is named by it in messages, not by its line and column
+  if (!overrides.empty()) root.sets = std::make_shared<const std::vector<std::string>>(overrides);
   return scenario_from_yaml(root, base_dir, read);
 }
 
-Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides,
+                       const ScenarioReadOptions& read) {
   YamlCursor root = load_yaml_file(path);
   for (const auto& o : overrides) apply_override(root, o);
-  return scenario_from_yaml(root, std::filesystem::path(path).parent_path().string());
+  if (!overrides.empty()) root.sets = std::make_shared<const std::vector<std::string>>(overrides);
+  return scenario_from_yaml(root, std::filesystem::path(path).parent_path().string(), read);
 }
 
 std::shared_ptr<ReferenceTable> load_reference_csv(const std::string& path, int k,

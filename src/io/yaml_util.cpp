@@ -11,23 +11,43 @@ namespace psmc::io {
 YamlCursor YamlCursor::operator[](const std::string& key) const {
   YAML::Node child;
   if (node.IsMap()) child = node[key];
-  return {child, file, path.empty() ? key : path + "." + key};
+  return {child, file, path.empty() ? key : path + "." + key, sets};
 }
 
 YamlCursor YamlCursor::operator[](std::size_t i) const {
-  return {node[i], file, path + "[" + std::to_string(i) + "]"};
+  return {node[i], file, path + "[" + std::to_string(i) + "]", sets};
 }
 
 bool YamlCursor::has(const std::string& key) const { return node.IsMap() && node[key].IsDefined(); }
 
+std::string YamlCursor::set_origin() const {
+  if (!sets) return "";
+  // the cursor's path with list indices as dotted parts, as a --set key spells them
+  std::string dotted;
+  for (std::size_t i = 0; i < path.size(); ++i) {
+    if (path[i] == '[') dotted += '.';
+    else if (path[i] != ']') dotted += path[i];
+  }
+  for (auto it = sets->rbegin(); it != sets->rend(); ++it) {
+    const std::string key = it->substr(0, it->find('='));
+    if (dotted == key || (dotted.size() > key.size() && dotted.compare(0, key.size(), key) == 0 && dotted[key.size()] == '.'))
+      return *it;
+  }
+  return "";
+}
+
 std::string YamlCursor::where() const {
-  if (!node.IsDefined()) return "";
+  if (!node.IsDefined() || !set_origin().empty()) return "";
   const YAML::Mark m = node.Mark();
   if (m.line < 0) return "";
   return " (line " + std::to_string(m.line + 1) + ", column " + std::to_string(m.column + 1) + ")";
 }
 
-void YamlCursor::fail(const std::string& message) const { throw InputError(file, path, message + where()); }
+void YamlCursor::fail(const std::string& message) const {
+  const std::string origin = set_origin();
+  if (!origin.empty()) throw InputError(file, "--set " + origin + (path.empty() ? "" : ": " + path), message);
+  throw InputError(file, path, message + where());
+}
 
 void YamlCursor::require_map() const {
   if (!node.IsDefined() || node.IsNull()) fail("missing; expected a mapping of keys");
@@ -47,7 +67,7 @@ void YamlCursor::only_keys(const std::vector<std::string>& allowed) const {
   for (const auto& kv : node) {
     // a key that is itself a list or a mapping (`[a, b]: 1`, `? {a: 1}`) is rejected, not converted
     if (!kv.first.IsScalar() && !kv.first.IsNull())
-      YamlCursor{kv.first, file, path}.fail(std::string("expected a key name, got a ") +
+      YamlCursor{kv.first, file, path, sets}.fail(std::string("expected a key name, got a ") +
                                              (kv.first.IsSequence() ? "list" : "mapping") + " as a key");
     const std::string key = kv.first.as<std::string>();
     bool ok = false;
@@ -55,7 +75,7 @@ void YamlCursor::only_keys(const std::vector<std::string>& allowed) const {
     if (!ok) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      YamlCursor c{kv.first, file, path.empty() ? key : path + "." + key};
+      YamlCursor c{kv.first, file, path.empty() ? key : path + "." + key, sets};
       c.fail("unknown key '" + key + "'; expected one of: " + list);
     }
   }
@@ -135,7 +155,7 @@ std::vector<double> YamlCursor::as_list() const {
 namespace {
 YamlCursor parse(const std::string& text, const std::string& name) {
   try {
-    return {YAML::Load(text), name, ""};
+    return {YAML::Load(text), name, "", nullptr};
   } catch (const YAML::Exception& e) {
     throw InputError(name, "", "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ", column " +
                                    std::to_string(e.mark.column + 1) + ": " + e.msg);

@@ -22,13 +22,20 @@ inline constexpr std::size_t kMaxScenarioName = 200;
 /// getting designed gains (docs/gain_design.md) — for the fuzz harnesses, which test the reader,
 /// not the seconds-long design.
 struct ScenarioReadOptions {
+  ScenarioReadOptions() = default;
+  explicit ScenarioReadOptions(bool design) : design_gains(design) {}
   bool design_gains = true;
+  /// A robot from files (`psmc run --urdf F --actuators F`): replaces the scenario's model.urdf and
+  /// model.actuators (or the built-in compact4); paths as given, not resolved against the
+  /// scenario. The scenario's actuator overrides (model.K_t, …) still apply. Both or neither.
+  std::string urdf, actuators;
 };
 
 /// Reads and validates a scenario. overrides: "dotted.key=value" assignments (the value is
 /// parsed as YAML; numeric path parts index lists, e.g. "reference.2=0.3") applied to the
 /// document before validation.
-Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {},
+                       const ScenarioReadOptions& read = {});
 
 /// Same from text; `name` stands for the file in messages, relative paths resolve from base_dir.
 Scenario parse_scenario(const std::string& yaml_text, const std::string& name, const std::string& base_dir,

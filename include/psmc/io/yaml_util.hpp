@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <initializer_list>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,15 +18,22 @@ struct YamlCursor {
   YAML::Node node;
   std::string file;
   std::string path;  ///< e.g. "actuators[2].K_t"; "" for the document root
+  /// The `--set key=value` assignments applied to the document, in order (null: none). A node at
+  /// or under a --set key came from that --set: messages name it instead of a line and column.
+  std::shared_ptr<const std::vector<std::string>> sets = nullptr;
 
   /// Child by key ("" path joins with '.'); the child may be undefined (check with has()).
   YamlCursor operator[](const std::string& key) const;
   /// Element of a sequence.
   YamlCursor operator[](std::size_t i) const;
   bool has(const std::string& key) const;
-  /// "line L, column C" of this node, or "" when unknown.
+  /// " (line L, column C)" of this node, or "" when unknown or the node came from a --set.
   std::string where() const;
-  /// Throws InputError(file, path, message + location).
+  /// The --set assignment this node came from (the last one whose key is the path or a parent
+  /// of it), or "" for a node of the file.
+  std::string set_origin() const;
+  /// Throws InputError(file, path, message + location); for a node from a --set the key reads
+  /// "--set KEY=VALUE: path" and there is no location.
   [[noreturn]] void fail(const std::string& message) const;
 
   void require_map() const;
