@@ -1,9 +1,11 @@
 // psmc lq: the LQ design of the torque loop (docs/method.md §5, eq. 29–30) as JSON.
+#include <cmath>
 #include <iostream>
 #include <memory>
 
 #include "commands.hpp"
 #include "psmc/control/lq_design.hpp"
+#include "psmc/errors.hpp"
 #include "psmc/io/json.hpp"
 
 namespace psmc::cli {
@@ -31,7 +33,20 @@ void add_lq_command(CLI::App& app) {
       w.q_dphi = q[1];
       w.q_tauI = q[2];
     }
-    const LqDesign d = design_lq(model.K_t, model.D_t, model.B, w);
+    if (!std::isfinite(w.mu)) throw InputError("", "--mu", "expected a finite number");
+    if (!std::isfinite(w.r)) throw InputError("", "--r", "expected a finite number");
+    LqDesign d;
+    try {
+      d = design_lq(model.K_t, model.D_t, model.B, w);
+    } catch (const DesignError& e) {
+      // name the option the user typed, not the library function (docs/errors.md, section 6)
+      const LqMessage m = split_lq_message(e.what());
+      const std::string option = m.weight == "mu"  ? "--mu"
+                                 : m.weight == "r" ? "--r"
+                                 : m.weight == "q" ? "--q-weights"
+                                                   : "--mu/--q-weights/--r";
+      throw DesignError(option + ": " + m.text);
+    }
     io::JsonWriter j(std::cout);
     j.begin_object();
     j.field("K_phi", d.K_phi).field("K_dphi", d.K_dphi).field("K_tauI", d.K_tauI);

@@ -96,7 +96,9 @@ TEST(SimScenario, AnImpossibleLqDesignNamesTheScenarioFile) {
     ADD_FAILURE() << "designed";
   } catch (const DesignError& e) {
     const std::string msg = e.what();
-    EXPECT_EQ(msg.rfind(path + ": controller: design_lq: ", 0), 0u) << msg;
+    // named by the scenario's key of the weights, not by the library function
+    EXPECT_EQ(msg.rfind(path + ": controller.lq: ", 0), 0u) << msg;
+    EXPECT_EQ(msg.find("design_lq"), std::string::npos) << msg;
     EXPECT_NE(msg.find("not stabilisable"), std::string::npos) << msg;
   }
 }

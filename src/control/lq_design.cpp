@@ -465,4 +465,15 @@ LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, 
   return design_lq(K_t, D_t, B, Q, R, w.mu);
 }
 
+LqMessage split_lq_message(const std::string& message) {
+  static const std::string prefix = "design_lq: ";
+  LqMessage m;
+  m.text = message.compare(0, prefix.size(), prefix) == 0 ? message.substr(prefix.size()) : message;
+  const auto starts = [&m](const char* s) { return m.text.rfind(s, 0) == 0; };
+  if (starts("mu = ")) m.weight = "mu";
+  else if (starts("R is not")) m.weight = "r";
+  else if (starts("Q is not") || starts("(Q^{1/2}")) m.weight = "q";
+  return m;
+}
+
 }  // namespace psmc

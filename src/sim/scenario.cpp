@@ -4,10 +4,21 @@
 #include <cmath>
 #include <memory>
 
+#include "psmc/control/lq_design.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/sim/gain_design.hpp"
 
 namespace psmc {
+
+DesignError scenario_design_error(const Scenario& sc, const DesignError& e) {
+  const std::string what = e.what();
+  const std::string file = sc.file.empty() ? std::string() : sc.file + ": ";
+  if (what.rfind("design_lq: ", 0) != 0) return DesignError(file + "controller: " + what);
+  // the LQ design's messages name its weights' key, controller.lq
+  const LqMessage m = split_lq_message(what);
+  const std::string key = m.weight == "mu" || m.weight == "r" ? "controller.lq." + m.weight : std::string("controller.lq");
+  return DesignError(file + key + ": " + m.text);
+}
 
 ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   ScenarioResult out;
@@ -18,7 +29,7 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   } catch (const DesignError& e) {
     // the design was asked for by the scenario's controller section: name the file
     if (sc.file.empty()) throw;
-    throw DesignError(sc.file + ": controller: " + e.what());
+    throw scenario_design_error(sc, e);
   }
   SimOptions opt = sc.sim;
   opt.T = sc.controller.T;

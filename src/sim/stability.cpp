@@ -408,7 +408,13 @@ StabilityReport analyze_stability(const Model& model, const ControllerParams& pa
 StabilityReport analyze_scenario(const Scenario& sc, const StabilityOptions& opt) {
   SimOptions sim = sc.sim;
   sim.T = sc.controller.T;
-  return analyze_stability(sc.model, sc.controller, sc.reference, sim, sc.x0, opt);
+  try {
+    return analyze_stability(sc.model, sc.controller, sc.reference, sim, sc.x0, opt);
+  } catch (const DesignError& e) {
+    // the controller's design failed: name the scenario's key, not the function
+    if (sc.file.empty()) throw;
+    throw scenario_design_error(sc, e);
+  }
 }
 
 // ---- the guard before a run -----------------------------------------------------------------
@@ -525,7 +531,13 @@ LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt
         static_cast<double>(n) * sc.controller.T, held_reference(r.q_d), equilibrium_state(sc.model, r.q_d));
   }
   for (std::size_t i = 0; i < ops.size(); ++i) {
-    guard_point(sc, sim, ops[i].ref, ops[i].x0, opt.stability, pts[i]);
+    try {
+      guard_point(sc, sim, ops[i].ref, ops[i].x0, opt.stability, pts[i]);
+    } catch (const DesignError& e) {
+      // the controller's design failed: name the scenario's key, not the function
+      if (sc.file.empty()) throw;
+      throw scenario_design_error(sc, e);
+    }
     if (!pts[i].skipped.empty()) continue;
     if (!pts[i].stable) rep.stable = false;
     if (rep.worst < 0 || pts[i].spectral_radius > pts[static_cast<std::size_t>(rep.worst)].spectral_radius)

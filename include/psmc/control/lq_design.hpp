@@ -4,6 +4,7 @@
 // stability μ, the gain K_LQ = R⁻¹F̄ᵀP split into its blocks K_φ, K_φ̇, K_τI, and the
 // checks that make the design trustworthy (Riccati residual, closed-loop spectrum).
 #include <Eigen/Core>
+#include <string>
 
 namespace psmc {
 
@@ -57,6 +58,14 @@ LqDesign design_lq(const Eigen::VectorXd& K_t, const Eigen::VectorXd& D_t, const
 /// Same as above with Q = diag(q_phi I_k, q_dphi I_k, q_tauI I_k), R = r I_k, μ = w.mu.
 LqDesign design_lq(const Eigen::VectorXd& K_t, const Eigen::VectorXd& D_t, const Eigen::VectorXd& B,
                    const LqWeights& w = {});
+
+/// A design_lq message split for the user (docs/errors.md, section 6): `weight` is the LQ weight
+/// it is about ("mu", "r", "q" for the Q weights, "" for none in particular), `text` the message
+/// without its "design_lq: " prefix (the whole message if it has none).
+struct LqMessage {
+  std::string weight, text;
+};
+LqMessage split_lq_message(const std::string& message);
 
 /// Stabilising solution of the continuous algebraic Riccati equation
 ///   Res(P) = AᵀP + PA − P G R⁻¹ Gᵀ P + Q = 0

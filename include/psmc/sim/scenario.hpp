@@ -7,6 +7,7 @@
 #include <string>
 
 #include "psmc/control/controller.hpp"
+#include "psmc/errors.hpp"
 #include "psmc/model/model.hpp"
 #include "psmc/sim/interaction.hpp"
 #include "psmc/sim/metrics.hpp"
@@ -34,6 +35,11 @@ struct ScenarioResult {
   RunMetrics metrics;  ///< docs/method.md §9 (wall_time_s = sim.wall_time_s)
   std::optional<InteractionMetrics> interaction;  ///< set when the scenario has interactions
 };
+
+/// A DesignError raised while building the scenario's controller, named by its key: "FILE:
+/// controller.lq: …" (or controller.lq.mu, controller.lq.r) for the LQ design instead of the
+/// function name "design_lq: …", "FILE: controller: …" otherwise (docs/errors.md, section 6).
+DesignError scenario_design_error(const Scenario& sc, const DesignError& e);
 
 /// Builds the controller (make_controller), simulates and computes the metrics.
 /// tau_ext: optional external joint torque hook (contacts, pushes), added to the torque of
