@@ -85,6 +85,8 @@ add_executable(psmc_cli ${PSMC_APP_SOURCES})
 set_target_properties(psmc_cli PROPERTIES OUTPUT_NAME psmc RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(psmc_cli PRIVATE psmc::psmc CLI11::CLI11)
 target_compile_options(psmc_cli PRIVATE ${PSMC_WARNINGS})
+# `psmc --version` prints the project version
+target_compile_definitions(psmc_cli PRIVATE PSMC_VERSION="${PROJECT_VERSION}")
 
 if(PSMC_BUILD_TESTS)
   enable_testing()

@@ -1,4 +1,4 @@
-// psmc analyze SCENARIO.yaml [--set key=value ...] [--table] [--step H] [--all-modes]: small-signal
+// psmc analyze SCENARIO.yaml [--urdf F --actuators F] [--set key=value ...] [--table] [--step H] [--all-modes]: small-signal
 // stability of the scenario's sampled loop (controller at T + zero-order hold) and of the same
 // gains in continuous time, linearised about the initial state (docs/stability.md). JSON on
 // stdout by default; --table prints a human-readable summary instead.
@@ -105,6 +105,7 @@ void print_table(const Scenario& sc, const StabilityReport& r, std::size_t max_m
 void add_analyze_command(CLI::App& app) {
   struct Opts {
     std::string scenario;
+    RobotOptions robot;
     std::vector<std::string> sets;
     bool table = false;
     double step = 1e-6;
@@ -115,6 +116,7 @@ void add_analyze_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "analyze", "linearise the sampled and the continuous-time closed loop of a scenario: spectral radius, modes");
   sub->add_option("scenario", o->scenario, "scenario file (see docs/scenarios.md)")->required();
+  o->robot.add_to(*sub, "replaces the scenario's robot (its actuator overrides, gains and per-joint values still apply)");
   sub->add_option("--set", o->sets, "override a scenario key before validation: dotted.key=YAML value (repeatable)");
   sub->add_flag("--table", o->table, "print a table instead of JSON");
   sub->add_option("--step", o->step, "relative finite-difference step (default 1e-6)")->check(CLI::PositiveNumber);
@@ -122,7 +124,10 @@ void add_analyze_command(CLI::App& app) {
                 "keep the controller state at its reset value instead of solving it for the fixed point");
   sub->add_option("--modes", o->modes, "number of modes listed, slowest first (default 8)");
   sub->callback([o]() {
-    const Scenario sc = io::load_scenario(o->scenario, o->sets);
+    io::ScenarioReadOptions read;
+    read.urdf = o->robot.urdf;
+    read.actuators = o->robot.actuators;
+    const Scenario sc = io::load_scenario(o->scenario, o->sets, read);
     StabilityOptions opt;
     opt.step = o->step;
     opt.equilibrate = !o->no_equilibrate;

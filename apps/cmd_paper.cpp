@@ -22,7 +22,7 @@ void add_paper_command(CLI::App& app) {
   auto force = std::make_shared<bool>(false);
   auto allow_unstable = std::make_shared<bool>(false);
   auto allow_faults = std::make_shared<bool>(false);
-  CLI::App* sub = app.add_subcommand("paper", "reproduce the paper's Fig. 5-8: runs, metrics.json, figures and report.md");
+  CLI::App* sub = app.add_subcommand("paper", "reproduce the paper's Fig. 5-8 on its arm, the built-in compact4 (no --urdf: run a scenario for another robot): runs, metrics.json, figures and report.md");
   sub->add_option("--out", *out, "output directory")->capture_default_str();
   sub->add_flag("--force", *force, "overwrite the results of an earlier run in the output directory");
   sub->add_flag("--allow-unstable", *allow_unstable,

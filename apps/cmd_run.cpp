@@ -1,5 +1,6 @@
-// psmc run SCENARIO.yaml [--out DIR] [--force] [--set key=value ...] [--allow-unstable]
-// [--allow-faults]: one closed-loop run, its CSV log and metrics.json (each written to a
+// psmc run SCENARIO.yaml [--urdf F --actuators F] [--out DIR] [--force] [--set key=value ...]
+// [--allow-unstable] [--allow-faults]: one closed-loop run (of the scenario's robot, or of the one
+// from the files), its CSV log and metrics.json (each written to a
 // temporary name and renamed when complete), and a short summary on stdout. Before the run the
 // loop guard (check_loop_guard) refuses an unstable loop (exit 3); a run that faulted or diverged
 // exits 4; SIGINT/SIGTERM stop the run at a sample boundary, remove its temporaries and exit
@@ -57,12 +58,14 @@ std::string guard_text(const LoopGuardReport& g) {
 void add_run_command(CLI::App& app) {
   struct Opts {
     std::string scenario, out;
+    RobotOptions robot;
     std::vector<std::string> sets;
     bool force = false, allow_unstable = false, allow_faults = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("run", "simulate a scenario (YAML): writes DIR/NAME.csv and DIR/metrics.json");
   sub->add_option("scenario", o->scenario, "scenario file (see docs/scenarios.md)")->required();
+  o->robot.add_to(*sub, "replaces the scenario's robot (its actuator overrides, gains and per-joint values still apply)");
   sub->add_option("--out", o->out, "output directory (default: out/NAME)");
   sub->add_flag("--force", o->force, "overwrite the results of an earlier run in the output directory");
   sub->add_option("--set", o->sets, "override a scenario key before validation: dotted.key=YAML value (repeatable)");
@@ -71,7 +74,10 @@ void add_run_command(CLI::App& app) {
   sub->add_flag("--allow-faults", o->allow_faults,
                 "exit 0 even if the run faulted or diverged (otherwise exit 4; the results are written either way)");
   sub->callback([o]() {
-    const Scenario sc = io::load_scenario(o->scenario, o->sets);
+    io::ScenarioReadOptions read;
+    read.urdf = o->robot.urdf;
+    read.actuators = o->robot.actuators;
+    const Scenario sc = io::load_scenario(o->scenario, o->sets, read);
     const std::string dir = o->out.empty() ? "out/" + sc.name : o->out;
     // the loop guard: an unstable loop is refused before anything is written (docs/stability.md)
     const LoopGuardReport guard = check_loop_guard(sc);

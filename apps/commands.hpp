@@ -12,7 +12,8 @@ namespace psmc::cli {
 /// --urdf / --actuators options shared by every command that needs a robot (default compact4).
 struct RobotOptions {
   std::string urdf, actuators;
-  void add_to(CLI::App& app);
+  /// `role`: what the files do, for --help.
+  void add_to(CLI::App& app, const std::string& role = "default: the built-in compact4");
   Model load() const;
 };
 

@@ -6,9 +6,9 @@
 
 namespace psmc::cli {
 
-void RobotOptions::add_to(CLI::App& app) {
-  app.add_option("--urdf", urdf, "robot chain (URDF); default: the built-in compact4");
-  app.add_option("--actuators", actuators, "actuator file (YAML); default: the built-in compact4");
+void RobotOptions::add_to(CLI::App& app, const std::string& role) {
+  app.add_option("--urdf", urdf, "robot chain (URDF), with --actuators; " + role);
+  app.add_option("--actuators", actuators, "actuator file (YAML), with --urdf; " + role);
 }
 
 Model RobotOptions::load() const {

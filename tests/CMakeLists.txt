@@ -28,7 +28,8 @@ target_link_libraries(psmc_tests PRIVATE psmc_checked GTest::gtest_main GTest::g
 target_include_directories(psmc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
 target_compile_definitions(psmc_tests PRIVATE
   PSMC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-  PSMC_CLI="$<TARGET_FILE:psmc_cli>")
+  PSMC_CLI="$<TARGET_FILE:psmc_cli>"
+  PSMC_VERSION="${PROJECT_VERSION}")
 target_compile_options(psmc_tests PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
 add_dependencies(psmc_tests psmc_cli)
 gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120)

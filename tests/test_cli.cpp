@@ -1,0 +1,265 @@
+// The command line end to end (the built `psmc`, like test_exit_codes.cpp): --version, mistyped
+// subcommands and options, option names in LQ messages, --set values named in messages, and
+// --urdf/--actuators on run and analyze (docs/errors.md, section 1; README).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "psmc/control/lq_design.hpp"
+#include "psmc/io/scenario_file.hpp"
+#include "psmc/io/suggest.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kSource = PSMC_SOURCE_DIR;
+const std::string kScenarios = kSource + "/scenarios";
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+fs::path fresh_dir(const std::string& tag) {
+  const fs::path d = fs::temp_directory_path() / ("psmc_cli_" + tag + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+// Runs `psmc ARGS`; returns the exit status (−1 if it did not exit normally), stdout and stderr.
+int cli(const std::string& args, std::string& out, std::string& err) {
+  const std::string tag = std::to_string(::getpid());
+  const fs::path outf = fs::temp_directory_path() / ("psmc_cli_out_" + tag);
+  const fs::path errf = fs::temp_directory_path() / ("psmc_cli_err_" + tag);
+  const std::string cmd = std::string(PSMC_CLI) + " " + args + " > '" + outf.string() + "' 2> '" + errf.string() + "'";
+  const int rc = std::system(cmd.c_str());
+  out = slurp(outf);
+  err = slurp(errf);
+  fs::remove(outf);
+  fs::remove(errf);
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+int cli(const std::string& args, std::string& err) {
+  std::string out;
+  return cli(args, out, err);
+}
+
+bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// ---- the edit distance behind "did you mean" ------------------------------------------------
+
+TEST(Suggest, EditDistanceCountsInsertionsDeletionsSubstitutionsAndTranspositions) {
+  using psmc::io::edit_distance;
+  EXPECT_EQ(edit_distance("run", "run"), 0u);
+  EXPECT_EQ(edit_distance("rn", "run"), 1u);         // insertion
+  EXPECT_EQ(edit_distance("runn", "run"), 1u);       // deletion
+  EXPECT_EQ(edit_distance("ran", "run"), 1u);        // substitution
+  EXPECT_EQ(edit_distance("urn", "run"), 1u);        // adjacent transposition (Levenshtein: 2)
+  EXPECT_EQ(edit_distance("--allow-unstabel", "--allow-unstable"), 1u);
+  EXPECT_EQ(edit_distance("", "lq"), 2u);
+  EXPECT_EQ(edit_distance("kitten", "sitting"), 3u);
+}
+
+TEST(Suggest, ClosestNameWithinMaxOfTwoAndAThirdOfTheLength) {
+  using psmc::io::closest_name;
+  const std::vector<std::string> subs = {"dynamics", "lq", "run", "paper", "analyze", "export-mjcf", "tune"};
+  EXPECT_EQ(closest_name("rn", subs), "run");
+  EXPECT_EQ(closest_name("anlyze", subs), "analyze");
+  EXPECT_EQ(closest_name("export-mjfc", subs), "export-mjcf");
+  EXPECT_EQ(closest_name("papr", subs), "paper");
+  EXPECT_EQ(closest_name("frobnicate", subs), std::nullopt);
+  // the threshold: 2 for short words, |word| / 3 for long ones
+  EXPECT_EQ(closest_name("abcd", {"abxy"}), "abxy");          // distance 2 <= 2
+  EXPECT_EQ(closest_name("abcd", {"axyz"}), std::nullopt);    // 3 > 2
+  EXPECT_EQ(closest_name("abcdefghijkl", {"abcdefghwxyz"}), "abcdefghwxyz");  // 4 <= 12 / 3
+  EXPECT_EQ(closest_name("abcdefghijkl", {"abcdefgvwxyz"}), std::nullopt);    // 5 > 12 / 3
+  EXPECT_EQ(closest_name("rn", {"lq", "run"}), "run");                        // the closest, not the first
+}
+
+// ---- LQ messages split for the option names ---------------------------------------------------
+
+TEST(LqMessage, SplitNamesTheWeightAndDropsTheFunctionName) {
+  using psmc::split_lq_message;
+  EXPECT_EQ(split_lq_message("design_lq: mu = -1 must be >= 0 (degree of stability)").weight, "mu");
+  EXPECT_EQ(split_lq_message("design_lq: mu = -1 must be >= 0 (degree of stability)").text,
+            "mu = -1 must be >= 0 (degree of stability)");
+  EXPECT_EQ(split_lq_message("design_lq: R is not positive definite (smallest eigenvalue 0)").weight, "r");
+  EXPECT_EQ(split_lq_message("design_lq: Q is not positive semidefinite (smallest eigenvalue -1)").weight, "q");
+  EXPECT_EQ(split_lq_message("design_lq: (Q^{1/2}, A_bar + mu I) is not detectable: …").weight, "q");
+  EXPECT_EQ(split_lq_message("design_lq: Riccati solution is inaccurate: …").weight, "");
+  EXPECT_EQ(split_lq_message("something else").text, "something else");
+}
+
+// ---- --set values named in messages (library) -------------------------------------------------
+
+TEST(SetOrigin, AValueFromASetIsNamedByItNotByItsLine) {
+  const std::string yaml = "name: s\nduration: 1\ncontroller:\n  T: 0.001\n";
+  try {
+    psmc::io::parse_scenario(yaml, "s.yaml", "", {"controller.T=abc"});
+    FAIL() << "expected InputError";
+  } catch (const psmc::InputError& e) {
+    EXPECT_STREQ(e.what(), "s.yaml: --set controller.T=abc: controller.T: expected a number, got 'abc'");
+  }
+  // a list element set by index, then a nested key of a mapping given whole
+  try {
+    psmc::io::parse_scenario(yaml, "s.yaml", "", {"reference=[0, 0, 0, 0]", "reference.2=x"});
+    FAIL() << "expected InputError";
+  } catch (const psmc::InputError& e) {
+    EXPECT_TRUE(has(e.what(), "s.yaml: --set reference.2=x: reference[2]: expected")) << e.what();
+  }
+  try {
+    psmc::io::parse_scenario(yaml, "s.yaml", "", {"reference={all: {type: ramp, start: 1, end: 0.5, slope: 1}}"});
+    FAIL() << "expected InputError";
+  } catch (const psmc::InputError& e) {
+    EXPECT_STREQ(e.what(),
+                 "s.yaml: --set reference={all: {type: ramp, start: 1, end: 0.5, slope: 1}}: reference.all.end: must be >= start");
+  }
+  // a value of the file keeps its line and column, also when another key was set
+  try {
+    psmc::io::parse_scenario("name: s\nduration: x\n", "s.yaml", "", {"controller.T=0.001"});
+    FAIL() << "expected InputError";
+  } catch (const psmc::InputError& e) {
+    EXPECT_STREQ(e.what(), "s.yaml: duration: expected a number, got 'x' (line 2, column 11)");
+  }
+}
+
+// ---- the CLI ---------------------------------------------------------------------------------
+
+TEST(Cli, VersionPrintsTheProjectVersion) {
+  std::string out, err;
+  EXPECT_EQ(cli("--version", out, err), 0) << err;
+  EXPECT_EQ(out, std::string("psmc ") + PSMC_VERSION + "\n");
+  EXPECT_TRUE(has(slurp(fs::path(kSource) / "CMakeLists.txt"), std::string("VERSION ") + PSMC_VERSION));
+}
+
+TEST(Cli, MistypedSubcommandGetsTheClosestNameAndExitsTwo) {
+  std::string err;
+  EXPECT_EQ(cli("rn " + kScenarios + "/step.yaml", err), 2);
+  EXPECT_TRUE(has(err, "psmc: error: unknown subcommand 'rn', did you mean 'run'?")) << err;
+  EXPECT_FALSE(has(err, "A subcommand is required")) << err;
+  EXPECT_EQ(cli("anlyze " + kScenarios + "/step.yaml", err), 2);
+  EXPECT_TRUE(has(err, "unknown subcommand 'anlyze', did you mean 'analyze'?")) << err;
+  // nothing close: the valid names
+  EXPECT_EQ(cli("frobnicate", err), 2);
+  EXPECT_TRUE(has(err, "unknown subcommand 'frobnicate'; expected one of: dynamics, lq, run, paper, analyze, export-mjcf, tune"))
+      << err;
+  EXPECT_EQ(cli("", err), 2);
+  EXPECT_TRUE(has(err, "a subcommand is required: one of dynamics, lq, run")) << err;
+}
+
+TEST(Cli, MistypedOptionGetsTheClosestOptionOfTheSubcommandAndNothingRuns) {
+  const fs::path d = fresh_dir("opt");
+  std::string err;
+  EXPECT_EQ(cli("run " + kScenarios + "/step.yaml --allow-unstabel --out '" + d.string() + "'", err), 2);
+  EXPECT_TRUE(has(err, "psmc: error: unknown option '--allow-unstabel', did you mean '--allow-unstable'?")) << err;
+  EXPECT_FALSE(has(err, "not expected")) << err;
+  EXPECT_FALSE(fs::exists(d));  // refused before the run
+  EXPECT_EQ(cli("lq --mu=2 --q-weigths 1,2,3", err), 2);
+  EXPECT_TRUE(has(err, "unknown option '--q-weigths', did you mean '--q-weights'?")) << err;
+  // the options of the subcommand in use, not of another one
+  EXPECT_EQ(cli("paper --allow-unstabel", err), 2);
+  EXPECT_TRUE(has(err, "did you mean '--allow-unstable'?")) << err;
+  EXPECT_EQ(cli("paper --urdf a.urdf --actuators a.yaml", err), 2);
+  EXPECT_TRUE(has(err, "unknown option '--urdf'; the options of 'psmc paper' are: --help, -h, --out, --force")) << err;
+  EXPECT_EQ(cli("--verison", err), 2);
+  EXPECT_TRUE(has(err, "unknown option '--verison', did you mean '--version'?")) << err;
+  // a second positional is not a name: CLI11's own message
+  EXPECT_EQ(cli("run " + kScenarios + "/step.yaml extra.yaml --out '" + d.string() + "'", err), 2);
+  EXPECT_TRUE(has(err, "extra.yaml")) << err;
+  fs::remove_all(d);
+}
+
+TEST(Cli, LqErrorsNameTheOptionNotTheFunction) {
+  std::string err;
+  EXPECT_EQ(cli("lq --mu -1", err), 2);
+  EXPECT_TRUE(has(err, "psmc: error: --mu: mu = -1 must be >= 0 (degree of stability)")) << err;
+  EXPECT_EQ(cli("lq --r 0", err), 2);
+  EXPECT_TRUE(has(err, "psmc: error: --r: R is not positive definite")) << err;
+  EXPECT_EQ(cli("lq --q-weights 0,0,0", err), 2);
+  EXPECT_TRUE(has(err, "psmc: error: --q-weights: (Q^{1/2}, A_bar + mu I) is not detectable")) << err;
+  EXPECT_EQ(cli("lq --mu 1e6", err), 2);
+  EXPECT_TRUE(has(err, "psmc: error: --mu/--q-weights/--r: Riccati solution is inaccurate")) << err;
+  EXPECT_EQ(cli("lq --mu nan", err), 2);
+  EXPECT_TRUE(has(err, "--mu")) << err;
+  for (const char* args : {"lq --mu -1", "lq --r 0", "lq --q-weights 0,0,0", "lq --mu 1e6"}) {
+    cli(args, err);
+    EXPECT_FALSE(has(err, "design_lq")) << args << ": " << err;
+  }
+  // from a scenario: the key of the weights
+  EXPECT_EQ(cli("run " + kScenarios + "/step.yaml --set controller.lq.mu=1e15 --out '" + fresh_dir("lq").string() + "'", err), 2);
+  EXPECT_TRUE(has(err, "step.yaml: controller.lq: (A_bar + mu I, F_bar) is not stabilisable")) << err;
+  EXPECT_FALSE(has(err, "design_lq")) << err;
+  fs::remove_all(fresh_dir("lq"));
+}
+
+TEST(Cli, BadSetValueNamesTheSet) {
+  const fs::path d = fresh_dir("set");
+  std::string err;
+  EXPECT_EQ(cli("run " + kScenarios + "/step.yaml --set controller.T=abc --out '" + d.string() + "'", err), 2);
+  EXPECT_TRUE(has(err, "step.yaml: --set controller.T=abc: controller.T: expected a number, got 'abc'")) << err;
+  EXPECT_FALSE(has(err, "line 1, column")) << err;
+  EXPECT_EQ(cli("analyze " + kScenarios + "/step.yaml --set duration=-1", err), 2);
+  EXPECT_TRUE(has(err, "--set duration=-1: duration: must be a finite time > 0 [s]")) << err;
+  fs::remove_all(d);
+}
+
+// sea6's hand-tuned gains and its start pose (scenarios/sea6_step.yaml) on the compact4 step
+// scenario: the robot comes from the files, the rest from the scenario
+std::string sea6_on_step() {
+  return " --urdf " + kSource + "/models/sea6.urdf --actuators " + kSource + "/models/sea6.yaml" +
+         " --set 'controller.K_P=[635, 1080, 268, 4, 1.5, 0.12]' --set 'controller.K_D=[63, 108, 27, 0.4, 0.15, 0.012]'"
+         " --set 'controller.D_a=[36, 36, 18, 0.05, 0.05, 0.05]' --set 'initial.q=[0, -1.2, 1.4, -1.77, -1.5708, 0]'"
+         " --set 'reference=[0, -1.2, 1.4, -1.77, -1.5708, 0]' --set duration=0.2";
+}
+
+TEST(Cli, RunWithUrdfAndActuatorsReplacesTheScenarioRobot) {
+  const fs::path d = fresh_dir("urdf");
+  std::string out, err;
+  ASSERT_EQ(cli("run " + kScenarios + "/step.yaml --out '" + d.string() + "'" + sea6_on_step(), out, err), 0) << err;
+  EXPECT_TRUE(has(out, "step: psmc(discrete), 6 joints")) << out;
+  std::ifstream csv(d / "step.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ',') + 1, 1 + 10 * 6) << header;
+  EXPECT_TRUE(has(header, ",tau_m6")) << header;
+  // the scenario's own robot is replaced too: sea6_step's 6-joint gains do not fit compact4
+  EXPECT_EQ(cli("run " + kScenarios + "/sea6_step.yaml --urdf " + kSource + "/models/compact4.urdf --actuators " + kSource +
+                    "/models/compact4.yaml --out '" + d.string() + "' --force",
+                err),
+            2);
+  EXPECT_TRUE(has(err, "sea6_step.yaml: reference: expected 4 joint references (one per joint), got 6")) << err;
+  fs::remove_all(d);
+}
+
+TEST(Cli, AnalyzeWithUrdfAndActuatorsAnalysesThatRobot) {
+  std::string out, err;
+  ASSERT_EQ(cli("analyze " + kScenarios + "/step.yaml" + sea6_on_step(), out, err), 0) << err;
+  EXPECT_TRUE(has(out, "\"k\": 6")) << out.substr(0, 200);
+}
+
+TEST(Cli, RobotFileOptionsAreCheckedAndNamed) {
+  const fs::path d = fresh_dir("urdfbad");
+  std::string err;
+  EXPECT_EQ(cli("run " + kScenarios + "/step.yaml --urdf /nonexistent/arm.urdf --actuators " + kSource +
+                    "/models/compact4.yaml --out '" + d.string() + "'",
+                err),
+            2);
+  EXPECT_TRUE(has(err, "psmc: error: --urdf: file not found: /nonexistent/arm.urdf")) << err;
+  EXPECT_EQ(cli("analyze " + kScenarios + "/step.yaml --urdf " + kSource + "/models/compact4.urdf", err), 2);
+  EXPECT_TRUE(has(err, "--urdf/--actuators: give both or neither")) << err;
+  EXPECT_FALSE(fs::exists(d));
+}
+
+}  // namespace
