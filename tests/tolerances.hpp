@@ -50,7 +50,11 @@ inline constexpr double start_pose_sigma_min = 0.02;  ///< smallest singular val
 
 // Gain design (docs/gain_design.md)
 inline constexpr double gain_design_equilibrium = 1e-9;  ///< analyze_stability's fixed-point residual at a design pose (Gauss–Newton, round-off of the held torques)
-inline constexpr double gain_design_rho = 1e-7;         ///< ρ from the design's closed-form equilibrium vs analyze_stability's Gauss–Newton one (FD Jacobians, step 1e-6)
+/// ρ of the design (closed-form equilibrium, chain-rule Jacobian over the plant and controller
+/// halves of Φ) vs analyze_stability (Gauss–Newton equilibrium, central differences of Φ itself);
+/// both are central differences with step 1e-6, whose truncation and round-off differ: measured
+/// 9e-7 on the paper's gains on compact4 with B₃ = B₄ = 0.3.
+inline constexpr double gain_design_rho = 2e-6;
 inline constexpr double gain_design_damping = 1e-6;      ///< ζ from the design's Jacobian vs analyze_stability's (different equilibrium solve: FD noise ~1e-8)
 
 }  // namespace psmc::tol
