@@ -82,27 +82,20 @@ struct PlantLinearisation {
 };
 
 PlantLinearisation linearise_plant(SampledLoopMap& phi, const Eigen::VectorXd& x0, const Eigen::VectorXd& u0, double step) {
-  const auto nx = x0.size(), nu = u0.size();
-  PlantLinearisation L{Eigen::MatrixXd(nx, nx), Eigen::MatrixXd(nx, nu)};
+  PlantLinearisation L{Eigen::MatrixXd(x0.size(), x0.size()), Eigen::MatrixXd(x0.size(), u0.size())};
   Eigen::VectorXd x = x0, u = u0, fp, fm;
-  for (Eigen::Index j = 0; j < nx; ++j) {
-    const double h = step * std::max(1.0, std::abs(x0[j]));
-    x[j] = x0[j] + h;
-    phi.advance(x, u0, fp);
-    x[j] = x0[j] - h;
-    phi.advance(x, u0, fm);
-    x[j] = x0[j];
-    L.P_x.col(j) = (fp - fm) / (2.0 * h);
-  }
-  for (Eigen::Index j = 0; j < nu; ++j) {
-    const double h = step * std::max(1.0, std::abs(u0[j]));
-    u[j] = u0[j] + h;
-    phi.advance(x0, u, fp);
-    u[j] = u0[j] - h;
-    phi.advance(x0, u, fm);
-    u[j] = u0[j];
-    L.P_u.col(j) = (fp - fm) / (2.0 * h);
-  }
+  // column j of the derivative against v (x or u): central difference, h = step · max(1, |v_j|)
+  auto column = [&](Eigen::VectorXd& v, Eigen::Index j, auto col) {
+    const double v0 = v[j], h = step * std::max(1.0, std::abs(v0));
+    v[j] = v0 + h;
+    phi.advance(x, u, fp);
+    v[j] = v0 - h;
+    phi.advance(x, u, fm);
+    v[j] = v0;
+    col = (fp - fm) / (2.0 * h);
+  };
+  for (Eigen::Index j = 0; j < x0.size(); ++j) column(x, j, L.P_x.col(j));
+  for (Eigen::Index j = 0; j < u0.size(); ++j) column(u, j, L.P_u.col(j));
   return L;
 }
 
