@@ -100,8 +100,9 @@ PlantLinearisation linearise_plant(SampledLoopMap& phi, const Eigen::VectorXd& x
 }
 
 // Φ's Jacobian at y0 by the chain rule over its two halves: the controller half (τ_m and c_n
-// against every entry of y, central differences; cheap) and the plant half `plant`. It equals
-// central_jacobian of Φ to O(h²). No sensor delay: y = [x; c]. Returns the fault bits seen.
+// against every entry of y, central differences; cheap) and the plant half `plant`. It agrees with
+// central_jacobian of Φ up to the truncation and round-off of central differences (ρ to 2e-6,
+// docs/gain_design.md). No sensor delay: y = [x; c]. Returns the fault bits seen.
 std::uint32_t chain_jacobian(SampledLoopMap& phi, const VecRef& y0, const PlantLinearisation& plant, double step,
                              Eigen::MatrixXd& J) {
   const auto n = y0.size(), nx = plant.P_x.rows(), nc = n - nx;
@@ -280,8 +281,7 @@ bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd
     const LqDesign lq = design_lq(s.K_t, s.D_t, s.B, p.lq);
     const Eigen::VectorXd q0 = Eigen::VectorXd::Zero(1);
     std::vector<double> zeta(1, 1.0);
-    const double mr = opt.margin;
-    for (double f : {1.0, mr, 1.0 / mr}) {
+    for (double f : {1.0, opt.margin, 1.0 / opt.margin}) {
       const ControllerParams pf = scaled(p, f);
       SampledLoopMap phi = make_map(s, pf, opt.integrator);
       const PoseCheck c = check_pose(s, phi, pf, lq, q0, opt.integrator, plants[r]);
@@ -292,8 +292,8 @@ bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd
   return true;
 }
 
-// The D_a (from {0, ¼, 1, 4, 16}·√(K_t B), at most d_max B/T) and the largest ω with which joint
-// i passes its reduced loops (inertia M_eff_min and M_max) under LQ weights w; ω = 0 if none.
+// The D_a (from damping_factors · √(K_t B), at most d_max B/T) and the largest ω ≤ omega_cap with
+// which joint i passes its reduced loops (inertia M_eff_min and M_max) under LQ weights w; ω = 0 if none.
 std::pair<double, double> search_joint(const Model& model, int i, const JointGainDesign& jd0, double T,
                                        const LqWeights& w, const GainDesignOptions& opt, double omega_cap) {
   const std::vector<Model> reduced = {single_joint(model, i, jd0.M_eff_min), single_joint(model, i, jd0.M_max)};
