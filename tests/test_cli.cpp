@@ -215,8 +215,9 @@ TEST(Cli, BadSetValueNamesTheSet) {
   fs::remove_all(d);
 }
 
-// sea6's hand-tuned gains and its start pose (scenarios/sea6_step.yaml) on the compact4 step
-// scenario: the robot comes from the files, the rest from the scenario
+// Hand-tuned gains for sea6 (stable at this pose: the guard checks them before the run) and
+// sea6_step's start pose on the compact4 step scenario: the robot comes from the files, the rest
+// from the scenario and the --set values
 std::string sea6_on_step() {
   return " --urdf " + kSource + "/models/sea6.urdf --actuators " + kSource + "/models/sea6.yaml" +
          " --set 'controller.K_P=[635, 1080, 268, 4, 1.5, 0.12]' --set 'controller.K_D=[63, 108, 27, 0.4, 0.15, 0.012]'"
