@@ -16,6 +16,7 @@
 #include "psmc/control/lq_design.hpp"
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/suggest.hpp"
+#include "test_files.hpp"
 
 namespace {
 
@@ -23,13 +24,6 @@ namespace fs = std::filesystem;
 
 const std::string kSource = PSMC_SOURCE_DIR;
 const std::string kScenarios = kSource + "/scenarios";
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 fs::path fresh_dir(const std::string& tag) {
   const fs::path d = fs::temp_directory_path() / ("psmc_cli_" + tag + "_" + std::to_string(::getpid()));
@@ -44,8 +38,8 @@ int cli(const std::string& args, std::string& out, std::string& err) {
   const fs::path errf = fs::temp_directory_path() / ("psmc_cli_err_" + tag);
   const std::string cmd = std::string(PSMC_CLI) + " " + args + " > '" + outf.string() + "' 2> '" + errf.string() + "'";
   const int rc = std::system(cmd.c_str());
-  out = slurp(outf);
-  err = slurp(errf);
+  out = psmc::test::read_file(outf);
+  err = psmc::test::read_file(errf);
   fs::remove(outf);
   fs::remove(errf);
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
@@ -141,7 +135,7 @@ TEST(Cli, VersionPrintsTheProjectVersion) {
   std::string out, err;
   EXPECT_EQ(cli("--version", out, err), 0) << err;
   EXPECT_EQ(out, std::string("psmc ") + PSMC_VERSION + "\n");
-  EXPECT_TRUE(has(slurp(fs::path(kSource) / "CMakeLists.txt"), std::string("VERSION ") + PSMC_VERSION));
+  EXPECT_TRUE(has(psmc::test::read_file(fs::path(kSource) / "CMakeLists.txt"), std::string("VERSION ") + PSMC_VERSION));
 }
 
 TEST(Cli, MistypedSubcommandGetsTheClosestNameAndExitsTwo) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "psmc/io/robot_files.hpp"
+#include "test_files.hpp"
 
 extern char** environ;
 
@@ -33,19 +34,12 @@ fs::path fresh_dir(const std::string& tag) {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // Runs `psmc ARGS`; returns the exit status (−1 if it did not exit normally), stderr into err.
 int cli(const std::string& args, std::string& err) {
   const fs::path errf = fs::temp_directory_path() / ("psmc_exit_err_" + std::to_string(::getpid()));
   const std::string cmd = std::string(PSMC_CLI) + " " + args + " > /dev/null 2> '" + errf.string() + "'";
   const int rc = std::system(cmd.c_str());
-  err = slurp(errf);
+  err = psmc::test::read_file(errf);
   fs::remove(errf);
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
@@ -67,7 +61,7 @@ TEST(ExitCodes, HealthyRunExitsZeroWithStatusOk) {
   const fs::path d = fresh_dir("ok");
   std::string err;
   ASSERT_EQ(cli(step(d) + " --set duration=0.3", err), 0) << err;
-  const std::string json = slurp(d / "metrics.json");
+  const std::string json = psmc::test::read_file(d / "metrics.json");
   EXPECT_TRUE(has(json, "\"status\": \"ok\"")) << json;
   EXPECT_TRUE(has(json, "\"divergence_time_s\": null")) << json;
   EXPECT_TRUE(has(json, "\"fault_time_s\": null")) << json;
@@ -96,7 +90,7 @@ TEST(ExitCodes, UnstableLoopIsRefusedAllowedRunsFailWithFourBothFlagsExitZero) {
   // --allow-unstable: it runs, diverges, writes its results and exits 4
   EXPECT_EQ(cli(step(d) + " --set controller.T=0.01 --allow-unstable", err), 4);
   EXPECT_TRUE(has(err, "diverged")) << err;
-  const std::string json = slurp(d / "metrics.json");
+  const std::string json = psmc::test::read_file(d / "metrics.json");
   EXPECT_TRUE(has(json, "\"status\": \"diverged\"") || has(json, "\"status\": \"faulted\"")) << json;
   EXPECT_FALSE(has(json, "\"divergence_time_s\": null")) << json;
   // no settling time (or any other plausible number) from a run that blew up
@@ -128,10 +122,10 @@ TEST(ExitCodes, FaultedRunExitsFourUnlessAllowed) {
                            " --set controller.qbar.residual_tolerance=1e-300 --set duration=0.2";
   EXPECT_EQ(cli(args, err), 4);
   EXPECT_TRUE(has(err, "faulted")) << err;
-  EXPECT_TRUE(has(slurp(d / "metrics.json"), "\"status\": \"faulted\""));
+  EXPECT_TRUE(has(psmc::test::read_file(d / "metrics.json"), "\"status\": \"faulted\""));
   // Newton–Raphson warm-started at rest needs no step until the reference moves (sample 100)
-  EXPECT_FALSE(has(slurp(d / "metrics.json"), "\"fault_sample\": null"));
-  EXPECT_TRUE(has(slurp(d / "metrics.json"), "\"divergence_sample\": null"));
+  EXPECT_FALSE(has(psmc::test::read_file(d / "metrics.json"), "\"fault_sample\": null"));
+  EXPECT_TRUE(has(psmc::test::read_file(d / "metrics.json"), "\"divergence_sample\": null"));
   EXPECT_EQ(cli(args + " --force --allow-faults", err), 0) << err;
   fs::remove_all(d);
 }
@@ -226,7 +220,7 @@ TEST(ExitCodes, OldStiffnessScaledGainsOnSea6AreRefusedAndDivergeWhenAllowed) {
   EXPECT_EQ(cli(run, err), 3) << err;
   EXPECT_TRUE(has(err, "psmc tune")) << err;
   EXPECT_EQ(cli(run + " --allow-unstable", err), 4) << err;
-  const std::string json = slurp(d / "metrics.json");
+  const std::string json = psmc::test::read_file(d / "metrics.json");
   EXPECT_TRUE(has(json, "\"status\": \"diverged\"") || has(json, "\"status\": \"faulted\"")) << json;
   fs::remove_all(d);
 }

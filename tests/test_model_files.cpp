@@ -14,6 +14,7 @@
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "test_files.hpp"
 
 using namespace psmc;
 using testing::AllOf;
@@ -21,15 +22,8 @@ using testing::HasSubstr;
 
 namespace {
 
-std::string read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-const std::string kUrdf = read(io::default_urdf());
-const std::string kYaml = read(io::default_actuators());
+const std::string kUrdf = psmc::test::read_file(io::default_urdf());
+const std::string kYaml = psmc::test::read_file(io::default_actuators());
 
 // Replaces the first occurrence of `from` (which must exist) in `text`.
 std::string edit(std::string text, const std::string& from, const std::string& to) {
@@ -199,20 +193,20 @@ TEST(ModelFiles, CliDynamicsPrintsJsonAndRejectsBadInput) {
   const std::string cli = PSMC_CLI;
   const std::string out = "/tmp/psmc_test_dynamics.json";
   ASSERT_EQ(std::system((cli + " dynamics --q 0.1,0.2,0.3,0.4 --theta 0.1,0.2,0.3,0.4 > " + out).c_str()), 0);
-  const std::string json = read(out);
+  const std::string json = psmc::test::read_file(out);
   for (const char* key : {"\"M\"", "\"c\"", "\"g\"", "\"dgdq\"", "\"qbar\"", "\"qbar_iterations\"", "\"qbar_residual\""})
     EXPECT_THAT(json, HasSubstr(key));
   // wrong count → exit status 2 and a message naming the option
   const int rc = std::system((cli + " dynamics --q 0.1,0.2 2> " + out).c_str());
   EXPECT_EQ(WEXITSTATUS(rc), 2);
-  EXPECT_THAT(read(out), AllOf(HasSubstr("--q"), HasSubstr("expected 4 values (one per joint), got 2")));
+  EXPECT_THAT(psmc::test::read_file(out), AllOf(HasSubstr("--q"), HasSubstr("expected 4 values (one per joint), got 2")));
   // a list that is not per joint says only the count
   const int rc3 = std::system((cli + " lq --q-weights 1,2 2> " + out).c_str());
   EXPECT_EQ(WEXITSTATUS(rc3), 2);
-  EXPECT_THAT(read(out), HasSubstr("--q-weights: expected 3 values, got 2"));
+  EXPECT_THAT(psmc::test::read_file(out), HasSubstr("--q-weights: expected 3 values, got 2"));
   const int rc2 = std::system((cli + " dynamics --q 0,0,0,0 --urdf /nonexistent.urdf --actuators x.yaml 2> " + out).c_str());
   EXPECT_EQ(WEXITSTATUS(rc2), 2);
-  EXPECT_THAT(read(out), AllOf(HasSubstr("/nonexistent.urdf"), HasSubstr("cannot open")));
+  EXPECT_THAT(psmc::test::read_file(out), AllOf(HasSubstr("/nonexistent.urdf"), HasSubstr("cannot open")));
   std::remove(out.c_str());
 }
 

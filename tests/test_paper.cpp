@@ -14,17 +14,11 @@
 #include <vector>
 
 #include "psmc/sim/paper.hpp"
+#include "test_files.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string read_text(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 std::string first_line(const fs::path& p) {
   std::ifstream f(p);
@@ -44,7 +38,7 @@ class PaperEndToEnd : public ::testing::Test {
     const std::string cmd = std::string(PSMC_CLI) + " paper --out '" + dir_->string() + "' > '" + d + "/stdout.txt' 2> '" +
                             d + "/stderr.txt'";
     status_ = std::system(cmd.c_str());
-    stdout_ = new std::string(read_text(fs::path(d) / "stdout.txt"));
+    stdout_ = new std::string(psmc::test::read_file(fs::path(d) / "stdout.txt"));
   }
   static void TearDownTestSuite() {
     if (dir_) fs::remove_all(dir_->parent_path());
@@ -108,14 +102,14 @@ TEST_F(PaperEndToEnd, WritesNineCsvLogsWithTheSpecifiedHeader) {
     ASSERT_TRUE(fs::exists(p)) << p;
     EXPECT_EQ(first_line(p), header) << p;
     // 3 s or 5 s at 1 ms, every sample logged, plus the header
-    const long lines = static_cast<long>(count(read_text(p), "\n"));
+    const long lines = static_cast<long>(count(psmc::test::read_file(p), "\n"));
     EXPECT_EQ(lines, (r.rfind("step", 0) == 0 ? 3001 : 5001) + 1) << p;
   }
 }
 
 TEST_F(PaperEndToEnd, MetricsJsonHasEveryKeyFiniteForEveryRun) {
   ASSERT_EQ(status_, 0);
-  const std::string json = read_text(*dir_ / "metrics.json");
+  const std::string json = psmc::test::read_file(*dir_ / "metrics.json");
   ASSERT_FALSE(json.empty());
   for (const char* bad : {"nan", "NaN", "inf", "Infinity"}) EXPECT_EQ(json.find(bad), std::string::npos) << bad;
   for (const std::string& r : kRuns) {
@@ -144,7 +138,7 @@ TEST_F(PaperEndToEnd, MetricsJsonHasEveryKeyFiniteForEveryRun) {
 
 TEST_F(PaperEndToEnd, ReportHasTablesVerdictsAndFigures) {
   ASSERT_EQ(status_, 0);
-  const std::string md = read_text(*dir_ / "report.md");
+  const std::string md = psmc::test::read_file(*dir_ / "report.md");
   ASSERT_FALSE(md.empty());
   for (int c = 1; c <= 5; ++c) EXPECT_NE(md.find("### Claim " + std::to_string(c) + ": "), std::string::npos) << c;
   for (const std::string& r : kRuns) EXPECT_NE(md.find("`" + r + "`"), std::string::npos) << r;
@@ -160,7 +154,7 @@ TEST_F(PaperEndToEnd, ReportHasTablesVerdictsAndFigures) {
     EXPECT_NE(md.find(std::string("](") + f + ".png)"), std::string::npos) << f << " not embedded";
   }
   // PNG signature
-  const std::string png = read_text(*dir_ / "fig5_step.png");
+  const std::string png = psmc::test::read_file(*dir_ / "fig5_step.png");
   EXPECT_EQ(png.substr(1, 3), "PNG");
 }
 

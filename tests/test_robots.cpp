@@ -24,6 +24,7 @@
 #include "psmc/sim/scenario.hpp"
 #include "random_chain.hpp"
 #include "tolerances.hpp"
+#include "test_files.hpp"
 
 namespace {
 
@@ -35,13 +36,6 @@ const std::string kScenarios = std::string(PSMC_SOURCE_DIR) + "/scenarios";
 Model sea(int k) {
   const std::string name = "sea" + std::to_string(k);
   return io::load_robot(kModels + "/" + name + ".urdf", kModels + "/" + name + ".yaml");
-}
-
-std::string read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 KDL::Frame kdl_frame(const urdf::Pose& p) {
@@ -168,7 +162,7 @@ TEST(Robots, ShippedArmsLoadWithTheirToolFramesMerged) {
 TEST(Robots, MassMatrixAndGravityOfTheShippedArmsAgreeWithKdlFromTheUrdf) {
   for (const int k : {6, 7}) {
     const Model m = sea(k);
-    const KDL::Chain chain = kdl_chain_from_urdf(read(kModels + "/sea" + std::to_string(k) + ".urdf"));
+    const KDL::Chain chain = kdl_chain_from_urdf(psmc::test::read_file(kModels + "/sea" + std::to_string(k) + ".urdf"));
     ASSERT_EQ(chain.getNrOfJoints(), static_cast<unsigned>(k));
     KDL::ChainDynParam dyn(chain, test::to_kdl(m.gravity));
     Data d(m);

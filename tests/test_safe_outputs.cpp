@@ -28,6 +28,7 @@
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
 #include "psmc/sim/paper.hpp"
+#include "test_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -43,20 +44,13 @@ fs::path fresh_dir(const std::string& tag) {
   return p;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 /// Runs the CLI with `args`; returns the exit status, stderr into `err`.
 int cli(const std::string& args, std::string& err) {
   const fs::path err_file = fs::temp_directory_path() / ("psmc_safe_outputs_err_" + std::to_string(::getpid()));
   std::string cmd = PSMC_CLI;
   cmd.append(" ").append(args).append(" >/dev/null 2>").append(err_file.string());
   const int rc = std::system(cmd.c_str());
-  err = slurp(err_file);
+  err = psmc::test::read_file(err_file);
   fs::remove(err_file);
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
@@ -159,7 +153,7 @@ TEST(SafeOutputs, OutThatIsAFileIsRefused) {
   std::string err;
   EXPECT_EQ(cli(run_args(f), err), 2);
   EXPECT_NE(err.find("existing file, not a directory"), std::string::npos) << err;
-  EXPECT_EQ(slurp(f), "x");  // untouched
+  EXPECT_EQ(psmc::test::read_file(f), "x");  // untouched
   fs::remove_all(d);
 }
 
@@ -185,12 +179,12 @@ TEST(SafeOutputs, AnotherRunsResultsAreRefusedUnlessForce) {
   std::string err;
   ASSERT_EQ(cli(run_args(d), err), 0) << err;
   ASSERT_TRUE(fs::exists(d / "step.csv") && fs::exists(d / "metrics.json"));
-  const std::string csv = slurp(d / "step.csv");
+  const std::string csv = psmc::test::read_file(d / "step.csv");
   // a second run into the same directory is refused and leaves the results alone
   EXPECT_EQ(cli(run_args(d), err), 2);
   EXPECT_NE(err.find("already contains results"), std::string::npos) << err;
   EXPECT_NE(err.find("--force"), std::string::npos) << err;
-  EXPECT_EQ(slurp(d / "step.csv"), csv);
+  EXPECT_EQ(psmc::test::read_file(d / "step.csv"), csv);
   // with --force it overwrites, and leaves nothing else behind
   EXPECT_EQ(cli(run_args(d) + " --force", err), 0) << err;
   EXPECT_EQ(entries(d), 2);
@@ -222,7 +216,7 @@ TEST(SafeOutputs, FailedWriteLeavesNoFinalFileAndKeepsTheOldOne) {
   EXPECT_EQ(entries(d), 0);
   // a complete write appears whole
   psmc::io::write_file_atomically(path, [](std::FILE* f) { std::fputs("t,q1\n0,0.1\n", f); });
-  EXPECT_EQ(slurp(path), "t,q1\n0,0.1\n");
+  EXPECT_EQ(psmc::test::read_file(path), "t,q1\n0,0.1\n");
   // a later failed write keeps the earlier complete file as it was
   EXPECT_THROW(psmc::io::write_file_atomically(path,
                                                [](std::FILE* f) {
@@ -230,14 +224,14 @@ TEST(SafeOutputs, FailedWriteLeavesNoFinalFileAndKeepsTheOldOne) {
                                                  throw std::runtime_error("injected failure");
                                                }),
                std::runtime_error);
-  EXPECT_EQ(slurp(path), "t,q1\n0,0.1\n");
+  EXPECT_EQ(psmc::test::read_file(path), "t,q1\n0,0.1\n");
   EXPECT_EQ(entries(d), 1);
   // while a file is being written, only its temporary name exists
   psmc::io::write_file_atomically(path, [&](std::FILE*) {
     EXPECT_TRUE(fs::exists(psmc::io::temporary_path(path)));
-    EXPECT_EQ(slurp(path), "t,q1\n0,0.1\n");
+    EXPECT_EQ(psmc::test::read_file(path), "t,q1\n0,0.1\n");
   });
-  EXPECT_EQ(slurp(path), "");
+  EXPECT_EQ(psmc::test::read_file(path), "");
   // an unwritable target directory is an InputError naming the file
   try {
     psmc::io::write_file_atomically((d / "missing" / "x.csv").string(), [](std::FILE*) {});
@@ -266,12 +260,12 @@ TEST(SafeOutputs, TwoRunsAreByteIdenticalApartFromWallTime) {
   std::string err;
   ASSERT_EQ(cli(run_args(a), err), 0) << err;
   ASSERT_EQ(cli(run_args(b), err), 0) << err;
-  const std::string csv_a = slurp(a / "step.csv"), csv_b = slurp(b / "step.csv");
+  const std::string csv_a = psmc::test::read_file(a / "step.csv"), csv_b = psmc::test::read_file(b / "step.csv");
   EXPECT_GT(csv_a.size(), 1000u);
   EXPECT_TRUE(csv_a == csv_b) << "CSV logs differ";
   // metrics: identical once the value of every "wall_time_s" field is blanked
   const std::regex wall("(\"wall_time_s\"\\s*:\\s*)[-+0-9.eE]+");
-  const std::string m_a = slurp(a / "metrics.json"), m_b = slurp(b / "metrics.json");
+  const std::string m_a = psmc::test::read_file(a / "metrics.json"), m_b = psmc::test::read_file(b / "metrics.json");
   const std::string s_a = std::regex_replace(m_a, wall, "$1X"), s_b = std::regex_replace(m_b, wall, "$1X");
   EXPECT_NE(s_a, m_a) << "no wall_time_s field found: the comparison would be vacuous";
   EXPECT_EQ(s_a, s_b);
@@ -296,8 +290,8 @@ TEST(SafeOutputs, CsvLogStreamWritesTheBytesOfWriteCsv) {
     s.commit();
     EXPECT_FALSE(s.is_open());
   }
-  const std::string text = slurp(b);
-  EXPECT_TRUE(slurp(a) == text) << "streamed log differs from write_csv";
+  const std::string text = psmc::test::read_file(b);
+  EXPECT_TRUE(psmc::test::read_file(a) == text) << "streamed log differs from write_csv";
   EXPECT_EQ(entries(d), 2);
   // independent of both writers: the documented header, and every value reads back exactly
   std::istringstream in(text);
@@ -337,12 +331,12 @@ TEST(SafeOutputs, CsvLogStreamMatchesWriteCsvOnSpecialValues) {
   const std::string a = (d / "a.csv").string(), b = (d / "b.csv").string();
   psmc::io::write_csv(a, log);
   stream_log(b, log);
-  EXPECT_TRUE(slurp(a) == slurp(b));
+  EXPECT_TRUE(psmc::test::read_file(a) == psmc::test::read_file(b));
   // a log of no rows is the header alone
   psmc::SimLog empty;
   empty.k = 2;
   stream_log(b, empty);
-  EXPECT_EQ(slurp(b), documented_header(2) + "\n");
+  EXPECT_EQ(psmc::test::read_file(b), documented_header(2) + "\n");
   fs::remove_all(d);
 }
 
@@ -356,7 +350,7 @@ TEST(SafeOutputs, CsvLogStreamNotCommittedLeavesNothing) {
     s.row(row, 11);
     EXPECT_EQ(entries(d), 2);  // the earlier file and the temporary
   }
-  EXPECT_EQ(slurp(path), "earlier run");
+  EXPECT_EQ(psmc::test::read_file(path), "earlier run");
   EXPECT_EQ(entries(d), 1);
   // an exception thrown through a run that streams its log: the same
   try {
@@ -365,7 +359,7 @@ TEST(SafeOutputs, CsvLogStreamNotCommittedLeavesNothing) {
     throw std::runtime_error("run failed");
   } catch (const std::runtime_error&) {
   }
-  EXPECT_EQ(slurp(path), "earlier run");
+  EXPECT_EQ(psmc::test::read_file(path), "earlier run");
   EXPECT_EQ(entries(d), 1);
   // moved: the new owner commits; a stream moved over drops its own temporary
   const std::string other = (d / "other.csv").string();
@@ -382,7 +376,7 @@ TEST(SafeOutputs, CsvLogStreamNotCommittedLeavesNothing) {
     u.commit();
   }
   EXPECT_FALSE(fs::exists(other));
-  EXPECT_EQ(slurp(path), documented_header(1) + "\n0,1,2,3,4,5,6,7,8,9,10\n0,1,2,3,4,5,6,7,8,9,10\n");
+  EXPECT_EQ(psmc::test::read_file(path), documented_header(1) + "\n0,1,2,3,4,5,6,7,8,9,10\n0,1,2,3,4,5,6,7,8,9,10\n");
   EXPECT_EQ(entries(d), 1);
   fs::remove_all(d);
 }
@@ -423,10 +417,10 @@ TEST(SafeOutputs, CsvLogStreamErrorsNameThePath) {
   }
   std::string zeros = "0";
   for (int c = 1; c < 21; ++c) zeros.append(",0");
-  EXPECT_EQ(slurp(path), documented_header(2) + "\n" + zeros + "\n");
+  EXPECT_EQ(psmc::test::read_file(path), documented_header(2) + "\n" + zeros + "\n");
   // the disk fills up part-way: the row that hits it throws, the temporary goes, the old file stays
   const psmc::ScenarioResult r = short_run("step.yaml");
-  const std::string old = slurp(path);
+  const std::string old = psmc::test::read_file(path);
   long rows_written = -1;
   const std::string err = error_under_limit(4096, [&] {
     psmc::io::CsvLogStream s(path, r.sim.log.k);
@@ -439,7 +433,7 @@ TEST(SafeOutputs, CsvLogStreamErrorsNameThePath) {
   EXPECT_NE(err.find(path), std::string::npos) << err;
   EXPECT_NE(err.find("write failed"), std::string::npos) << err;
   EXPECT_LT(rows_written, r.sim.log.rows) << "the failure was found only at commit";
-  EXPECT_EQ(slurp(path), old);
+  EXPECT_EQ(psmc::test::read_file(path), old);
   EXPECT_EQ(entries(d), 1);
   // the rename fails (the final name is a non-empty directory): the temporary goes
   const fs::path blocked = d / "blocked.csv";
@@ -498,15 +492,15 @@ TEST(SafeOutputs, EveryWriterFailingPartWayLeavesTheOldFileAndNoTemporary) {
     // 256 bytes: every one of these files is longer
     const std::string err = error_under_limit(256, [&] { w.write(path); });
     EXPECT_NE(err.find(path), std::string::npos) << "not an InputError naming the file: " << err;
-    EXPECT_EQ(slurp(path), "earlier run");
+    EXPECT_EQ(psmc::test::read_file(path), "earlier run");
     EXPECT_TRUE(temporaries(d).empty());
     // without the limit it is written whole, twice the same
     w.write(path);
-    const std::string first = slurp(path);
+    const std::string first = psmc::test::read_file(path);
     EXPECT_GT(first.size(), 256u);
     EXPECT_NE(first, "earlier run");
     w.write(path);
-    EXPECT_TRUE(slurp(path) == first) << "a rewrite of the same data differs";
+    EXPECT_TRUE(psmc::test::read_file(path) == first) << "a rewrite of the same data differs";
     EXPECT_TRUE(temporaries(d).empty());
   }
   EXPECT_EQ(entries(d), static_cast<long>(writers.size()));
@@ -555,7 +549,7 @@ TEST(SafeOutputs, PlotToolReplacesAFigureOnlyWhenComplete) {
     rc = std::system(cmd.c_str());
   }
   EXPECT_NE(rc, 0);
-  EXPECT_EQ(slurp(d / "fig5_step.png"), "earlier run");
+  EXPECT_EQ(psmc::test::read_file(d / "fig5_step.png"), "earlier run");
   EXPECT_TRUE(temporaries(d).empty());
   fs::remove_all(d);
 }

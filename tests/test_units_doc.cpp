@@ -18,22 +18,16 @@
 #include "psmc/io/interaction_report.hpp"
 #include "psmc/io/scenario_file.hpp"
 #include "psmc/io/sim_output.hpp"
+#include "test_files.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // The rows of docs/units.md's table: file kind ("CSV log", "force CSV", "metrics.json") → names.
 std::map<std::string, std::set<std::string>> units_table() {
   std::map<std::string, std::set<std::string>> rows;
-  std::istringstream in(slurp(fs::path(PSMC_SOURCE_DIR) / "docs/units.md"));
+  std::istringstream in(psmc::test::read_file(fs::path(PSMC_SOURCE_DIR) / "docs/units.md"));
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("| ", 0) != 0) continue;
     // cells between unescaped '|'
@@ -151,7 +145,7 @@ TEST(UnitsDoc, EveryColumnAndMetricsKeyOfRealRunsHasAUnit) {
       EXPECT_TRUE(table.at("CSV log").count(c)) << "CSV column " << c << " of " << run << ".csv is not in docs/units.md";
       ++columns;
     }
-    const KeyPaths json(slurp(d / run / "metrics.json"));
+    const KeyPaths json(psmc::test::read_file(d / run / "metrics.json"));
     for (const std::string& k : json.paths) {
       EXPECT_TRUE(table.at("metrics.json").count(k)) << "metrics.json key " << k << " is not in docs/units.md";
       ++keys;
@@ -179,7 +173,7 @@ TEST(UnitsDoc, MetricsJsonCarriesSchemaVersionOneAsAnInteger) {
   ASSERT_EQ(run_cli("run " + std::string(PSMC_SOURCE_DIR) + "/scenarios/step.yaml --set duration=0.05 --out '" +
                     d.string() + "'"),
             0);
-  const std::string json = slurp(d / "metrics.json");
+  const std::string json = psmc::test::read_file(d / "metrics.json");
   // first key of the top-level object, an integer (not "1" or 1.0)
   EXPECT_EQ(json.rfind("{\n  \"schema_version\": 1,\n  \"runs\": {", 0), 0u) << json.substr(0, 80);
   EXPECT_EQ(psmc::io::kMetricsSchemaVersion, 1);
