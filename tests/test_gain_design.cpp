@@ -193,13 +193,22 @@ void expect_arm_meets_every_claim(const Model& m) {
   for (std::size_t i = 0; i < d.poses.size(); i += 8) poses.push_back(d.poses[i]);
   expect_claims(m, d, poses);
   expect_step_settles(m, d);
-  // default_params of a robot that is not compact4 is the design
-  EXPECT_EQ(default_params(m).K_P, d.params.K_P);
 }
 
 // compact4 with heavier elbow motors (the paper's gains are unstable there at 1 ms), a 6-DOF arm
 // of the UR5 class and a 7-DOF arm of the Panda class.
-TEST(GainDesignArms, Compact4HeavyElbowMeetsEveryClaim) { expect_arm_meets_every_claim(compact4_heavy_elbow()); }
+TEST(GainDesignArms, Compact4HeavyElbowMeetsEveryClaim) {
+  const Model m = compact4_heavy_elbow();
+  expect_arm_meets_every_claim(m);
+  // default_params of a robot that is not compact4 is the design (one design path for every robot)
+  const ControllerParams p = default_params(m);
+  const GainDesign d = design_gains(m, 1e-3);
+  EXPECT_EQ(p.K_P, d.params.K_P);
+  EXPECT_EQ(p.K_D, d.params.K_D);
+  EXPECT_EQ(p.D_a, d.params.D_a);
+  EXPECT_EQ(p.lambda, d.params.lambda);
+  EXPECT_EQ(p.lq.mu, d.params.lq.mu);
+}
 TEST(GainDesignArms, Ur5LikeMeetsEveryClaim) { expect_arm_meets_every_claim(test::ur5_like()); }
 TEST(GainDesignArms, PandaLikeMeetsEveryClaim) { expect_arm_meets_every_claim(test::panda_like()); }
 
