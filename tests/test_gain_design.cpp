@@ -38,13 +38,6 @@ Model compact4_heavy_elbow() {
   return m;
 }
 
-// A reference holding q_d = q.
-ReferenceTrajectory hold(const Eigen::VectorXd& q) {
-  std::vector<JointReference> j(static_cast<std::size_t>(q.size()));
-  for (Eigen::Index i = 0; i < q.size(); ++i) j[static_cast<std::size_t>(i)].terms = {ReferenceTerm::constant(q[i])};
-  return ReferenceTrajectory(std::move(j));
-}
-
 ControllerParams times(ControllerParams p, double f) {
   p.K_P *= f;
   p.K_D *= f;
@@ -58,7 +51,7 @@ StabilityReport analyze_at(const Model& m, const ControllerParams& p, const Eige
   sim.T = p.T;
   StabilityOptions so;
   so.continuous = false;
-  return analyze_stability(m, p, hold(q), sim, equilibrium_state(m, q), so);
+  return analyze_stability(m, p, ReferenceTrajectory::held(q), sim, equilibrium_state(m, q), so);
 }
 
 // The independent check of the design's claims at `poses`: ρ < 1 at ×1, ×2, ×0.5 and ζ ≥ 0.5 for

@@ -43,13 +43,6 @@ double radical_inverse(long i, int b) {
 constexpr int kPrimes[] = {2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53, 59, 61, 67, 71, 73, 79, 83, 89};
 
 
-// A reference holding q_d = q (all joints constant).
-ReferenceTrajectory hold(const Eigen::VectorXd& q) {
-  std::vector<JointReference> j(static_cast<std::size_t>(q.size()));
-  for (Eigen::Index i = 0; i < q.size(); ++i) j[static_cast<std::size_t>(i)].terms = {ReferenceTerm::constant(q[i])};
-  return ReferenceTrajectory(std::move(j));
-}
-
 // Gains of params with K_P, K_D, D_a multiplied by f (λ = K_D/K_P unchanged).
 ControllerParams scaled(ControllerParams p, double f) {
   p.K_P *= f;
@@ -151,7 +144,7 @@ PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerPa
     sim.integrator = integ;
     StabilityOptions so;
     so.continuous = false;
-    const StabilityReport r = analyze_stability(model, p, hold(q), sim, x0, so);
+    const StabilityReport r = analyze_stability(model, p, ReferenceTrajectory::held(q), sim, x0, so);
     out.rho = r.sampled.spectral_radius;
     out.modes = r.sampled.modes;
     return out;

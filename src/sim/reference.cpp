@@ -51,6 +51,12 @@ ReferenceTrajectory ReferenceTrajectory::zero(int k) {
   return ReferenceTrajectory(std::vector<JointReference>(static_cast<std::size_t>(k)));
 }
 
+ReferenceTrajectory ReferenceTrajectory::held(const Eigen::VectorXd& q_d) {
+  std::vector<JointReference> j(static_cast<std::size_t>(q_d.size()));
+  for (Eigen::Index i = 0; i < q_d.size(); ++i) j[static_cast<std::size_t>(i)].terms = {ReferenceTerm::constant(q_d[i])};
+  return ReferenceTrajectory(std::move(j));
+}
+
 ReferenceTrajectory ReferenceTrajectory::from_table(std::shared_ptr<const ReferenceTable> table) {
   std::vector<JointReference> j(table->columns.size());
   for (std::size_t i = 0; i < j.size(); ++i) j[i].column = static_cast<int>(i);

@@ -457,13 +457,6 @@ std::string vec(const Eigen::VectorXd& v) {
   return s + "]";
 }
 
-// A held reference: q_d constant, q̇_d = 0.
-ReferenceTrajectory held_reference(const Eigen::VectorXd& q_d) {
-  std::vector<JointReference> joints(static_cast<std::size_t>(q_d.size()));
-  for (Eigen::Index i = 0; i < q_d.size(); ++i) joints[static_cast<std::size_t>(i)].terms.push_back(ReferenceTerm::constant(q_d[i]));
-  return ReferenceTrajectory(std::move(joints));
-}
-
 // Linearises one operating point (x0, ref held at its t = 0 value) into pt.
 void guard_point(const Scenario& sc, const SimOptions& sim, const ReferenceTrajectory& ref, const Eigen::VectorXd& x0,
                  const StabilityOptions& opt, LoopGuardPoint& pt) {
@@ -530,7 +523,7 @@ LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt
   // the initial pose q0 at rest with the reference held there: an equilibrium (a moving reference
   // held, or a moving plant, would not be one and leaves neutral modes at z = 1)
   const Eigen::VectorXd q0 = sc.x0.head(k);
-  add("rest at the initial pose", 0.0, held_reference(q0), equilibrium_state(sc.model, q0));
+  add("rest at the initial pose", 0.0, ReferenceTrajectory::held(q0), equilibrium_state(sc.model, q0));
   const int m = std::max(1, opt.reference_times);
   const ReferenceTrajectory sampled = sc.reference.sampled(sc.controller.T);
   const long N = std::lround(sc.sim.duration / sc.controller.T);
@@ -540,7 +533,7 @@ LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt
     Reference r(k);
     sampled.at_sample(n, sc.controller.T, r);
     add("rest at the reference at t = " + num(static_cast<double>(n) * sc.controller.T, 4) + " s",
-        static_cast<double>(n) * sc.controller.T, held_reference(r.q_d), equilibrium_state(sc.model, r.q_d));
+        static_cast<double>(n) * sc.controller.T, ReferenceTrajectory::held(r.q_d), equilibrium_state(sc.model, r.q_d));
   }
   for (std::size_t i = 0; i < ops.size(); ++i) {
     try {

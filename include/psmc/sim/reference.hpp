@@ -55,6 +55,8 @@ class ReferenceTrajectory {
                                std::shared_ptr<const ReferenceTable> table = nullptr);
   /// All joints held at 0.
   static ReferenceTrajectory zero(int k);
+  /// Every joint held at q_d [k] (q̇_d = 0).
+  static ReferenceTrajectory held(const Eigen::VectorXd& q_d);
   /// Joint i follows column i of the table.
   static ReferenceTrajectory from_table(std::shared_ptr<const ReferenceTable> table);
 
