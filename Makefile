@@ -69,9 +69,12 @@ san-configure: deps
 	  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$(SAN_FLAGS)" -DPSMC_SANITIZE=ON -DPSMC_CHECKED=ON -DPSMC_FUZZ=ON \
 	  -DPSMC_BUILD_BENCH=OFF > $(SAN_BUILD)/configure.log 2>&1 || { cat $(SAN_BUILD)/configure.log; exit 1; }
 
+# The gain-design acceptance runs of the two big arms are numerics over code the other tests
+# already drive (4 min of the sanitized suite): they run in the Release suite only.
+SAN_EXCLUDE ?= ^GainDesignArms\.(PandaLike|Ur5Like)
 test-sanitize: san-configure
 	cmake --build $(SAN_BUILD) -j$(JOBS) --target psmc_tests psmc_cli
-	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) --timeout 900
+	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) --timeout 900 -E '$(SAN_EXCLUDE)'
 
 fuzz-build: san-configure
 	cmake --build $(SAN_BUILD) -j$(JOBS) --target $(addprefix fuzz_,$(FUZZ_HARNESSES))

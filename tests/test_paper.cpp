@@ -27,21 +27,34 @@ std::string first_line(const fs::path& p) {
   return line;
 }
 
-// Runs `psmc paper --out DIR` once for every test of this file.
+// `psmc paper --out DIR` once for every test of this file: under ctest the fixture
+// PaperEndToEnd.RunOnce (tests/run_paper_once.cmake) has run it into $PSMC_PAPER_E2E_DIR;
+// run directly, the suite runs it itself into a temporary directory.
 class PaperEndToEnd : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
+    if (const char* e2e = std::getenv("PSMC_PAPER_E2E_DIR")) {
+      const fs::path d(e2e);
+      dir_ = new fs::path(d / "out");
+      owned_ = false;
+      // the exit code; anything else ("Child aborted", no file) counts as a failure
+      const std::string st = fs::exists(d / "status.txt") ? psmc::test::read_file(d / "status.txt") : "";
+      status_ = !st.empty() && st.find_first_not_of("0123456789") == std::string::npos ? std::atoi(st.c_str()) : -1;
+      stdout_ = new std::string(psmc::test::read_file(d / "stdout.txt"));
+      return;
+    }
     char templ[] = "/tmp/psmc_paper_test_XXXXXX";
     const char* d = mkdtemp(templ);
     ASSERT_NE(d, nullptr);
     dir_ = new fs::path(fs::path(d) / "out");
+    owned_ = true;
     const std::string cmd = std::string(PSMC_CLI) + " paper --out '" + dir_->string() + "' > '" + d + "/stdout.txt' 2> '" +
                             d + "/stderr.txt'";
     status_ = std::system(cmd.c_str());
     stdout_ = new std::string(psmc::test::read_file(fs::path(d) / "stdout.txt"));
   }
   static void TearDownTestSuite() {
-    if (dir_) fs::remove_all(dir_->parent_path());
+    if (dir_ && owned_) fs::remove_all(dir_->parent_path());
     delete dir_;
     delete stdout_;
     dir_ = nullptr;
@@ -50,7 +63,9 @@ class PaperEndToEnd : public ::testing::Test {
   static fs::path* dir_;
   static std::string* stdout_;
   static int status_;
+  static bool owned_;
 };
+bool PaperEndToEnd::owned_ = false;
 fs::path* PaperEndToEnd::dir_ = nullptr;
 std::string* PaperEndToEnd::stdout_ = nullptr;
 int PaperEndToEnd::status_ = -1;
