@@ -11,6 +11,7 @@
 
 #include "../tests/kdl_chain.hpp"
 #include "psmc/control/controller.hpp"
+#include "psmc/control/controller_forms.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/gain_design.hpp"
 
@@ -49,13 +50,13 @@ void run_controller(benchmark::State& state, ControllerParams::Kind kind, Contro
   m.next();
   c->reset(m.s);
   Command out(4);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(c->continuous_state_size()), dz = z;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(continuous_state_size(*c)), dz = z;
   for (auto _ : state) {
     m.next();
-    if (c->continuous())
-      c->evaluate_continuous(0.0, m.s, m.r, z, dz, out);
+    if (continuous_form(*c))
+      continuous_form(*c)->evaluate(0.0, m.s, m.r, z, dz, out);
     else
-      c->update(0.0, m.s, m.r, out);
+      c->update(0.0, c->period(), m.s, m.r, out);
     benchmark::DoNotOptimize(out.tau_m.data());
   }
   if (c->faults()) state.SkipWithError("controller faulted");
@@ -137,7 +138,7 @@ void BM_Ours_PsmcSampleLatency(benchmark::State& state) {
     for (double& v : ns) {
       m.next();
       const auto t0 = std::chrono::steady_clock::now();
-      c->update(0.0, m.s, m.r, out);
+      c->update(0.0, c->period(), m.s, m.r, out);
       const auto t1 = std::chrono::steady_clock::now();
       benchmark::DoNotOptimize(out.tau_m.data());
       v = std::chrono::duration<double, std::nano>(t1 - t0).count();

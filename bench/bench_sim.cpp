@@ -84,7 +84,7 @@ void BM_ControllerUpdate_PSMC(benchmark::State& state) {
   c->reset(s);
   double t = 0.0;
   for (auto _ : state) {
-    c->update(t, s, r, cmd);
+    c->update(t, c->period(), s, r, cmd);
     t += 1e-3;
     benchmark::DoNotOptimize(cmd.tau_m.data());
   }

@@ -1,5 +1,6 @@
 // Controller parameters: parse_controller_params on compact4, then configure a controller.
 #include "fuzz_common.hpp"
+#include "psmc/control/controller_forms.hpp"
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/gain_design.hpp"
@@ -14,6 +15,6 @@ PSMC_FUZZ_TARGET(fuzz_params) {
     psmc::Reference r(model.k);
     psmc::Command out(model.k);
     c->reset(s);
-    if (!c->continuous()) c->update(0.0, s, r, out);
+    if (!psmc::continuous_form(*c)) c->update(0.0, c->period(), s, r, out);
   });
 }

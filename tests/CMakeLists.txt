@@ -23,7 +23,8 @@ endif()
 
 # One test binary from every tests/test_*.cpp; each TEST is its own ctest case.
 file(GLOB PSMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-add_executable(psmc_tests ${PSMC_TEST_SOURCES})
+# support/allocation_counter.cpp replaces malloc and free in this binary (not under a sanitizer)
+add_executable(psmc_tests ${PSMC_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/support/allocation_counter.cpp)
 target_link_libraries(psmc_tests PRIVATE psmc_checked GTest::gtest_main GTest::gmock ${MUJOCO_LIBRARY} ${orocos_kdl_LIBRARIES})
 target_include_directories(psmc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
 target_compile_definitions(psmc_tests PRIVATE
@@ -32,4 +33,12 @@ target_compile_definitions(psmc_tests PRIVATE
   PSMC_VERSION="${PROJECT_VERSION}")
 target_compile_options(psmc_tests PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
 add_dependencies(psmc_tests psmc_cli)
-gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120)
+gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120 TEST_FILTER "-PaperEndToEnd.*")
+# `psmc paper` runs once (a ctest fixture) for the four PaperEndToEnd tests, not once per test
+set(PSMC_PAPER_E2E_DIR ${CMAKE_BINARY_DIR}/paper-e2e)
+add_test(NAME PaperEndToEnd.RunOnce COMMAND ${CMAKE_COMMAND} -DCLI=$<TARGET_FILE:psmc_cli> -DDIR=${PSMC_PAPER_E2E_DIR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/run_paper_once.cmake WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(PaperEndToEnd.RunOnce PROPERTIES FIXTURES_SETUP paper_e2e)
+gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120 TEST_FILTER "PaperEndToEnd.*"
+                     PROPERTIES FIXTURES_REQUIRED paper_e2e ENVIRONMENT PSMC_PAPER_E2E_DIR=${PSMC_PAPER_E2E_DIR})
+

@@ -25,6 +25,7 @@
 #include <string>
 
 #include "psmc/control/controller.hpp"
+#include "psmc/control/controller_forms.hpp"
 #include "psmc/control/lq_design.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
@@ -317,22 +318,22 @@ TEST_P(AdversarialController, OutputsFiniteBoundedAndFaultsExactlyAsDocumented) 
   Sensors s(k);
   Reference r(k);
   Command out(k);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(c->continuous_state_size()), dz = z;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(continuous_state_size(*c)), dz = z;
   Tally t;
   const auto t0 = std::chrono::steady_clock::now();
 
   // One sample in the controller's form; the continuous state is integrated by Euler.
   auto run = [&](double time, const Sensors& ss, const Reference& rr) {
-    if (c->continuous()) {
-      c->evaluate_continuous(time, ss, rr, z, dz, out);
+    if (continuous_form(*c)) {
+      continuous_form(*c)->evaluate(time, ss, rr, z, dz, out);
       if (out.faults == 0) z += p.T * dz;
     } else {
-      c->update(time, ss, rr, out);
+      c->update(time, c->period(), ss, rr, out);
     }
   };
   auto reset = [&](const Sensors& ss) {
     c->reset(ss);
-    c->continuous_initial_state(z);
+    z.setZero();  // the continuous form starts from zeros
     ++t.resets;
   };
 
@@ -356,7 +357,7 @@ TEST_P(AdversarialController, OutputsFiniteBoundedAndFaultsExactlyAsDocumented) 
       t.fail(std::string("|tau_c| > Gamma, class ") + kClsName[cls], n);
     if (c->faults() != out.faults) t.fail("faults() differs from command.faults", n);
     // the continuous form's ż is finite too (frozen at 0 in the safe state)
-    if (c->continuous() && !dz.allFinite()) t.fail("non-finite dz", n);
+    if (continuous_form(*c) && !dz.allFinite()) t.fail("non-finite dz", n);
 
     // 2. the fault bits
     if (latched != 0) {
@@ -659,7 +660,7 @@ TEST(AdversarialFindings, DesignIsAccurateOrThrows) {
 
 // Finding: on the sample whose τ_m is not finite (bit 16, e.g. a PD with q_d = +max, q̇_d = −max,
 // where K_P e + K_D ė = ∞ − ∞ and saturate(NaN) passes NaN through), evaluate_continuous returns
-// with the non-finite ż it computed before the check (src/control/controllers.cpp,
+// with the non-finite ż it computed before the check (src/control/controller.cpp,
 // CascadeController::evaluate_continuous → end_sample → safe_state leaves dz as is), so the
 // simulator integrates NaN into z.
 TEST(AdversarialFindings, ContinuousFormLeavesFiniteStateDerivativeOnOutputFault) {
@@ -673,9 +674,9 @@ TEST(AdversarialFindings, ContinuousFormLeavesFiniteStateDerivativeOnOutputFault
   Reference r(m.k);
   r.q_d.setConstant(Lim::max());
   r.dq_d.setConstant(-Lim::max());
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(c->continuous_state_size()), dz = z;
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(continuous_state_size(*c)), dz = z;
   Command out(m.k);
-  c->evaluate_continuous(0.0, adv.base(), r, z, dz, out);
+  continuous_form(*c)->evaluate(0.0, adv.base(), r, z, dz, out);
   EXPECT_EQ(out.faults, kFaultOutputNonFinite);
   EXPECT_TRUE(dz.allFinite()) << dz.transpose();
 }

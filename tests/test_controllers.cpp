@@ -3,11 +3,13 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 
 #include "psmc/control/controller.hpp"
+#include "psmc/control/controller_forms.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
@@ -59,10 +61,10 @@ const Case kCases[] = {{Kind::psmc, Form::discrete}, {Kind::psmc, Form::continuo
 // One sample in whichever form the controller runs.
 void sample(Controller& c, double t, const Sensors& s, const Reference& r, Eigen::VectorXd& z, Eigen::VectorXd& dz,
             Command& out) {
-  if (c.continuous())
-    c.evaluate_continuous(t, s, r, z, dz, out);
+  if (ContinuousForm* f = continuous_form(c))
+    f->evaluate(t, s, r, z, dz, out);
   else
-    c.update(t, s, r, out);
+    c.update(t, c.period(), s, r, out);
 }
 
 }  // namespace
@@ -88,7 +90,7 @@ TEST(Controllers, UpdateNeverAllocates) {
     Reference r(robot().k);
     r.q_d.setConstant(0.5);
     Command out(robot().k);
-    Eigen::VectorXd z = Eigen::VectorXd::Zero(c->continuous_state_size()), dz = z;
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(continuous_state_size(*c)), dz = z;
     c->reset(s);
     sample(*c, 0.0, s, r, z, dz, out);
     Eigen::internal::set_is_malloc_allowed(false);
@@ -121,7 +123,7 @@ TEST(Controllers, Deterministic) {
     auto b = make_controller(robot(), params(cs.kind, cs.form));
     std::mt19937_64 rng_a(7), rng_b(7);
     Command oa(robot().k), ob(robot().k);
-    Eigen::VectorXd za = Eigen::VectorXd::Zero(a->continuous_state_size()), dza = za, zb = za, dzb = za;
+    Eigen::VectorXd za = Eigen::VectorXd::Zero(continuous_state_size(*a)), dza = za, zb = za, dzb = za;
     Reference r(robot().k);
     r.q_d.setConstant(0.3);
     a->reset(plausible(rng_a));
@@ -149,7 +151,7 @@ TEST(Controllers, SafeStateOnBadSensorValues) {
         Sensors s = plausible(rng);
         Reference r(robot().k);
         Command out(robot().k);
-        Eigen::VectorXd z = Eigen::VectorXd::Zero(c->continuous_state_size()), dz = z;
+        Eigen::VectorXd z = Eigen::VectorXd::Zero(continuous_state_size(*c)), dz = z;
         c->reset(s);
         sample(*c, 0.0, s, r, z, dz, out);
         ASSERT_EQ(out.faults, 0u) << c->name();
@@ -189,7 +191,7 @@ TEST(Controllers, SafeStateOnBadReference) {
   Command out(robot().k);
   c->reset(s);
   r.q_d[2] = std::numeric_limits<double>::quiet_NaN();
-  c->update(0.0, s, r, out);
+  c->update(0.0, c->period(), s, r, out);
   EXPECT_EQ(out.faults, kFaultReferenceNonFinite);
   EXPECT_TRUE(out.tau_m.allFinite());
 }
@@ -202,11 +204,11 @@ TEST(Controllers, SafeStateWhenNewtonRaphsonDoesNotConverge) {
   Reference r(robot().k);
   Command out(robot().k);
   c->reset(s);
-  c->update(0.0, s, r, out);
+  c->update(0.0, c->period(), s, r, out);
   EXPECT_EQ(out.faults, 0u);
   s.theta << 0.0, 0.0, 0.0, 2.5;  // elbow far from the warm start: Newton needs several steps
   s.q = s.theta;
-  c->update(1e-3, s, r, out);
+  c->update(1e-3, c->period(), s, r, out);
   EXPECT_EQ(out.faults, kFaultQbarNotConverged);
   EXPECT_TRUE(out.tau_m.allFinite());
   EXPECT_EQ(out.nr_iterations, 1);
@@ -219,14 +221,14 @@ TEST(Controllers, PositionTorqueNeverExceedsGamma) {
     if (cs.kind == Kind::tomei) continue;  // Tomei's law has no torque limit (docs/method.md §4)
     auto c = make_controller(robot(), params(cs.kind, cs.form));
     Command out(robot().k);
-    Eigen::VectorXd z = Eigen::VectorXd::Zero(c->continuous_state_size()), dz = z;
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(continuous_state_size(*c)), dz = z;
     Sensors s = plausible(rng);
     c->reset(s);
     Reference r(robot().k);
     for (int n = 0; n < 2000; ++n) {
       for (int i = 0; i < robot().k; ++i) r.q_d[i] = u(rng), r.dq_d[i] = u(rng);
       s = plausible(rng);
-      if (c->continuous()) z.setRandom();
+      if (continuous_form(*c)) z.setRandom();
       sample(*c, n * 1e-3, s, r, z, dz, out);
       ASSERT_EQ(out.faults, 0u);
       ASSERT_TRUE((out.tau_c.array().abs() <= robot().Gamma.array()).all()) << c->name();
@@ -256,7 +258,7 @@ TEST(Controllers, FeedbackLinearisationGivesEq22) {
     Reference r(m.k);
     for (int i = 0; i < m.k; ++i) r.q_d[i] = s.q[i] + 0.05 * u(rng);
     Command out(m.k);
-    c->update(0.0, s, r, out);
+    c->update(0.0, c->period(), s, r, out);
     ASSERT_LT((out.qbar - s.q).lpNorm<Eigen::Infinity>(), 1e-12);
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.k);
     flexible_joint_accelerations(m, d, s.q, s.theta, s.dq, s.dtheta, out.tau_m, zero);
@@ -291,7 +293,7 @@ TEST(Controllers, TorqueLoopTracksReference) {
   double worst_late = 0.0;
   for (int n = 0; n < 8000; ++n) {
     s.q = x.segment(0, k), s.theta = x.segment(k, k), s.dq = x.segment(2 * k, k), s.dtheta = x.segment(3 * k, k);
-    c->update(n * T, s, r, out);
+    c->update(n * T, c->period(), s, r, out);
     ASSERT_EQ(out.faults, 0u);
     if (n > 7000) worst_late = std::max(worst_late, (out.tau_t - out.tau_r).lpNorm<Eigen::Infinity>());
     for (int j = 0; j < 10; ++j) {
@@ -355,16 +357,148 @@ TEST(Controllers, DiscreteStateRoundTrip) {
   Command oa(robot().k), ob(robot().k);
   Sensors s = plausible(rng);
   a->reset(s);
-  for (int n = 0; n < 50; ++n) a->update(n * 1e-3, plausible(rng), r, oa);
-  ASSERT_EQ(a->discrete_state_size(), 4 * robot().k);
-  Eigen::VectorXd st(a->discrete_state_size());
-  a->get_discrete_state(st);
+  for (int n = 0; n < 50; ++n) a->update(n * 1e-3, a->period(), plausible(rng), r, oa);
+  ASSERT_EQ(discrete_state(*a)->discrete_state_size(), 4 * robot().k);
+  Eigen::VectorXd st(discrete_state(*a)->discrete_state_size());
+  discrete_state(*a)->get_discrete_state(st);
   EXPECT_GT(st.norm(), 0.0);
   const Sensors next = plausible(rng);
   b->reset(next);
-  b->set_discrete_state(st);
+  discrete_state(*b)->set_discrete_state(st);
   // one update to converge b's q̄ warm start does not change the result (q̄ is unique)
-  a->update(0.05, next, r, oa);
-  b->update(0.05, next, r, ob);
+  a->update(0.05, a->period(), next, r, oa);
+  b->update(0.05, b->period(), next, r, ob);
   EXPECT_LT((oa.tau_m - ob.tau_m).lpNorm<Eigen::Infinity>(), 1e-9);
+}
+
+TEST(ControllersRealTime, StagedGainsAreTakenAtTheNextSampleAndMatchAControllerConfiguredWithThem) {
+  // a: runs with the paper's gains, gets new ones staged after sample 49; b: configured with
+  // the new gains, given a's state. From sample 50 on both must compute the same τ_m.
+  for (Kind kind : {Kind::psmc, Kind::pd, Kind::tomei}) {
+    std::mt19937_64 rng(13);
+    const ControllerParams p = params(kind);
+    ControllerParams p2 = p;
+    p2.K_P *= 1.3;
+    p2.K_D *= 0.8;
+    p2.lambda *= 0.5;
+    p2.D_a *= 0.5;
+    p2.Gamma *= 0.9;
+    auto a = make_controller(robot(), p);
+    auto b = make_controller(robot(), p2);
+    Reference r(robot().k);
+    r.q_d.setConstant(0.4);
+    Command oa(robot().k), ob(robot().k);
+    a->reset(plausible(rng));
+    for (int n = 0; n < 50; ++n) a->update(n * 1e-3, 1e-3, plausible(rng), r, oa);
+    ASSERT_TRUE(a->set_gains(gains_of(p2)));
+    // staged, not yet in use; a second set cannot be staged until it is taken
+    EXPECT_EQ(a->gains().K_P, p.K_P);
+    EXPECT_FALSE(a->set_gains(gains_of(p)));
+    const Sensors next = plausible(rng);
+    b->reset(next);
+    if (DiscreteState* sa = discrete_state(*a)) {
+      Eigen::VectorXd st(sa->discrete_state_size());
+      sa->get_discrete_state(st);
+      discrete_state(*b)->set_discrete_state(st);
+    }
+    a->update(0.05, 1e-3, next, r, oa);
+    b->update(0.05, 1e-3, next, r, ob);
+    EXPECT_EQ(a->gains().K_P, p2.K_P);
+    EXPECT_EQ(a->safe_damping(), b->safe_damping());
+    EXPECT_LT((oa.tau_m - ob.tau_m).lpNorm<Eigen::Infinity>(), 1e-9) << a->name();
+    // taken: the slot is free again
+    EXPECT_TRUE(a->set_gains(gains_of(p)));
+  }
+}
+
+TEST(ControllersRealTime, InvalidGainsAreRefusedWithTheKeyAndChangeNothing) {
+  using testing::HasSubstr;
+  auto c = make_controller(robot(), params(Kind::psmc));
+  ControllerGains g = gains_of(params(Kind::psmc));
+  g.lambda[2] = -1.0;
+  try {
+    c->set_gains(g);
+    ADD_FAILURE() << "negative lambda accepted";
+  } catch (const InputError& e) {
+    EXPECT_THAT(e.what(), HasSubstr("lambda"));
+  }
+  g = gains_of(params(Kind::psmc));
+  g.K_P.resize(3);
+  EXPECT_THROW(c->set_gains(g), InputError);
+  // nothing was staged: a valid set still can be
+  EXPECT_TRUE(c->set_gains(gains_of(params(Kind::psmc))));
+}
+
+TEST(ControllersRealTime, APeriodOutsideTheToleranceIsReportedAndTheLawKeepsT) {
+  for (Kind kind : {Kind::psmc, Kind::tomei}) {
+    auto a = make_controller(robot(), params(kind));
+    auto b = make_controller(robot(), params(kind));
+    std::mt19937_64 rng(17);
+    Reference r(robot().k);
+    r.q_d.setConstant(0.2);
+    Command oa(robot().k), ob(robot().k);
+    const Sensors s0 = plausible(rng);
+    a->reset(s0);
+    b->reset(s0);
+    const double T = a->period();
+    const double tol = params(kind).period_tolerance;
+    const double periods[] = {T, T * (1 + 0.9 * tol), T * (1 - 0.9 * tol), T * (1 + 1.1 * tol), 0.5 * T,
+                              0.0, -T, std::numeric_limits<double>::quiet_NaN(), 3 * T};
+    const bool mismatch[] = {false, false, false, true, true, true, true, true, true};
+    long expected = 0;
+    for (int n = 0; n < 9; ++n) {
+      const Sensors s = plausible(rng);
+      a->update(n * T, periods[n], s, r, oa);
+      b->update(n * T, T, s, r, ob);
+      EXPECT_EQ(oa.period_mismatch, mismatch[n]) << "period " << periods[n];
+      expected += mismatch[n];
+      EXPECT_EQ(a->period_mismatches(), expected);
+      // reported, not used: the output is that of the exact period, and no fault latches
+      EXPECT_EQ(oa.tau_m, ob.tau_m);
+      EXPECT_EQ(oa.faults, 0u);
+    }
+    a->reset(s0);
+    EXPECT_EQ(a->period_mismatches(), 0);
+  }
+}
+
+TEST(ControllersRealTime, WrongSizesLatchAFaultInsteadOfReadingOutOfBounds) {
+  for (const Case& cs : kCases) {
+    auto c = make_controller(robot(), params(cs.kind, cs.form));
+    std::mt19937_64 rng(19);
+    const Sensors good = plausible(rng);
+    Reference r(robot().k);
+    Command out(robot().k);
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(continuous_state_size(*c)), dz = z;
+    // reset with short sensors: faulted from the start, gravity of the cold start as safe output
+    c->reset(Sensors(robot().k - 1));
+    EXPECT_EQ(c->faults(), kFaultSizeMismatch) << c->name();
+    c->reset(good);
+    EXPECT_EQ(c->faults(), 0u);
+    sample(*c, 0.0, good, r, z, dz, out);
+    ASSERT_EQ(out.faults, 0u) << c->name();
+    // a short reference, then a long sensor vector: the fault latches, the command stays sized
+    sample(*c, 1e-3, good, Reference(robot().k - 1), z, dz, out);
+    EXPECT_NE(out.faults & kFaultSizeMismatch, 0u) << c->name();
+    EXPECT_EQ(out.tau_m.size(), robot().k);
+    EXPECT_TRUE(out.tau_m.allFinite());
+    Sensors big(robot().k + 2);
+    sample(*c, 2e-3, big, r, z, dz, out);
+    EXPECT_NE(c->faults() & kFaultSizeMismatch, 0u);
+    // a command of the wrong size is not written into
+    Command small(robot().k - 1);
+    small.tau_m.setConstant(42.0);
+    sample(*c, 3e-3, good, r, z, dz, small);
+    EXPECT_EQ(small.tau_m, Eigen::VectorXd::Constant(robot().k - 1, 42.0));
+    EXPECT_NE(small.faults & kFaultSizeMismatch, 0u);
+    if (continuous_form(*c)) {
+      // a state vector of the wrong size
+      c->reset(good);
+      Eigen::VectorXd z_short = Eigen::VectorXd::Zero(std::max(0, continuous_state_size(*c) - 1)), dz_short = z_short;
+      if (continuous_state_size(*c) > 0) {
+        continuous_form(*c)->evaluate(0.0, good, r, z_short, dz_short, out);
+        EXPECT_NE(out.faults & kFaultSizeMismatch, 0u) << c->name();
+      }
+    }
+  }
 }

@@ -23,38 +23,9 @@
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "random_chain.hpp"
+#include "support/allocation_counter.hpp"
 #include "tolerances.hpp"
 
-// clang marks sanitizers with __has_feature, GCC with __SANITIZE_*__: no interposer under either
-#if defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || __has_feature(memory_sanitizer)
-#define PSMC_TEST_SANITIZED 1
-#endif
-#endif
-#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && !defined(PSMC_TEST_SANITIZED) && \
-    defined(__GLIBC__)
-#define PSMC_TEST_COUNTS_MALLOC 1
-#include <atomic>
-
-namespace psmc_test {
-/// Set while an AllocationCounter is open; read by the malloc interposer below.
-std::atomic<bool> g_count_allocations{false};
-/// Allocations seen while counting.
-std::atomic<long> g_allocations{0};
-
-/// Counts heap allocations of the whole process between start() and stop().
-struct AllocationCounter {
-  void start() {
-    g_allocations.store(0);
-    g_count_allocations.store(true);
-  }
-  long stop() {
-    g_count_allocations.store(false);
-    return g_allocations.load();
-  }
-};
-}  // namespace psmc_test
-#endif
 
 namespace {
 
@@ -590,9 +561,9 @@ TEST(EquivalentPosition, ReportsNonConvergenceWithinRmax) {
 //
 // Two guards. (1) Eigen's EIGEN_RUNTIME_NO_MALLOC switch: the tests link psmc_checked, the library
 // compiled with that macro and without NDEBUG, so an Eigen allocation inside
-// set_is_malloc_allowed(false) aborts. (2) A count of every malloc/calloc/realloc of the process
-// while the region is open (the counting interposer at the bottom of this file), which also
-// catches allocations that do not go through Eigen (std::vector, std::string, ...).
+// set_is_malloc_allowed(false) aborts. (2) A count of every heap call of the thread while the
+// region is open (tests/support/allocation_counter.hpp), which also catches allocations that do
+// not go through Eigen (std::vector, std::string, ...).
 
 TEST(Dynamics, EigenNoMallocGuardIsActive) {
   // the Eigen guard must be able to fail in this binary
@@ -613,25 +584,21 @@ TEST(Dynamics, EigenNoMallocGuardIsActive) {
 
 TEST(Dynamics, AllocationCounterDetectsAllocations) {
   // the guard itself must be able to fail
-#ifdef PSMC_TEST_COUNTS_MALLOC
-  psmc_test::AllocationCounter counter;
-  counter.start();
+  if (!psmc::test::heap_calls_counted()) GTEST_SKIP() << "malloc counting disabled in this build (sanitizer)";
+  psmc::test::start_counting_heap_calls();
   Eigen::VectorXd v(1000);
   v.setOnes();
-  const long n = counter.stop();
+  const long n = psmc::test::stop_counting_heap_calls().allocations;
   EXPECT_GE(n, 1);
   EXPECT_EQ(v.sum(), 1000.0);
   // and allocations made inside the library (Data's constructor, compiled in src/)
   const psmc::Model model = psmc::io::load_default_robot();
-  counter.start();
+  psmc::test::start_counting_heap_calls();
   {
     psmc::Data data(model);
     EXPECT_EQ(data.k, 4);
   }
-  EXPECT_GE(counter.stop(), 1);
-#else
-  GTEST_SKIP() << "malloc counting disabled in this build (sanitizer)";
-#endif
+  EXPECT_GE(psmc::test::stop_counting_heap_calls().allocations, 1);
 }
 
 TEST(Dynamics, HotPathDoesNotAllocate) {
@@ -654,10 +621,7 @@ TEST(Dynamics, HotPathDoesNotAllocate) {
     psmc::flexible_joint_derivative(model, data, x, tau, tau_ext, dx);
     psmc::solve_qbar(model, qd, theta, dtheta);
     double sink = 0.0;
-#ifdef PSMC_TEST_COUNTS_MALLOC
-    psmc_test::AllocationCounter counter;
-    counter.start();
-#endif
+    psmc::test::start_counting_heap_calls();
     Eigen::internal::set_is_malloc_allowed(false);
     for (int n = 0; n < 10; ++n) {
       theta[0] += 1e-3;
@@ -679,33 +643,9 @@ TEST(Dynamics, HotPathDoesNotAllocate) {
       sink += qd.qbar[0];
     }
     Eigen::internal::set_is_malloc_allowed(true);
-#ifdef PSMC_TEST_COUNTS_MALLOC
-    EXPECT_EQ(counter.stop(), 0) << model.name << ": heap allocations in the hot path";
-#endif
+    EXPECT_EQ(psmc::test::stop_counting_heap_calls().total(), 0) << model.name << ": heap calls in the hot path";
     EXPECT_TRUE(std::isfinite(sink));
   }
 }
 
 }  // namespace
-
-#ifdef PSMC_TEST_COUNTS_MALLOC
-// Counting interposer: the test executable's malloc/calloc/realloc take precedence over libc's
-// for the whole process (and its shared libraries) and forward to glibc's implementation.
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* malloc(size_t size) {
-  if (psmc_test::g_count_allocations.load(std::memory_order_relaxed)) psmc_test::g_allocations.fetch_add(1);
-  return __libc_malloc(size);
-}
-void* calloc(size_t n, size_t size) {
-  if (psmc_test::g_count_allocations.load(std::memory_order_relaxed)) psmc_test::g_allocations.fetch_add(1);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, size_t size) {
-  if (psmc_test::g_count_allocations.load(std::memory_order_relaxed)) psmc_test::g_allocations.fetch_add(1);
-  return __libc_realloc(p, size);
-}
-}
-#endif

@@ -677,22 +677,36 @@ TEST(PsmcLawValidation, RejectsBadSampleTime) {
   }
 }
 
-TEST(PsmcLawValidation, StepsRejectWrongSizes) {
+TEST(PsmcLawValidation, StepsRejectWrongSizesWithoutTouchingTheirOutputs) {
   const psmc::PsmcGains g = valid_gains();
   psmc::DiscretePsmcState st;
   st.reset(3);
+  st.a1.setConstant(7.0);
   psmc::DiscretePsmcOutput out;
   out.resize(3);
-  const VectorXd v3 = VectorXd::Zero(3), v2 = VectorXd::Zero(2);
-  EXPECT_THROW(psmc::discrete_psmc_step(g, 1e-3, v2, v3, st, out), psmc::Error);
+  out.tau_c.setConstant(5.0);
+  const VectorXd v3 = VectorXd::Constant(3, 0.1), v2 = VectorXd::Constant(2, 0.1);
+  // a wrong size is reported (false), never thrown: the laws run inside noexcept updates
+  EXPECT_FALSE(psmc::discrete_psmc_step(g, 1e-3, v2, v3, st, out));
+  EXPECT_EQ(st.a1, VectorXd::Constant(3, 7.0));
+  EXPECT_EQ(out.tau_c, VectorXd::Constant(3, 5.0));
   psmc::DiscretePsmcOutput small;
   small.resize(2);
-  EXPECT_THROW(psmc::discrete_psmc_step(g, 1e-3, v3, v3, st, small), psmc::Error);
-  VectorXd tau(3), dda(2);
-  EXPECT_THROW(psmc::continuous_psmc(g, v3, v3, v3, tau, dda), psmc::Error);
+  EXPECT_FALSE(psmc::discrete_psmc_step(g, 1e-3, v3, v3, st, small));
+  EXPECT_EQ(st.a1, VectorXd::Constant(3, 7.0));
+  VectorXd tau = VectorXd::Constant(3, 5.0), dda = VectorXd::Constant(2, 5.0);
+  EXPECT_FALSE(psmc::continuous_psmc(g, v3, v3, v3, tau, dda));
+  EXPECT_EQ(tau, VectorXd::Constant(3, 5.0));
   psmc::PdState pd;
   pd.reset(2);
-  EXPECT_THROW(psmc::saturated_pid_step(g, 1e-3, v3, v3, pd, tau), psmc::Error);
+  EXPECT_FALSE(psmc::saturated_pid_step(g, 1e-3, v3, v3, pd, tau));
+  EXPECT_EQ(tau, VectorXd::Constant(3, 5.0));
+  // and the same calls with matching sizes succeed
+  EXPECT_TRUE(psmc::discrete_psmc_step(g, 1e-3, v3, v3, st, out));
+  pd.reset(3);
+  EXPECT_TRUE(psmc::saturated_pid_step(g, 1e-3, v3, v3, pd, tau));
+  dda.resize(3);
+  EXPECT_TRUE(psmc::continuous_psmc(g, v3, v3, v3, tau, dda));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -293,7 +293,8 @@ TEST(OscillationParams, ParsedFromYamlAndValidated) {
 
 TEST(OscillationParams, FaultName) {
   EXPECT_EQ(fault_names(kFaultOscillation), std::vector<std::string>{"oscillation"});
-  EXPECT_EQ(fault_names(1u << 6), std::vector<std::string>{"unknown_bit_6"});
+  EXPECT_EQ(fault_names(kFaultSizeMismatch), std::vector<std::string>{"size_mismatch"});
+  EXPECT_EQ(fault_names(1u << 7), std::vector<std::string>{"unknown_bit_7"});
 }
 
 // ---------------------------------------------------------------------------------------
@@ -378,7 +379,7 @@ EnergyRun faulted_run(const Model& m, Controller& ctl, const Eigen::VectorXd& x0
   out.finite = converged;
   for (long n = 0; converged && n <= N; ++n) {
     SensorModel::ideal(x, s);
-    ctl.update(static_cast<double>(n) * T, s, r, c);
+    ctl.update(static_cast<double>(n) * T, ctl.period(), s, r, c);
     out.faults |= c.faults;
     out.V.push_back(V(x));
     if (!x.allFinite()) {
@@ -515,7 +516,7 @@ TEST(SafeStateDamping, Compact4AtTenMillisecondsFaultsAndDecays) {
       SensorModel::ideal(x, s);
       ASSERT_TRUE(x.allFinite()) << kind << " sample " << n;
       sc.reference.at_sample(n, T, r);
-      ctl->update(static_cast<double>(n) * T, s, r, c);
+      ctl->update(static_cast<double>(n) * T, ctl->period(), s, r, c);
       if (c.faults && n_fault < 0) {
         n_fault = n;
         // the safe state holds τ_r = g(q̄) of the last valid q̄: of the previous sample, or of

@@ -3,6 +3,7 @@
 #include "psmc/control/psmc_law.hpp"
 
 #include <cmath>
+#include <initializer_list>
 #include <string>
 
 #include "psmc/errors.hpp"
@@ -10,11 +11,11 @@
 namespace psmc {
 namespace {
 
-// Throws psmc::Error (a programming error, not user input) if a vector has the wrong size.
-void require_size(Eigen::Index k, Eigen::Index n, const char* what) {
-  if (n != k)
-    throw Error(std::string("psmc law: ") + what + " has size " + std::to_string(n) +
-                ", expected " + std::to_string(k));
+// True when every size equals k (the laws' only precondition they can check without throwing).
+bool all_sized(Eigen::Index k, std::initializer_list<Eigen::Index> sizes) noexcept {
+  for (Eigen::Index n : sizes)
+    if (n != k) return false;
+  return true;
 }
 
 // "joint j+1: NAME = VALUE, expected WHAT" for an InputError message (joints counted from 1, as
@@ -93,21 +94,15 @@ void validate_saturated_pid(const PsmcGains& gains, double T) {
   validate_T(T);
 }
 
-void discrete_psmc_step(const PsmcGains& gains, double T,
+bool discrete_psmc_step(const PsmcGains& gains, double T,
                         const Eigen::Ref<const Eigen::VectorXd>& sigma,
                         const Eigen::Ref<const Eigen::VectorXd>& qbar, DiscretePsmcState& state,
-                        DiscretePsmcOutput& out) {
+                        DiscretePsmcOutput& out) noexcept {
   const Eigen::Index k = gains.K_P.size();
-  require_size(k, sigma.size(), "sigma");
-  require_size(k, qbar.size(), "qbar");
-  require_size(k, state.a1.size(), "state.a1");
-  require_size(k, state.da1.size(), "state.da1");
-  require_size(k, out.tau_c.size(), "out.tau_c");
-  require_size(k, out.a.size(), "out.a");
-  require_size(k, out.da.size(), "out.da");
-  require_size(k, out.dda.size(), "out.dda");
-  require_size(k, out.sigma.size(), "out.sigma");
-  require_size(k, out.p.size(), "out.p");
+  if (!all_sized(k, {gains.K_I.size(), gains.K_D.size(), gains.Gamma.size(), gains.lambda.size(), sigma.size(),
+                     qbar.size(), state.a1.size(), state.da1.size(), out.tau_c.size(), out.a.size(), out.da.size(),
+                     out.dda.size(), out.sigma.size(), out.p.size()}))
+    return false;
   for (Eigen::Index j = 0; j < k; ++j) {
     const double K_P = gains.K_P[j], K_I = gains.K_I[j], K_D = gains.K_D[j];
     const double lambda = gains.lambda[j];
@@ -132,18 +127,17 @@ void discrete_psmc_step(const PsmcGains& gains, double T,
     state.a1[j] = a;
     state.da1[j] = da;
   }
+  return true;
 }
 
-void continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::VectorXd>& sigma,
+bool continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::VectorXd>& sigma,
                      const Eigen::Ref<const Eigen::VectorXd>& a,
                      const Eigen::Ref<const Eigen::VectorXd>& da, Eigen::Ref<Eigen::VectorXd> tau_c,
-                     Eigen::Ref<Eigen::VectorXd> dda) {
+                     Eigen::Ref<Eigen::VectorXd> dda) noexcept {
   const Eigen::Index k = gains.K_P.size();
-  require_size(k, sigma.size(), "sigma");
-  require_size(k, a.size(), "a");
-  require_size(k, da.size(), "da");
-  require_size(k, tau_c.size(), "tau_c");
-  require_size(k, dda.size(), "dda");
+  if (!all_sized(k, {gains.K_I.size(), gains.K_D.size(), gains.Gamma.size(), gains.lambda.size(), sigma.size(),
+                     a.size(), da.size(), tau_c.size(), dda.size()}))
+    return false;
   for (Eigen::Index j = 0; j < k; ++j) {
     const double K_P = gains.K_P[j], K_I = gains.K_I[j], K_D = gains.K_D[j];
     // ψ = σ − ȧ, the sliding error seen by the proxy.
@@ -156,17 +150,17 @@ void continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::Vecto
     // Eq. (18): ä = K_D^{-1}(τ_c − K_P ȧ − K_I a).
     dda[j] = (t - tau_PI) / K_D;
   }
+  return true;
 }
 
-void saturated_pid_step(const PsmcGains& gains, double T,
+bool saturated_pid_step(const PsmcGains& gains, double T,
                         const Eigen::Ref<const Eigen::VectorXd>& e,
                         const Eigen::Ref<const Eigen::VectorXd>& de, PdState& state,
-                        Eigen::Ref<Eigen::VectorXd> tau) {
+                        Eigen::Ref<Eigen::VectorXd> tau) noexcept {
   const Eigen::Index k = gains.K_P.size();
-  require_size(k, e.size(), "e");
-  require_size(k, de.size(), "de");
-  require_size(k, state.integral.size(), "state.integral");
-  require_size(k, tau.size(), "tau");
+  if (!all_sized(k, {gains.K_I.size(), gains.K_D.size(), gains.Gamma.size(), e.size(), de.size(),
+                     state.integral.size(), tau.size()}))
+    return false;
   for (Eigen::Index j = 0; j < k; ++j) {
     // Backward-Euler integral, current sample included.
     state.integral[j] += T * e[j];
@@ -174,6 +168,7 @@ void saturated_pid_step(const PsmcGains& gains, double T,
     tau[j] = saturate(gains.K_P[j] * e[j] + gains.K_D[j] * de[j] + gains.K_I[j] * state.integral[j],
                       gains.Gamma[j]);
   }
+  return true;
 }
 
 }  // namespace psmc

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "psmc/control/controller_forms.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/sim/mujoco_plant.hpp"
 
@@ -162,7 +163,9 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
     throw InputError("", "reference",
                      "expected " + std::to_string(k) + " joint references, got " + std::to_string(ref_in.k()));
   if (x0.size() != 4 * k) throw InputError("", "initial", "state must have 4k = " + std::to_string(4 * k) + " entries");
-  const int nz = controller.continuous_state_size();
+  // the continuous form with states is integrated with the plant; a stateless one is sampled
+  ContinuousForm* form = continuous_form(controller);
+  const int nz = form ? form->state_size() : 0;
   if (nz > 0 && !opt_.sensors.ideal())
     throw InputError("", "sensors", "the continuous-form controller runs with ideal sensors; remove the sensor models");
   if (nz > 0 && mujoco_)
@@ -211,7 +214,7 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       sensors_.measure(x, s);
       if (n == 0) controller.reset(s);
       sampler.at_sample(n, r);
-      controller.update(t, s, r, cmd);
+      controller.update(t, T, s, r, cmd);
       rec.record(n, t, x, r, cmd, controller.faults());
       if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) {
         res.metrics.health.interrupted = n < N;
@@ -226,12 +229,12 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
     // continuous controller: y = [x; z], controller evaluated at every stage
     SensorModel::ideal(x0, s);
     controller.reset(s);
-    controller.continuous_initial_state(y.tail(nz));
+    form->initial_state(y.tail(nz));
     long n_cur = 0;
     auto f = [&](double t, const detail::ConstVec& yy, detail::MutVec dy) {
       SensorModel::ideal(yy.head(4 * k), s_stage);
       ref.evaluate(n_cur, t, T, r_stage);
-      controller.evaluate_continuous(t, s_stage, r_stage, yy.tail(nz), dy.tail(nz), c_stage);
+      form->evaluate(t, s_stage, r_stage, yy.tail(nz), dy.tail(nz), c_stage);
       plant_.derivative(t, yy.head(4 * k), c_stage.tau_m, dy.head(4 * k));
     };
     for (long n = 0; n <= N; ++n) {
@@ -241,7 +244,7 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       // the sample's output: the controller at (t_n, x, z)
       SensorModel::ideal(x, s);
       ref.evaluate(n, t, T, r);
-      controller.evaluate_continuous(t, s, r, y.tail(nz), dz, cmd);
+      form->evaluate(t, s, r, y.tail(nz), dz, cmd);
       rec.record(n, t, x, r, cmd, controller.faults());
       if (n == N) break;
       if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) {

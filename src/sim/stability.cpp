@@ -148,6 +148,7 @@ SampledLoopMap::SampledLoopMap(const Model& model, const ControllerParams& param
                                const SimOptions& sim, const VecRef& x0)
     : model_(&model),
       controller_(make_controller(model, with_form(params, ControllerParams::Form::discrete))),
+      state_(discrete_state(*controller_)),
       plant_(model, sim.integrator),
       T_(params.T),
       delay_(sim.sensors.delay),
@@ -160,7 +161,7 @@ SampledLoopMap::SampledLoopMap(const Model& model, const ControllerParams& param
   if (ref.k() != k) throw InputError("", "reference", "expected " + std::to_string(k) + " joint references");
   // the reference of sample 0, held
   ref.at_sample(0, T_, r_);
-  nc_ = controller_->discrete_state_size();
+  nc_ = state_ ? state_->discrete_state_size() : 0;
   x_ = x0;
   c_ = Eigen::VectorXd::Zero(nc_);
   // y0 = [x0; (x0); c_reset]
@@ -170,7 +171,7 @@ SampledLoopMap::SampledLoopMap(const Model& model, const ControllerParams& param
   if (delay_) y0_.segment(4 * k, 4 * k) = x0;
   SensorModel::ideal(x0, s_);
   controller_->reset(s_);
-  controller_->get_discrete_state(c_);
+  if (state_) state_->get_discrete_state(c_);
   y0_.tail(nc_) = c_;
   plant_names(k, "", names_);
   if (delay_) plant_names(k, "_prev", names_);
@@ -195,10 +196,10 @@ std::uint32_t SampledLoopMap::control(const VecRef& y, Eigen::VectorXd& tau_m, E
   // sensors read x_n (or x_{n−1} with the delay); a fresh reset, then the state c_{n−1}
   SensorModel::ideal(delay_ ? y.segment(4 * k, 4 * k) : y.head(4 * k), s_);
   controller_->reset(s_);
-  controller_->set_discrete_state(y.tail(nc_));
-  controller_->update(0.0, s_, r_, cmd_);
+  if (state_) state_->set_discrete_state(y.tail(nc_));
+  controller_->update(0.0, T_, s_, r_, cmd_);
   c_next.resize(nc_);
-  controller_->get_discrete_state(c_next);
+  if (state_) state_->get_discrete_state(c_next);
   tau_m = cmd_.tau_m;
   return controller_->faults();
 }
@@ -221,6 +222,7 @@ ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerPar
                                          const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0)
     : model_(&model),
       controller_(make_controller(model, with_form(params, ControllerParams::Form::continuous))),
+      form_(continuous_form(*controller_)),
       plant_(model, sim.integrator),
       nz_(0),
       r_(model.k),
@@ -231,12 +233,13 @@ ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerPar
   if (ref.k() != k) throw InputError("", "reference", "expected " + std::to_string(k) + " joint references");
   // the reference at t = 0, held
   ref.evaluate(0, 0.0, params.T, r_);
-  nz_ = controller_->continuous_state_size();
+  if (!form_) throw Error("ContinuousLoopField: the controller has no continuous form");
+  nz_ = form_->state_size();
   dz_ = Eigen::VectorXd::Zero(nz_);
   dx_ = Eigen::VectorXd::Zero(4 * k);
   y0_.resize(4 * k + nz_);
   y0_.head(4 * k) = x0;
-  controller_->continuous_initial_state(y0_.tail(nz_));
+  form_->initial_state(y0_.tail(nz_));
   plant_names(k, "", names_);
   controller_names(k, nz_, names_);
 }
@@ -247,7 +250,7 @@ std::uint32_t ContinuousLoopField::rhs(const VecRef& y, Eigen::VectorXd& dy) {
   // ideal sensors of x; a fresh reset so that q̄ is solved from a cold start at θ
   SensorModel::ideal(y.head(4 * k), s_);
   controller_->reset(s_);
-  controller_->evaluate_continuous(0.0, s_, r_, y.tail(nz_), dz_, cmd_);
+  form_->evaluate(0.0, s_, r_, y.tail(nz_), dz_, cmd_);
   plant_.derivative(0.0, y.head(4 * k), cmd_.tau_m, dx_);
   dy.head(4 * k) = dx_;
   dy.tail(nz_) = dz_;
@@ -341,7 +344,7 @@ SampledLoopReport sampled_loop(const Model& model, const ControllerParams& param
     out -= y;
   };
   rep.T = params.T;
-  linearise(f_d, g_d, phi.initial(), phi.controller().discrete_state_size(), phi.state_names(), opt, rep,
+  linearise(f_d, g_d, phi.initial(), phi.controller_state_size(), phi.state_names(), opt, rep,
             [&](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return sampled_modes(A, params.T, n); });
   for (const Mode& m : rep.modes) rep.spectral_radius = std::max(rep.spectral_radius, m.magnitude);
   rep.stable = rep.spectral_radius < 1.0;

@@ -40,10 +40,12 @@ enum Fault : std::uint32_t {
   kFaultQbarNotConverged = 1u << 3,   ///< Newton–Raphson did not converge within r_max (docs/method.md §2)
   kFaultOutputNonFinite = 1u << 4,    ///< the computed torque was not finite (never sent)
   kFaultOscillation = 1u << 5,        ///< τ_m alternated at sample rate above its threshold (OscillationDetector)
+  kFaultSizeMismatch = 1u << 6,       ///< a Sensors, Reference or Command vector is not of size k
 };
 
 /// Names of the set fault bits in bit order ("sensor_non_finite", "sensor_out_of_range",
-/// "reference_non_finite", "qbar_not_converged", "output_non_finite", "oscillation"; "unknown_bit_N" for
+/// "reference_non_finite", "qbar_not_converged", "output_non_finite", "oscillation", "size_mismatch";
+/// "unknown_bit_N" for
 /// others); empty when no bit is set. Used in metrics.json and the CLI summary.
 std::vector<std::string> fault_names(std::uint32_t faults);
 
@@ -60,6 +62,7 @@ struct Command {
   int nr_iterations = 0;   ///< Newton–Raphson steps of this sample
   double nr_residual = 0;  ///< ‖g(q̄) − K_t(θ − q̄)‖∞ [N m]
   std::uint32_t faults = kFaultNone;  ///< latched Fault bits
+  bool period_mismatch = false;       ///< this sample's period was outside T (1 ± period_tolerance)
   explicit Command(int k = 0);
 };
 
@@ -78,6 +81,7 @@ struct ControllerParams {
   QbarOptions qbar;            ///< Newton–Raphson tolerance and r_max (docs/method.md §2)
   double max_speed = 100.0;    ///< |θ̇|, |q̇| above this [rad/s] are implausible → fault
   double range_margin = 1.0;   ///< |θ|, |q| beyond [q_min − margin, q_max + margin] → fault [rad]
+  double period_tolerance = 0.1;  ///< update()'s period outside T (1 ± this) is reported (0 < it < 1)
   /// Sample-rate chatter of τ_m → kFaultOscillation (discrete form; docs/controllers.md). The
   /// amplitude is a fraction of Γ_i (of the model's torque limit where Γ_i is infinite).
   OscillationOptions oscillation;
@@ -94,48 +98,57 @@ ControllerParams paper_params(const Model& model);
 /// oscillation thresholds are out of range (amplitude finite and > 0, samples in [0, 10⁶]).
 void validate_params(const Model& model, const ControllerParams& params);
 
-/// The controller interface.
+/// Gains that may change while the controller runs (set_gains): the position loop's K_P, K_I, K_D,
+/// Γ and Λ and the active damping D_a of eq. (31). All [k].
+struct ControllerGains {
+  Eigen::VectorXd K_P, K_I, K_D, Gamma, lambda, D_a;
+};
+
+/// The gains of `params` as a ControllerGains (copies).
+ControllerGains gains_of(const ControllerParams& params);
+
+/// The real-time controller interface: what a robot loop needs and nothing else. The
+/// continuous form and the internal state used by the simulator and the stability analysis are
+/// separate interfaces (psmc/control/controller_forms.hpp).
+///
+/// make_controller() is the configure step (validates, designs, allocates; may throw). After
+/// it, reset() and update() are noexcept and allocation-free; sizes are checked on every call
+/// by integer comparisons, and a mismatch latches kFaultSizeMismatch (docs/controllers.md).
 class Controller {
  public:
   virtual ~Controller() = default;
   /// Number of joints.
-  virtual int k() const = 0;
-  /// Human-readable name, e.g. "psmc(discrete)".
+  virtual int k() const noexcept = 0;
+  /// Human-readable name, e.g. "psmc(discrete)" (allocates: not for the loop).
   virtual std::string name() const = 0;
-  /// Sets the internal state: integrators and proxy to zero, q̄ cold-started from θ, faults cleared.
-  virtual void reset(const Sensors& s) = 0;
-  /// One sample at time t (docs/method.md §6 discretisation rules). noexcept, no allocation.
-  virtual void update(double t, const Sensors& s, const Reference& r, Command& out) noexcept = 0;
+  /// Sets the internal state: integrators and proxy to zero, q̄ cold-started from θ, faults
+  /// cleared, staged gains taken. s [k] each (else kFaultSizeMismatch latches). No allocation.
+  virtual void reset(const Sensors& s) noexcept = 0;
+  /// One sample at time t [s], `period` [s] after the previous one (docs/method.md §6). The laws
+  /// use the configured T: a period outside T (1 ± period_tolerance) is reported in
+  /// out.period_mismatch and counted (period_mismatches()), not used. s, r, out sized [k]
+  /// (Command(k)); otherwise kFaultSizeMismatch latches and τ_m is left as it was. Gains staged
+  /// by set_gains() are taken at the start of the sample. noexcept, no allocation.
+  virtual void update(double t, double period, const Sensors& s, const Reference& r, Command& out) noexcept = 0;
 
-  /// True when the controller runs in continuous-time form: the simulator then integrates z
-  /// with the plant and calls evaluate_continuous() at every integrator stage instead of update().
-  virtual bool continuous() const { return false; }
-  /// Size of the controller state z of the continuous form (may be 0 for a stateless law).
-  virtual int continuous_state_size() const { return 0; }
-  /// z at reset (zeros).
-  virtual void continuous_initial_state(Eigen::Ref<Eigen::VectorXd> z) const { z.setZero(); }
-  /// Continuous-time evaluation: τ_m into out, ż into dz. noexcept, no allocation.
-  virtual void evaluate_continuous(double t, const Sensors& s, const Reference& r,
-                                   const Eigen::Ref<const Eigen::VectorXd>& z, Eigen::Ref<Eigen::VectorXd> dz,
-                                   Command& out) noexcept {
-    (void)t, (void)s, (void)r, (void)z, (void)dz, (void)out;
-  }
+  /// Validates `gains` for this controller (InputError naming the key, as make_controller) and
+  /// stages them; the next update() or reset() swaps them in at the sample boundary without
+  /// allocating. Not real-time (validation allocates): call it from another thread or between
+  /// samples, one caller at a time. Returns false (nothing staged) while an earlier set has not
+  /// been taken yet.
+  virtual bool set_gains(const ControllerGains& gains) = 0;
+  /// The gains in use (those of the last sample; read them from the loop's thread).
+  virtual const ControllerGains& gains() const noexcept = 0;
 
-  /// Internal state of the discrete form (integrators, proxy), for linearisation tools and
-  /// checkpoints: size, read, write. The warm start of q̄ is not part of it (q̄ is unique).
-  virtual int discrete_state_size() const { return 0; }
-  virtual void get_discrete_state(Eigen::Ref<Eigen::VectorXd> s) const { (void)s; }
-  virtual void set_discrete_state(const Eigen::Ref<const Eigen::VectorXd>& s) { (void)s; }
-
+  /// Configured sample period T [s].
+  virtual double period() const noexcept = 0;
+  /// Samples whose period was outside T (1 ± period_tolerance) since reset().
+  virtual long period_mismatches() const noexcept = 0;
   /// Latched fault bits (0 = healthy).
-  std::uint32_t faults() const { return faults_; }
+  virtual std::uint32_t faults() const noexcept = 0;
   /// [k] motor damping D of the safe state τ_m = g(q̄_last) − D θ̇: D_a capped by
-  /// safe_state_damping() at configure so that the sampled safe state is stable at T.
-  const Eigen::VectorXd& safe_damping() const { return safe_damping_; }
-
- protected:
-  std::uint32_t faults_ = kFaultNone;
-  Eigen::VectorXd safe_damping_;
+  /// safe_state_damping() so that the sampled safe state is stable at T.
+  virtual const Eigen::VectorXd& safe_damping() const noexcept = 0;
 };
 
 /// configure(): validates the parameters, designs the torque loop, allocates every buffer.

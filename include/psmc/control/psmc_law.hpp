@@ -68,22 +68,23 @@ struct DiscretePsmcOutput {
 /// rewritten in the rate), ä_n = (ȧ_n − ȧ_{n−1})/T, p_n = q̄_n + ȧ_n. Then the state advances
 /// (a_{n−1} ← a_n, ȧ_{n−1} ← ȧ_n).
 /// sigma, qbar [k]; state and out must already have size k (reset/resize), gains validated by
-/// validate_discrete(gains, T). Throws psmc::Error on a size mismatch. No allocation.
-void discrete_psmc_step(const PsmcGains& gains, double T,
+/// validate_discrete(gains, T). Returns false (and changes nothing) on a size mismatch.
+/// noexcept, no allocation.
+bool discrete_psmc_step(const PsmcGains& gains, double T,
                         const Eigen::Ref<const Eigen::VectorXd>& sigma,
                         const Eigen::Ref<const Eigen::VectorXd>& qbar, DiscretePsmcState& state,
-                        DiscretePsmcOutput& out);
+                        DiscretePsmcOutput& out) noexcept;
 
 /// Continuous PSMC (eq. 18–19 without g): for the states a, ȧ and the error σ, per joint
 ///   ψ   = σ − ȧ
 ///   τ_c = Γ sat(Γ^{-1}(K_D λ^{-1} ψ + K_P ȧ + K_I a))        (eq. 19 minus g(q̄))
 ///   ä   = K_D^{-1}(τ_c − K_P ȧ − K_I a)                      (eq. 18)
 /// sigma, a, da, tau_c, dda [k]; gains validated by validate_continuous (λ > 0, K_D > 0).
-/// Throws psmc::Error on a size mismatch. No allocation.
-void continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::VectorXd>& sigma,
+/// Returns false (and changes nothing) on a size mismatch. noexcept, no allocation.
+bool continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::VectorXd>& sigma,
                      const Eigen::Ref<const Eigen::VectorXd>& a,
                      const Eigen::Ref<const Eigen::VectorXd>& da, Eigen::Ref<Eigen::VectorXd> tau_c,
-                     Eigen::Ref<Eigen::VectorXd> dda);
+                     Eigen::Ref<Eigen::VectorXd> dda) noexcept;
 
 /// State of the torque-limited PID: the integral of the error. Reset = zeros.
 struct PdState {
@@ -95,12 +96,12 @@ struct PdState {
 ///   I_n = I_{n−1} + T e_n   (backward Euler, the current sample included; no anti-windup)
 ///   τ   = Γ sat(Γ^{-1}(K_P e_n + K_D ė_n + K_I I_n))
 /// with e = q_d − q̄, ė = q̇_d − q̄̇ [k]. λ is not used. tau [k]; state sized by reset(k).
-/// Gains validated by validate_saturated_pid(gains, T). Throws psmc::Error on a size
-/// mismatch. No allocation.
-void saturated_pid_step(const PsmcGains& gains, double T,
+/// Gains validated by validate_saturated_pid(gains, T). Returns false (and changes nothing) on
+/// a size mismatch. noexcept, no allocation.
+bool saturated_pid_step(const PsmcGains& gains, double T,
                         const Eigen::Ref<const Eigen::VectorXd>& e,
                         const Eigen::Ref<const Eigen::VectorXd>& de, PdState& state,
-                        Eigen::Ref<Eigen::VectorXd> tau);
+                        Eigen::Ref<Eigen::VectorXd> tau) noexcept;
 
 /// Checks gains and sample time for the discrete PSMC; throws psmc::InputError("", key, msg)
 /// with key one of K_P, K_I, K_D, Gamma, lambda, K_A, T. Requires k ≥ 1 and equal sizes, finite

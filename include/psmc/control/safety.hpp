@@ -31,6 +31,8 @@ class OscillationDetector {
   OscillationDetector(const Eigen::VectorXd& amplitude, int samples);
   /// Forgets the history (the next two samples cannot alternate).
   void reset() noexcept;
+  /// New amplitude thresholds A [k] (same size; a gain change at a sample boundary). No allocation.
+  void set_amplitude(const Eigen::Ref<const Eigen::VectorXd>& amplitude) noexcept;
   /// Feeds sample n of τ [k]; true when the detector fires (at this or an earlier sample).
   bool update(const Eigen::Ref<const Eigen::VectorXd>& tau) noexcept;
   /// True once fired (until reset).

@@ -4,8 +4,8 @@
 //   for n = 0..N (t_n = n T from the index, N = round(duration / T)):
 //     sensors read x(t_n); q_d, q̇_d at sample n; the controller computes τ_m(n);
 //     the sample is recorded; x is advanced to t_{n+1} with τ_m(n) held (n < N).
-// A controller in continuous form (continuous_state_size() > 0) is instead integrated with
-// the plant: y = [x; z], the controller is evaluated at every integrator stage with ideal
+// A controller in continuous form with states (ContinuousForm, psmc/control/controller_forms.hpp)
+// is instead integrated with the plant: y = [x; z], the controller is evaluated at every integrator stage with ideal
 // sensors, and T only sets the output grid.
 //
 // The plant is our own (psmc::Plant, the default) or MuJoCo's (psmc::MujocoPlant, SimOptions::plant

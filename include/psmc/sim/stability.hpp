@@ -3,7 +3,7 @@
 //
 // Sampled loop. One controller period maps y_n = [x_n; c_{n−1}] to y_{n+1} = Φ(y_n):
 //   sensors read x_n (ideal; with the one-sample delay, x_{n−1}, kept as an extra state);
-//   the controller is reset from them, its internal state set to c_{n−1} (set_discrete_state)
+//   the controller is reset from them, its internal state set to c_{n−1} (DiscreteState::set_discrete_state)
 //   and updated once with the reference held at its t = 0 value → τ_m(n), c_n;
 //   the plant is advanced over [0, T] with τ_m(n) held (the scenario's integrator).
 // x = [q; θ; q̇; θ̇] (4k), c = the controller's discrete state (4k for the cascade controllers:
@@ -14,7 +14,7 @@
 // is locally asymptotically stable iff the spectral radius ρ(A_d) = max |z_i| < 1.
 //
 // Continuous-time loop. The same gains with the controller in continuous form: y = [x; z],
-//   ẏ = f(y) = [plant(x, τ_m(x, z)); ż(x, z)],  z = [a; ȧ; τ̃_I; ∫e] (evaluate_continuous),
+//   ẏ = f(y) = [plant(x, τ_m(x, z)); ż(x, z)],  z = [a; ȧ; τ̃_I; ∫e] (ContinuousForm::evaluate),
 // A_c = ∂f/∂y (y0) by central differences; stable iff max Re s_i < 0.
 //
 // Decoupled states. A state that influences nothing else — column j of A equals A_jj e_j, e.g.
@@ -35,6 +35,7 @@
 #include <vector>
 
 #include "psmc/control/controller.hpp"
+#include "psmc/control/controller_forms.hpp"
 #include "psmc/model/model.hpp"
 #include "psmc/sim/reference.hpp"
 #include "psmc/sim/scenario.hpp"
@@ -116,6 +117,8 @@ class SampledLoopMap {
   const Eigen::VectorXd& initial() const { return y0_; }
   const std::vector<std::string>& state_names() const { return names_; }
   const Controller& controller() const { return *controller_; }
+  /// Size of the controller state c (0 for a controller without one).
+  int controller_state_size() const { return nc_; }
   /// y_next = Φ(y); y, y_next [size()]. Returns the controller fault bits of the sample.
   /// Φ is control() followed by advance().
   std::uint32_t map(const VecRef& y, Eigen::VectorXd& y_next);
@@ -131,6 +134,7 @@ class SampledLoopMap {
  private:
   const Model* model_;
   std::unique_ptr<Controller> controller_;
+  DiscreteState* state_;  // controller_'s state access, nullptr when it has none
   Plant plant_;
   double T_;
   bool delay_;
@@ -159,6 +163,7 @@ class ContinuousLoopField {
  private:
   const Model* model_;
   std::unique_ptr<Controller> controller_;
+  ContinuousForm* form_;  // controller_'s continuous form
   Plant plant_;
   int nz_;
   Reference r_;

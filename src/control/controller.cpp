@@ -1,11 +1,14 @@
 // The real-time controllers: the cascade of docs/method.md §3–5 (q̄ → PSMC or saturated PD → τ_r →
 // feedback-linearising LQ torque loop, eq. 31) and Tomei's motor PD (docs/method.md §4).
 // configure = constructor (validates, designs, allocates); reset; update (noexcept, no allocation).
+// Gains staged by set_gains() are swapped in at a sample boundary through a one-slot handoff.
+#include <atomic>
 #include <cmath>
 #include <string>
 #include <vector>
 
 #include "psmc/control/controller.hpp"
+#include "psmc/control/controller_forms.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 
@@ -13,7 +16,7 @@ namespace psmc {
 
 std::vector<std::string> fault_names(std::uint32_t faults) {
   static const char* names[] = {"sensor_non_finite", "sensor_out_of_range", "reference_non_finite",
-                                "qbar_not_converged", "output_non_finite", "oscillation"};
+                                "qbar_not_converged", "output_non_finite", "oscillation", "size_mismatch"};
   constexpr std::uint32_t n_names = sizeof(names) / sizeof(names[0]);
   std::vector<std::string> out;
   for (std::uint32_t b = 0; b < 32; ++b)
@@ -63,9 +66,11 @@ void require_finite_nonneg(const Eigen::VectorXd& v, const char* key) {
       throw InputError("", key, "joint " + std::to_string(i + 1) + ": expected a finite value >= 0, got " + std::to_string(v[i]));
 }
 
-PsmcGains gains_of(const ControllerParams& p) { return {p.K_P, p.K_I, p.K_D, p.Gamma, p.lambda}; }
+PsmcGains law_gains(const ControllerParams& p) { return {p.K_P, p.K_I, p.K_D, p.Gamma, p.lambda}; }
 
 }  // namespace
+
+ControllerGains gains_of(const ControllerParams& p) { return {p.K_P, p.K_I, p.K_D, p.Gamma, p.lambda, p.D_a}; }
 
 void validate_params(const Model& model, const ControllerParams& p) {
   const int k = model.k;
@@ -78,13 +83,15 @@ void validate_params(const Model& model, const ControllerParams& p) {
     throw InputError("", "qbar", "tolerances must be > 0 and r_max in [1, 100]");
   if (!(p.max_speed > 0.0)) throw InputError("", "max_speed", "must be > 0");
   if (!(p.range_margin >= 0.0)) throw InputError("", "range_margin", "must be >= 0");
+  if (!(p.period_tolerance > 0.0 && p.period_tolerance < 1.0))
+    throw InputError("", "period_tolerance", "must be in (0, 1), got " + std::to_string(p.period_tolerance));
   if (!std::isfinite(p.oscillation.amplitude) || !(p.oscillation.amplitude > 0.0))
     throw InputError("", "oscillation", "amplitude must be a finite fraction of the torque limit > 0, got " +
                                             std::to_string(p.oscillation.amplitude));
   if (p.oscillation.samples < 0 || p.oscillation.samples > 1000000)
     throw InputError("", "oscillation", "samples must be in [0, 1000000] (0: detector off), got " +
                                             std::to_string(p.oscillation.samples));
-  const PsmcGains g = gains_of(p);
+  const PsmcGains g = law_gains(p);
   switch (p.kind) {
     case ControllerParams::Kind::psmc:
       if (p.form == ControllerParams::Form::discrete)
@@ -108,37 +115,142 @@ void validate_params(const Model& model, const ControllerParams& p) {
 
 namespace {
 
-// Shared by every controller: the model, the q̄ solver, sensor checks and the safe state.
+// The gains in use and what is derived from them outside the loop.
+struct ActiveGains {
+  ControllerGains gains;          // as given
+  PsmcGains law;                  // K_P, K_I, K_D, Γ, Λ for the per-sample laws
+  Eigen::VectorXd safe_damping;   // [k] min(D_a, the bound at T) (safe_state_damping)
+  Eigen::VectorXd oscillation_A;  // [k] chatter thresholds A_i = amplitude · Γ_i [N m]
+};
+
+// Everything derived from validated params (allocates; outside the loop).
+ActiveGains derive_gains(const Model& model, const ControllerParams& p) {
+  ActiveGains a{gains_of(p), law_gains(p), safe_state_damping(model, p.D_a, p.T), Eigen::VectorXd(model.k)};
+  // A_i = amplitude · Γ_i (the model's torque limit where Γ_i is infinite)
+  for (int i = 0; i < model.k; ++i)
+    a.oscillation_A[i] = p.oscillation.amplitude * (std::isfinite(p.Gamma[i]) ? p.Gamma[i] : model.Gamma[i]);
+  return a;
+}
+
+// dst = src element by element: equal sizes, so no allocation in dst (the staged buffer).
+void assign(ActiveGains& dst, const ActiveGains& src) {
+  for (auto [d, v] : {std::pair{&dst.gains.K_P, &src.gains.K_P}, {&dst.gains.K_I, &src.gains.K_I},
+                      {&dst.gains.K_D, &src.gains.K_D}, {&dst.gains.Gamma, &src.gains.Gamma},
+                      {&dst.gains.lambda, &src.gains.lambda}, {&dst.gains.D_a, &src.gains.D_a},
+                      {&dst.law.K_P, &src.law.K_P}, {&dst.law.K_I, &src.law.K_I}, {&dst.law.K_D, &src.law.K_D},
+                      {&dst.law.Gamma, &src.law.Gamma}, {&dst.law.lambda, &src.law.lambda},
+                      {&dst.safe_damping, &src.safe_damping}, {&dst.oscillation_A, &src.oscillation_A}})
+    *d = *v;
+}
+
+// Swaps the buffers of a and b (pointers only: no allocation, no free).
+void swap(ActiveGains& a, ActiveGains& b) noexcept {
+  a.gains.K_P.swap(b.gains.K_P), a.gains.K_I.swap(b.gains.K_I), a.gains.K_D.swap(b.gains.K_D);
+  a.gains.Gamma.swap(b.gains.Gamma), a.gains.lambda.swap(b.gains.lambda), a.gains.D_a.swap(b.gains.D_a);
+  a.law.K_P.swap(b.law.K_P), a.law.K_I.swap(b.law.K_I), a.law.K_D.swap(b.law.K_D);
+  a.law.Gamma.swap(b.law.Gamma), a.law.lambda.swap(b.law.lambda);
+  a.safe_damping.swap(b.safe_damping), a.oscillation_A.swap(b.oscillation_A);
+}
+
+// Shared by every controller: the model, the q̄ solver, size, period and sensor checks, the
+// gain handoff and the safe state.
 class ControllerBase : public Controller {
  public:
   ControllerBase(const Model& model, const ControllerParams& params)
-      : model_(model), params_(params), qd_(model), g_safe_(Eigen::VectorXd::Zero(model.k)),
+      : model_(model), params_(params), active_(derive_gains(model, params)), staged_(active_), qd_(model),
+        g_safe_(Eigen::VectorXd::Zero(model.k)), zero_(Eigen::VectorXd::Zero(model.k)),
         tmp_(Eigen::VectorXd::Zero(model.k)), phi_(Eigen::VectorXd::Zero(model.k)),
-        dphi_(Eigen::VectorXd::Zero(model.k)), oscillation_(oscillation_thresholds(model, params), params.oscillation.samples) {
-    // plausibility bounds on positions (spec-independent; documented in docs/controllers.md)
+        dphi_(Eigen::VectorXd::Zero(model.k)), oscillation_(active_.oscillation_A, params.oscillation.samples) {
+    // plausibility bounds on positions (documented in docs/controllers.md)
     lo_ = model.q_min.array() - params.range_margin;
     hi_ = model.q_max.array() + params.range_margin;
-    // the safe state's damping, capped for stability at T (docs/controllers.md)
-    safe_damping_ = safe_state_damping(model, params.D_a, params.T);
   }
-  int k() const override { return model_.k; }
-  bool continuous() const override { return params_.form == ControllerParams::Form::continuous; }
+  int k() const noexcept override { return model_.k; }
+  double period() const noexcept override { return params_.T; }
+  long period_mismatches() const noexcept override { return period_mismatches_; }
+  std::uint32_t faults() const noexcept override { return faults_; }
+  const Eigen::VectorXd& safe_damping() const noexcept override { return active_.safe_damping; }
+  const ControllerGains& gains() const noexcept override { return active_.gains; }
 
-  void reset(const Sensors& s) override {
+  bool set_gains(const ControllerGains& g) override {
+    // validated as a whole parameter set, so the messages are make_controller's
+    ControllerParams p = params_;
+    p.K_P = g.K_P, p.K_I = g.K_I, p.K_D = g.K_D, p.Gamma = g.Gamma, p.lambda = g.lambda, p.D_a = g.D_a;
+    validate_params(model_, p);
+    const ActiveGains next = derive_gains(model_, p);
+    int expected = 0;
+    if (!staged_state_.compare_exchange_strong(expected, 1, std::memory_order_acquire)) return false;
+    assign(staged_, next);
+    staged_state_.store(2, std::memory_order_release);
+    return true;
+  }
+
+  void reset(const Sensors& s) noexcept override {
+    take_staged_gains();
     faults_ = kFaultNone;
-    reset_qbar(qd_, s.theta);
+    period_mismatches_ = 0;
     oscillation_.reset();
     g_safe_.setZero();
+    reset_state();
+    if (!sensors_sized(s)) {
+      faults_ = kFaultSizeMismatch;
+      reset_qbar(qd_, zero_);
+      return;
+    }
+    reset_qbar(qd_, s.theta);
     // the gravity compensation of the safe state starts from the initial q̄ when it is valid
     if (s.theta.allFinite() && s.dtheta.allFinite() && solve_qbar(model_, qd_, s.theta, s.dtheta, params_.qbar))
       g_safe_ = qd_.g;
+    else if (s.theta.allFinite())
+      reset_qbar(qd_, s.theta);
     else
-      reset_qbar(qd_, s.theta.allFinite() ? s.theta : Eigen::VectorXd::Zero(model_.k));
-    reset_state();
+      reset_qbar(qd_, zero_);
   }
 
  protected:
-  virtual void reset_state() = 0;
+  virtual void reset_state() noexcept = 0;
+
+  bool sensors_sized(const Sensors& s) const noexcept {
+    const Eigen::Index k = model_.k;
+    return s.theta.size() == k && s.dtheta.size() == k && s.q.size() == k && s.dq.size() == k;
+  }
+  bool command_sized(const Command& c) const noexcept {
+    const Eigen::Index k = model_.k;
+    return c.tau_m.size() == k && c.qbar.size() == k && c.dqbar.size() == k && c.p.size() == k &&
+           c.tau_r.size() == k && c.tau_c.size() == k && c.tau_t.size() == k && c.tau_I.size() == k;
+  }
+
+  // Sizes of every input and output; on a mismatch the fault latches and, where the command
+  // can hold it, τ_m is the last valid gravity compensation. False: nothing more to do.
+  bool check_sizes(const Sensors& s, const Reference& r, Command& out) noexcept {
+    if (sensors_sized(s) && r.q_d.size() == model_.k && r.dq_d.size() == model_.k && command_sized(out)) return true;
+    faults_ |= kFaultSizeMismatch;
+    out.faults = faults_;
+    if (command_sized(out)) {
+      out.tau_m = g_safe_;
+      out.tau_c.setZero();
+      out.tau_r = g_safe_;
+    }
+    return false;
+  }
+
+  // The start of update(): sizes, the staged gains, the period. False: the sample is done.
+  bool begin_update(double period, const Sensors& s, const Reference& r, Command& out) noexcept {
+    if (!check_sizes(s, r, out)) return false;
+    take_staged_gains();
+    // the laws use T; a period outside T (1 ± tolerance) is reported and counted
+    out.period_mismatch = !(std::abs(period - params_.T) <= params_.period_tolerance * params_.T);
+    if (out.period_mismatch) ++period_mismatches_;
+    return true;
+  }
+
+  // A staged gain set, if any, becomes the active one (pointer swap).
+  void take_staged_gains() noexcept {
+    if (staged_state_.load(std::memory_order_acquire) != 2) return;
+    swap(active_, staged_);
+    oscillation_.set_amplitude(active_.oscillation_A);
+    staged_state_.store(0, std::memory_order_release);
+  }
 
   // Checks the inputs of one sample; returns the fault bits found (0 = all good).
   std::uint32_t check_inputs(const Sensors& s, const Reference& r) const noexcept {
@@ -170,7 +282,7 @@ class ControllerBase : public Controller {
     out.faults = faults_;
     out.tau_m = g_safe_;
     if (s.dtheta.allFinite() && s.dtheta.lpNorm<Eigen::Infinity>() <= params_.max_speed)
-      out.tau_m.array() -= safe_damping_.array() * s.dtheta.array();
+      out.tau_m.array() -= active_.safe_damping.array() * s.dtheta.array();
     out.tau_c.setZero();
     out.tau_r = g_safe_;
   }
@@ -188,30 +300,25 @@ class ControllerBase : public Controller {
   }
 
   Model model_;
-  ControllerParams params_;
+  ControllerParams params_;  // as configured; the gains in use are active_'s
+  ActiveGains active_, staged_;
+  std::atomic<int> staged_state_{0};  // the staged_ slot: 0 free, 1 being written, 2 ready
+  long period_mismatches_ = 0;
+  std::uint32_t faults_ = kFaultNone;
   QbarData qd_;            // q̄ solver (its g holds g(q̄) after a solve)
   Eigen::VectorXd g_safe_; // [k] last valid g(q̄)
+  Eigen::VectorXd zero_;   // [k] zeros (cold start without a usable θ)
   Eigen::VectorXd tmp_, phi_, dphi_;  // [k] scratch
   Eigen::ArrayXd lo_, hi_; // [k] position plausibility bounds
   OscillationDetector oscillation_;  // chatter of τ_m (discrete form)
-
- private:
-  // A_i = amplitude · Γ_i (the model's torque limit where Γ_i is infinite) [k]
-  static Eigen::VectorXd oscillation_thresholds(const Model& model, const ControllerParams& p) {
-    Eigen::VectorXd A(model.k);
-    for (int i = 0; i < model.k; ++i)
-      A[i] = p.oscillation.amplitude * (i < p.Gamma.size() && std::isfinite(p.Gamma[i]) ? p.Gamma[i] : model.Gamma[i]);
-    return A;
-  }
 };
 
 // q̄ → position law (PSMC or saturated PD) → τ_r → torque loop of eq. (31).
-class CascadeController final : public ControllerBase {
+class CascadeController : public ControllerBase, public DiscreteState {
  public:
   CascadeController(const Model& model, const ControllerParams& params)
       : ControllerBase(model, params),
         lq_(design_lq(model.K_t, model.D_t, model.B, params.lq)),
-        gains_(gains_of(params)),
         sigma_(Eigen::VectorXd::Zero(model.k)),
         e_(Eigen::VectorXd::Zero(model.k)),
         de_(Eigen::VectorXd::Zero(model.k)),
@@ -223,37 +330,44 @@ class CascadeController final : public ControllerBase {
 
   std::string name() const override {
     const std::string law = params_.kind == ControllerParams::Kind::psmc ? "psmc" : "pd";
-    return law + (continuous() ? "(continuous)" : "(discrete)");
+    return law + (params_.form == ControllerParams::Form::continuous ? "(continuous)" : "(discrete)");
   }
-  int continuous_state_size() const override { return continuous() ? 4 * model_.k : 0; }
-  const LqDesign& lq() const { return lq_; }
 
   // discrete state [a_{n−1}; ȧ_{n−1}; τ̃_I; ∫e] (4k)
-  int discrete_state_size() const override { return 4 * model_.k; }
-  void get_discrete_state(Eigen::Ref<Eigen::VectorXd> st) const override {
-    st << psmc_state_.a1, psmc_state_.da1, tau_I_, pd_state_.integral;
-  }
-  void set_discrete_state(const Eigen::Ref<const Eigen::VectorXd>& st) override {
+  int discrete_state_size() const noexcept override { return 4 * model_.k; }
+  void get_discrete_state(Eigen::Ref<Eigen::VectorXd> st) const noexcept override {
     const int k = model_.k;
+    if (st.size() != 4 * k) return;
+    st.segment(0, k) = psmc_state_.a1;
+    st.segment(k, k) = psmc_state_.da1;
+    st.segment(2 * k, k) = tau_I_;
+    st.segment(3 * k, k) = pd_state_.integral;
+  }
+  void set_discrete_state(const Eigen::Ref<const Eigen::VectorXd>& st) noexcept override {
+    const int k = model_.k;
+    if (st.size() != 4 * k) return;
     psmc_state_.a1 = st.segment(0, k);
     psmc_state_.da1 = st.segment(k, k);
     tau_I_ = st.segment(2 * k, k);
     pd_state_.integral = st.segment(3 * k, k);
   }
 
-  void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override {
-    if (!begin_sample(s, r, out)) return;
+  void update(double, double period, const Sensors& s, const Reference& r, Command& out) noexcept override {
+    if (!begin_update(period, s, r, out) || !begin_sample(s, r, out)) return;
+    const PsmcGains& g = active_.law;
+    bool sized = true;
     if (params_.kind == ControllerParams::Kind::psmc) {
       // one backward-Euler PSMC sample (docs/method.md §3)
-      discrete_psmc_step(gains_, params_.T, sliding_error(r), qd_.qbar, psmc_state_, psmc_out_);
+      sized = discrete_psmc_step(g, params_.T, sliding_error(r), qd_.qbar, psmc_state_, psmc_out_);
       out.tau_c = psmc_out_.tau_c;
       out.p = psmc_out_.p;
     } else {
       // τ_c = Γ sat(Γ⁻¹(K_P e + K_D ė + K_I ∫e))   (docs/method.md §4)
       tracking_error(r);
-      saturated_pid_step(gains_, params_.T, e_, de_, pd_state_, out.tau_c);
+      sized = saturated_pid_step(g, params_.T, e_, de_, pd_state_, out.tau_c);
       out.p = r.q_d;
     }
+    if (!sized && latch(kFaultSizeMismatch)) return safe_state(s, out);
     reference_torque(s, out);
     // τ̃_I(n) = τ̃_I(n−1) + T (τ_r(n) − τ_t(n))   (eq. 26, backward Euler, docs/method.md §6)
     tau_I_ += params_.T * (out.tau_r - out.tau_t);
@@ -262,22 +376,30 @@ class CascadeController final : public ControllerBase {
     check_oscillation(s, out);
   }
 
-  void evaluate_continuous(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
-                           Eigen::Ref<Eigen::VectorXd> dz, Command& out) noexcept override {
+ protected:
+  // The continuous form (ContinuousForm through WithContinuousForm): z = [a; ȧ; τ̃_I; ∫e] (4k).
+  int continuous_state_size() const noexcept { return 4 * model_.k; }
+  void evaluate_continuous(const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
+                           Eigen::Ref<Eigen::VectorXd> dz, Command& out) noexcept {
     const int k = model_.k;
-    // z = [a; ȧ; τ̃_I; ∫e] (4k)
+    if (!check_sizes(s, r, out)) return;
+    if (z.size() != 4 * k || dz.size() != 4 * k) {
+      latch(kFaultSizeMismatch);
+      return safe_state(s, out);
+    }
     dz.setZero();
     if (!begin_sample(s, r, out)) return;
+    const PsmcGains& g = active_.law;
     if (params_.kind == ControllerParams::Kind::psmc) {
       // eq. (18)–(19): τ_c and ä from σ, a, ȧ
-      continuous_psmc(gains_, sliding_error(r), z.segment(0, k), z.segment(k, k), out.tau_c, dz.segment(k, k));
+      continuous_psmc(g, sliding_error(r), z.segment(0, k), z.segment(k, k), out.tau_c, dz.segment(k, k));
       dz.segment(0, k) = z.segment(k, k);
       out.p = qd_.qbar + z.segment(k, k);
     } else {
       // continuous saturated PID with ∫e as a state
       tracking_error(r);
       for (int i = 0; i < k; ++i)
-        out.tau_c[i] = saturate(gains_.K_P[i] * e_[i] + gains_.K_D[i] * de_[i] + gains_.K_I[i] * z[3 * k + i], gains_.Gamma[i]);
+        out.tau_c[i] = saturate(g.K_P[i] * e_[i] + g.K_D[i] * de_[i] + g.K_I[i] * z[3 * k + i], g.Gamma[i]);
       dz.segment(3 * k, k) = e_;
       out.p = r.q_d;
     }
@@ -291,9 +413,10 @@ class CascadeController final : public ControllerBase {
   }
 
  private:
-  void reset_state() override {
-    psmc_state_.reset(model_.k);
-    pd_state_.reset(model_.k);
+  void reset_state() noexcept override {
+    psmc_state_.a1.setZero();
+    psmc_state_.da1.setZero();
+    pd_state_.integral.setZero();
     tau_I_.setZero();
   }
 
@@ -308,7 +431,7 @@ class CascadeController final : public ControllerBase {
 
   // σ = (q_d − q̄) + Λ(q̇_d − q̄̇)   (eq. 14)
   const Eigen::VectorXd& sliding_error(const Reference& r) noexcept {
-    sigma_.array() = (r.q_d - qd_.qbar).array() + gains_.lambda.array() * (r.dq_d - qd_.dqbar).array();
+    sigma_.array() = (r.q_d - qd_.qbar).array() + active_.law.lambda.array() * (r.dq_d - qd_.dqbar).array();
     return sigma_;
   }
 
@@ -342,14 +465,12 @@ class CascadeController final : public ControllerBase {
     d.M_llt.compute(crba_at_last(model_, d));
     tmp_ = out.tau_t - qd_.g;
     d.M_llt.solve_in_place(tmp_);
-    out.tau_m.array() = out.tau_r.array() + (model_.D_m - params_.D_a).array() * s.dtheta.array() +
+    out.tau_m.array() = out.tau_r.array() + (model_.D_m - active_.gains.D_a).array() * s.dtheta.array() +
                         model_.B.array() * (tmp_.array() - lq_.K_tauI.array() * out.tau_I.array() -
                                             lq_.K_phi.array() * phi_.array() - lq_.K_dphi.array() * dphi_.array());
   }
 
-
   LqDesign lq_;
-  PsmcGains gains_;
   DiscretePsmcState psmc_state_;
   DiscretePsmcOutput psmc_out_;
   PdState pd_state_;
@@ -358,23 +479,30 @@ class CascadeController final : public ControllerBase {
 };
 
 // Tomei (1991): θ_d = q_d + K_t⁻¹ g(q_d), τ_m = K_P(θ_d − θ) − K_D θ̇ + g(q_d), applied directly.
-class TomeiController final : public ControllerBase {
+class TomeiController : public ControllerBase {
  public:
   TomeiController(const Model& model, const ControllerParams& params)
       : ControllerBase(model, params), dyn_(model), theta_d_(Eigen::VectorXd::Zero(model.k)) {}
-  std::string name() const override { return continuous() ? "tomei(continuous)" : "tomei(discrete)"; }
+  std::string name() const override {
+    return params_.form == ControllerParams::Form::continuous ? "tomei(continuous)" : "tomei(discrete)";
+  }
 
-  void update(double, const Sensors& s, const Reference& r, Command& out) noexcept override {
+  void update(double, double period, const Sensors& s, const Reference& r, Command& out) noexcept override {
+    if (!begin_update(period, s, r, out)) return;
     law(s, r, out);
     check_oscillation(s, out);
   }
-  void evaluate_continuous(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>&,
-                           Eigen::Ref<Eigen::VectorXd>, Command& out) noexcept override {
-    law(s, r, out);
+
+ protected:
+  // The continuous form: a static law, no state.
+  int continuous_state_size() const noexcept { return 0; }
+  void evaluate_continuous(const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>&,
+                           Eigen::Ref<Eigen::VectorXd>, Command& out) noexcept {
+    if (check_sizes(s, r, out)) law(s, r, out);
   }
 
  private:
-  void reset_state() override {}
+  void reset_state() noexcept override {}
 
   void law(const Sensors& s, const Reference& r, Command& out) noexcept {
     if (faults_ || latch(check_inputs(s, r))) return safe_state(s, out);
@@ -382,7 +510,8 @@ class TomeiController final : public ControllerBase {
     equivalent_position(s, out);
     const Eigen::VectorXd& g_d = gravity(model_, dyn_, r.q_d);
     theta_d_.array() = r.q_d.array() + g_d.array() / model_.K_t.array();
-    out.tau_c.array() = params_.K_P.array() * (theta_d_ - s.theta).array() - params_.K_D.array() * s.dtheta.array();
+    out.tau_c.array() = active_.gains.K_P.array() * (theta_d_ - s.theta).array() -
+                        active_.gains.K_D.array() * s.dtheta.array();
     out.tau_m = out.tau_c + g_d;
     out.tau_r = g_d;
     out.p = r.q_d;
@@ -397,12 +526,38 @@ class TomeiController final : public ControllerBase {
   Eigen::VectorXd theta_d_;  // [k]
 };
 
+// A controller configured in continuous form: C's law as a ContinuousForm (t is not used by
+// the laws: the reference carries the time dependence).
+template <class C>
+class WithContinuousForm final : public C, public ContinuousForm {
+ public:
+  using C::C;
+  int state_size() const noexcept override { return C::continuous_state_size(); }
+  void evaluate(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
+                Eigen::Ref<Eigen::VectorXd> dz, Command& out) noexcept override {
+    C::evaluate_continuous(s, r, z, dz, out);
+  }
+};
+
 }  // namespace
 
 std::unique_ptr<Controller> make_controller(const Model& model, const ControllerParams& params) {
   validate_params(model, params);
-  if (params.kind == ControllerParams::Kind::tomei) return std::make_unique<TomeiController>(model, params);
+  const bool continuous = params.form == ControllerParams::Form::continuous;
+  if (params.kind == ControllerParams::Kind::tomei) {
+    if (continuous) return std::make_unique<WithContinuousForm<TomeiController>>(model, params);
+    return std::make_unique<TomeiController>(model, params);
+  }
+  if (continuous) return std::make_unique<WithContinuousForm<CascadeController>>(model, params);
   return std::make_unique<CascadeController>(model, params);
+}
+
+ContinuousForm* continuous_form(Controller& c) noexcept { return dynamic_cast<ContinuousForm*>(&c); }
+DiscreteState* discrete_state(Controller& c) noexcept { return dynamic_cast<DiscreteState*>(&c); }
+const DiscreteState* discrete_state(const Controller& c) noexcept { return dynamic_cast<const DiscreteState*>(&c); }
+int continuous_state_size(Controller& c) noexcept {
+  const ContinuousForm* f = continuous_form(c);
+  return f ? f->state_size() : 0;
 }
 
 }  // namespace psmc
