@@ -4,8 +4,8 @@
 Usage: /usr/bin/python3 scripts/compare_outputs.py DIR_A DIR_B
 
 Every .csv, .json and .md file under DIR_A must exist under DIR_B with the same bytes, except
-for the wall-clock times ("wall_time_s" values in JSON, "wall" lines in reports), which are
-masked. Figures are not compared (their files embed dates). Exits 0 when identical, 1 with the
+for the wall-clock times ("wall_time_s" values in JSON; in reports, a line naming a wall or total time
+and the rest of its table or paragraph), which are masked. Figures are not compared (their files embed dates). Exits 0 when identical, 1 with the
 differing files listed otherwise. Used to check that a refactoring keeps the results
 (docs/layout.md).
 """
@@ -21,7 +21,12 @@ def masked(path: pathlib.Path) -> bytes:
     if path.suffix == ".json":
         return WALL_JSON.sub(rb"\1<wall>", data)
     if path.suffix == ".md":
-        return b"\n".join(b"<wall>" if b"wall" in line.lower() else line for line in data.split(b"\n"))
+        # a line naming a wall or total time masks itself and the rest of its paragraph or table
+        out, in_wall = [], False
+        for line in data.split(b"\n"):
+            in_wall = (in_wall and line.strip() != b"") or b"wall" in line.lower() or b" total " in line.lower()
+            out.append(b"<wall>" if in_wall else line)
+        return b"\n".join(out)
     return data
 
 
