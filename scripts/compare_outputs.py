@@ -4,10 +4,10 @@
 Usage: /usr/bin/python3 scripts/compare_outputs.py DIR_A DIR_B
 
 Every .csv, .json and .md file under DIR_A must exist under DIR_B with the same bytes, except
-for the wall-clock times ("wall_time_s" values in JSON; in reports, a line naming a wall or total time
-and the rest of its table or paragraph), which are masked. Figures are not compared (their files embed dates). Exits 0 when identical, 1 with the
-differing files listed otherwise. Used to check that a refactoring keeps the results
-(docs/layout.md).
+for the wall-clock times, which are masked: "wall_time_s" values in JSON; in reports, a line
+naming a wall or total time and the rest of its table or paragraph. Figures are not compared
+(their files embed dates). Exits 0 when identical, 1 with the differing files listed otherwise.
+Used to check that a refactoring keeps the results (docs/layout.md).
 """
 import pathlib
 import re
