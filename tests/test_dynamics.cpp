@@ -461,10 +461,10 @@ TEST(EquivalentPosition, ReusedFactorGivesTheSameBitsAsAFreshSolve) {
   }
 }
 
-TEST(EquivalentPosition, SolverLeavesItsKinematicsAtTheReturnedQbar) {
-  // solve_qbar's postcondition, which the torque loop's M(q̄) relies on: crba_at_last on
-  // qd.dyn is M at the returned q̄, bit for bit, on every path (Newton steps, no step with θ
-  // held, reuse, q̄ edited by hand, r_max reached, after a reset)
+TEST(EquivalentPosition, MassFactorAtQbarIsMOfTheReturnedQbar) {
+  // factor_mass_at_qbar (the M⁻¹(q̄) of eq. 31) is M at the returned q̄, bit for bit, on every
+  // path of the solver (Newton steps, no step with θ held, reuse, q̄ edited by hand, r_max
+  // reached) and without a solve (after a reset, q̄ = θ)
   for (const psmc::Model& model : {psmc::io::load_default_robot(), psmc::test::random_chain(4, 61)}) {
     const int k = model.k;
     std::mt19937_64 rng(67);
@@ -473,10 +473,24 @@ TEST(EquivalentPosition, SolverLeavesItsKinematicsAtTheReturnedQbar) {
     psmc::Data ref(model);
     psmc::reset_qbar(qd, theta);
     int not_converged = 0;
+    const Eigen::VectorXd b = rand_vec(rng, k, 1.0);
+    auto check = [&](int n) {
+      const Eigen::MatrixXd M_ref = psmc::crba(model, ref, qd.qbar);
+      const psmc::SmallCholesky& M = psmc::factor_mass_at_qbar(model, qd);
+      ASSERT_TRUE(qd.dyn.M == M_ref) << model.name << " sample " << n;
+      Eigen::VectorXd x = b;
+      M.solve_in_place(x);
+      // a backward-stable solve: residual at round-off relative to ‖M‖ ‖x‖
+      ASSERT_LT((M_ref * x - b).norm(), psmc::tol::closed_form * M_ref.norm() * x.norm()) << model.name << " sample " << n;
+    };
+    check(-1);
     for (int n = 0; n < 300; ++n) {
       if (n < 100 || n >= 150) theta += 1e-3 * dtheta;
       if (n == 200) qd.qbar.array() -= 1e-3;
-      if (n == 250) psmc::reset_qbar(qd, theta);
+      if (n == 250) {
+        psmc::reset_qbar(qd, theta);
+        check(n);
+      }
       psmc::QbarOptions opt;
       if (n % 37 == 0) {
         // a jump that one Newton step cannot close
@@ -484,8 +498,7 @@ TEST(EquivalentPosition, SolverLeavesItsKinematicsAtTheReturnedQbar) {
         opt.r_max = 1;
       }
       if (!psmc::solve_qbar(model, qd, theta, dtheta, opt)) ++not_converged;
-      const Eigen::MatrixXd M_ref = psmc::crba(model, ref, qd.qbar);
-      ASSERT_TRUE(psmc::crba_at_last(model, qd.dyn) == M_ref) << model.name << " sample " << n;
+      check(n);
     }
     EXPECT_GE(not_converged, 3) << model.name;
   }

@@ -9,6 +9,7 @@
 
 #include "psmc/control/controller.hpp"
 #include "psmc/control/controller_forms.hpp"
+#include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 
@@ -446,7 +447,7 @@ class CascadeController : public ControllerBase, public DiscreteState {
     out.tau_r = out.tau_c + qd_.g;
     phi_ = s.theta - s.q;
     dphi_ = s.dtheta - s.dq;
-    out.tau_t.array() = model_.K_t.array() * phi_.array() + model_.D_t.array() * dphi_.array();
+    transmission_torque(model_, s.q, s.theta, s.dq, s.dtheta, out.tau_t);
   }
 
   // The torque loop, then the final check of the output; on success the gravity
@@ -460,11 +461,9 @@ class CascadeController : public ControllerBase, public DiscreteState {
 
   // Eq. (31): τ_m = τ_r + (D_m − D_a)θ̇ − B K_τI τ̃_I + B M⁻¹(q̄)(K_t φ + D_t φ̇ − g(q̄)) − B K_φ φ − B K_φ̇ φ̇
   void torque_loop(const Sensors& s, Command& out) noexcept {
-    // M(q̄) on the joint rotations the q̄ solver left at q̄
-    Data& d = qd_.dyn;
-    d.M_llt.compute(crba_at_last(model_, d));
+    // M⁻¹(q̄)(τ_t − g(q̄)) with M factored at the q̄ of this sample
     tmp_ = out.tau_t - qd_.g;
-    d.M_llt.solve_in_place(tmp_);
+    factor_mass_at_qbar(model_, qd_).solve_in_place(tmp_);
     out.tau_m.array() = out.tau_r.array() + (model_.D_m - active_.gains.D_a).array() * s.dtheta.array() +
                         model_.B.array() * (tmp_.array() - lq_.K_tauI.array() * out.tau_I.array() -
                                             lq_.K_phi.array() * phi_.array() - lq_.K_dphi.array() * dphi_.array());
@@ -508,14 +507,14 @@ class TomeiController : public ControllerBase {
     if (faults_ || latch(check_inputs(s, r))) return safe_state(s, out);
     // q̄ is only logged here (Tomei's law does not use it); no fault on a slow convergence
     equivalent_position(s, out);
-    const Eigen::VectorXd& g_d = gravity(model_, dyn_, r.q_d);
-    theta_d_.array() = r.q_d.array() + g_d.array() / model_.K_t.array();
+    // θ_d = q_d + K_t⁻¹ g(q_d): the motor position that holds q_d at rest (eq. 6)
+    const Eigen::VectorXd& g_d = static_motor_position(model_, dyn_, r.q_d, theta_d_);
     out.tau_c.array() = active_.gains.K_P.array() * (theta_d_ - s.theta).array() -
                         active_.gains.K_D.array() * s.dtheta.array();
     out.tau_m = out.tau_c + g_d;
     out.tau_r = g_d;
     out.p = r.q_d;
-    out.tau_t.array() = model_.K_t.array() * (s.theta - s.q).array() + model_.D_t.array() * (s.dtheta - s.dq).array();
+    transmission_torque(model_, s.q, s.theta, s.dq, s.dtheta, out.tau_t);
     out.tau_I.setZero();
     if (!out.tau_m.allFinite() && latch(kFaultOutputNonFinite)) return safe_state(s, out);
     if (qd_.converged) g_safe_ = qd_.g;

@@ -23,6 +23,13 @@ void reset_qbar(QbarData& qd, const VecRef& theta) {
   qd.dqbar.setZero();
   qd.iterations = 0;
   qd.at_factored = false;
+  qd.kinematics_at_qbar = false;
+}
+
+const SmallCholesky& factor_mass_at_qbar(const Model& model, QbarData& qd) {
+  // the rotations of the last solve are at q̄; without one, M from q̄ itself
+  qd.dyn.M_llt.compute(qd.kinematics_at_qbar ? crba_at_last(model, qd.dyn) : crba(model, qd.dyn, qd.qbar));
+  return qd.dyn.M_llt;
 }
 
 namespace {
@@ -86,6 +93,7 @@ bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const Vec
   // what the next call may reuse
   qd.at_factored = qd.J_llt.ok() && qd.g.allFinite();
   qd.qbar_factored = qd.qbar;
+  qd.kinematics_at_qbar = true;
   return qd.converged;
 }
 

@@ -5,8 +5,16 @@ namespace psmc {
 
 void transmission_torque(const Model& model, const VecRef& q, const VecRef& theta, const VecRef& dq,
                          const VecRef& dtheta, Eigen::Ref<Eigen::VectorXd> out) {
-  // τ_t = K_t φ + D_t φ̇   (eq. 5)
-  out.array() = model.K_t.array() * (theta - q).array() + model.D_t.array() * (dtheta - dq).array();
+  // τ_t = K_t φ + D_t φ̇   (eq. 5), joint by joint
+  for (int i = 0; i < model.k; ++i) out[i] = transmission_torque(model, i, q[i], theta[i], dq[i], dtheta[i]);
+}
+
+const Eigen::VectorXd& static_motor_position(const Model& model, Data& data, const VecRef& q,
+                                             Eigen::Ref<Eigen::VectorXd> theta) {
+  // θ = q + K_t⁻¹ g(q)
+  const Eigen::VectorXd& g = gravity(model, data, q);
+  theta.array() = q.array() + g.array() / model.K_t.array();
+  return g;
 }
 
 void flexible_joint_accelerations(const Model& model, Data& data, const VecRef& q, const VecRef& theta,
@@ -16,7 +24,7 @@ void flexible_joint_accelerations(const Model& model, Data& data, const VecRef& 
   // τ_t (eq. 5), and the link-side torque τ_t + τ_ext into ddtheta (a free buffer here);
   // element loops: for k ≈ 4, Eigen's expressions on Ref<> cost more in set-up than in flops
   for (int i = 0; i < k; ++i) {
-    data.tau_t[i] = model.K_t[i] * (theta[i] - q[i]) + model.D_t[i] * (dtheta[i] - dq[i]);
+    data.tau_t[i] = transmission_torque(model, i, q[i], theta[i], dq[i], dtheta[i]);
     data.ddtheta[i] = data.tau_t[i] + tau_ext[i];
   }
   // link side (eq. 3): M q̈ = τ_t + τ_ext − c − g

@@ -27,7 +27,7 @@ Eigen::VectorXd equilibrium_state(const Model& model, const VecRef& q0) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(4 * k);
   x.segment(0, k) = q0;
   // θ0 = q0 + K_t⁻¹ g(q0)   (eq. 6 with q̄ = q0)
-  x.segment(k, k) = q0.array() + gravity(model, data, q0).array() / model.K_t.array();
+  static_motor_position(model, data, q0, x.segment(k, k));
   return x;
 }
 

@@ -6,6 +6,8 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "psmc/math/care.hpp"
+
 namespace psmc {
 
 /// Scalar weights of the default LQ cost (docs/method.md §5; the paper's "Q = diag(10³K_I, 10²D_I,
@@ -66,29 +68,5 @@ struct LqMessage {
   std::string weight, text;
 };
 LqMessage split_lq_message(const std::string& message);
-
-/// Stabilising solution of the continuous algebraic Riccati equation
-///   Res(P) = AᵀP + PA − P G R⁻¹ Gᵀ P + Q = 0
-/// and two measures of its residual.
-struct CareSolution {
-  Eigen::MatrixXd P;  ///< [n×n] symmetric, A − G R⁻¹GᵀP Hurwitz
-  /// ‖Res(P)‖_F / max(1, ‖Q‖_F) (reported; depends on the units of the states)
-  double residual = 0;
-  /// ‖Res(P)‖_F / (‖Q‖_F + 2‖AᵀP‖_F + ‖P G R⁻¹ Gᵀ P‖_F): P solves exactly a CARE whose terms
-  /// are perturbed by this fraction of their size; accepted when ≤ 1e-9
-  double scaled_residual = 0;
-  int newton_steps = 0;  ///< Newton refinement steps applied to SB02OD's solution (≤ 8)
-};
-
-/// Solves the CARE above. A: [n×n], G: [n×m], Q: [n×n] symmetric PSD, R: [m×m] symmetric PD.
-/// Checks that (A, G) is stabilisable and (Q^{1/2}, A) detectable (controllability staircase
-/// of the balanced pair, SLICOT TB01ID + AB01ND: every uncontrollable, resp. unobservable,
-/// mode must have Re λ < −1e-8‖Ã‖_F); solves with SLICOT's SB02OD (generalized Schur /
-/// deflating subspaces) on the balanced data; refines with at most 8 Newton (Kleinman) steps
-/// (Lyapunov solves by SB03MD) until the scaled residual stops halving; accepts P only if the
-/// scaled residual is ≤ 1e-9 and A − G R⁻¹GᵀP is Hurwitz. Throws DesignError on any violated
-/// precondition, when SB02OD reports INFO ≠ 0, or when the result fails either test.
-CareSolution solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& G, const Eigen::MatrixXd& Q,
-                        const Eigen::MatrixXd& R);
 
 }  // namespace psmc

@@ -17,7 +17,7 @@ struct QbarOptions {
 /// Workspace and result of the q̄ solver.
 struct QbarData {
   explicit QbarData(const Model& model);
-  Data dyn;                   ///< dynamics workspace (g, ∂g/∂q); after a solve, its kinematics are at the returned q̄
+  Data dyn;                   ///< the solver's own dynamics workspace (g, ∂g/∂q, M(q̄)); evaluate nothing else on it
   Eigen::VectorXd qbar;       ///< [k] q̄ (also the warm start of the next call)
   Eigen::VectorXd dqbar;      ///< [k] q̄̇ = J_U^{-1}(q̄) K_t θ̇   (eq. 9)
   Eigen::VectorXd g;          ///< [k] g(q̄) at the returned q̄ [N m]
@@ -33,6 +33,10 @@ struct QbarData {
   int iterations = 0;         ///< Newton steps taken by the last call
   double residual_norm = 0.0; ///< ‖residual‖∞ [N m]
   bool converged = false;     ///< false if r_max was reached or J_U was not positive definite
+  /// True after solve_qbar: dyn's kinematics are at the returned q̄ (every path of the solver
+  /// ends on an evaluation there, or keeps the one it reused), so factor_mass_at_qbar needs no
+  /// new sin/cos. reset_qbar clears it.
+  bool kinematics_at_qbar = false;
 };
 
 /// Solves g(q̄) = K_t(θ − q̄) by eq. (7), warm-started from qd.qbar, then q̄̇ by eq. (9).
@@ -41,13 +45,17 @@ struct QbarData {
 /// step is taken and counted, until ‖δ‖∞ < tolerance (converged) or r_max steps (not
 /// converged unless the residual test passes). No allocation. When qd.qbar is still the q̄ the
 /// previous call returned, g(q̄) and the factor of J_U(q̄) it left are reused (bit-identical).
-/// On return qd.dyn holds the kinematics at the returned qd.qbar (every path ends on an
-/// evaluation there, or reused one), so M(q̄) is `crba_at_last(model, qd.dyn)`.
+/// On return qd.kinematics_at_qbar is true (factor_mass_at_qbar reuses them).
 /// Returns qd.converged.
 bool solve_qbar(const Model& model, QbarData& qd, const VecRef& theta, const VecRef& dtheta,
                 const QbarOptions& opt = {});
 
 /// Cold start: sets the warm start to θ (docs/method.md §6, n = 0).
 void reset_qbar(QbarData& qd, const VecRef& theta);
+
+/// M(q̄) [k×k] at qd.qbar factored into qd.dyn.M_llt (the M⁻¹(q̄) of eq. 31); returns the factor.
+/// After solve_qbar it reuses the joint rotations the solve left (qd.kinematics_at_qbar);
+/// otherwise it evaluates M at qd.qbar afresh. Either way the same numbers. No allocation.
+const SmallCholesky& factor_mass_at_qbar(const Model& model, QbarData& qd);
 
 }  // namespace psmc

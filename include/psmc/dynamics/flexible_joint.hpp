@@ -16,9 +16,19 @@ struct FlexState {
                                   dq(Eigen::VectorXd::Zero(k)), dtheta(Eigen::VectorXd::Zero(k)) {}
 };
 
-/// Transmission torque τ_t = K_t (θ − q) + D_t (θ̇ − q̇)   (eq. 5), into out [k].
+/// Transmission torque of joint i, τ_t,i = K_t,i (θ_i − q_i) + D_t,i (θ̇_i − q̇_i)   (eq. 5).
+inline double transmission_torque(const Model& model, int i, double q, double theta, double dq, double dtheta) {
+  return model.K_t[i] * (theta - q) + model.D_t[i] * (dtheta - dq);
+}
+
+/// Transmission torque τ_t = K_t (θ − q) + D_t (θ̇ − q̇)   (eq. 5), into out [k]. No allocation.
 void transmission_torque(const Model& model, const VecRef& q, const VecRef& theta, const VecRef& dq,
                          const VecRef& dtheta, Eigen::Ref<Eigen::VectorXd> out);
+
+/// The motor position that holds the link at q at rest, θ = q + K_t⁻¹ g(q) (eq. 6 with q̄ = q),
+/// into theta [k]; g(q) is left in data.g and returned. q [k]. No allocation.
+const Eigen::VectorXd& static_motor_position(const Model& model, Data& data, const VecRef& q,
+                                             Eigen::Ref<Eigen::VectorXd> theta);
 
 /// Accelerations of the flexible-joint model (eq. 3–5) into data.ddq, data.ddtheta
 /// (data.tau_t holds τ_t). tau_ext [k] is the external joint torque (0 in the paper).
