@@ -8,7 +8,7 @@
 
 #include "commands.hpp"
 #include "psmc/io/json.hpp"
-#include "psmc/io/scenario_file.hpp"
+#include "psmc/sim/scenario_file.hpp"
 #include "psmc/sim/stability.hpp"
 
 namespace psmc::cli {

@@ -8,11 +8,11 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "psmc/io/interaction_report.hpp"
-#include "psmc/io/report.hpp"
-#include "psmc/io/scenario_file.hpp"
-#include "psmc/io/sim_output.hpp"
+#include "psmc/sim/interaction_report.hpp"
 #include "psmc/sim/paper.hpp"
+#include "psmc/sim/report.hpp"
+#include "psmc/sim/scenario_file.hpp"
+#include "psmc/sim/sim_output.hpp"
 #include "psmc/sim/stability.hpp"
 
 namespace psmc::cli {

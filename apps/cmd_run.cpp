@@ -11,8 +11,8 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "psmc/io/scenario_file.hpp"
-#include "psmc/io/sim_output.hpp"
+#include "psmc/sim/scenario_file.hpp"
+#include "psmc/sim/sim_output.hpp"
 #include "psmc/sim/stability.hpp"
 
 namespace psmc::cli {

@@ -14,8 +14,8 @@
 #include <vector>
 
 #include "psmc/control/lq_design.hpp"
-#include "psmc/io/scenario_file.hpp"
 #include "psmc/io/suggest.hpp"
+#include "psmc/sim/scenario_file.hpp"
 #include "test_files.hpp"
 
 namespace {

@@ -18,9 +18,9 @@
 
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/io/scenario_file.hpp"
 #include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/scenario.hpp"
+#include "psmc/sim/scenario_file.hpp"
 #include "psmc/sim/stability.hpp"
 #include "random_chain.hpp"
 #include "test_arms.hpp"

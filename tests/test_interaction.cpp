@@ -12,9 +12,9 @@
 #include <sstream>
 
 #include "psmc/io/robot_files.hpp"
-#include "psmc/io/scenario_file.hpp"
-#include "psmc/io/sim_output.hpp"
 #include "psmc/sim/interaction.hpp"
+#include "psmc/sim/scenario_file.hpp"
+#include "psmc/sim/sim_output.hpp"
 
 namespace {
 

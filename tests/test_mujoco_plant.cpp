@@ -14,10 +14,10 @@
 
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/io/scenario_file.hpp"
 #include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/mujoco_plant.hpp"
 #include "psmc/sim/scenario.hpp"
+#include "psmc/sim/scenario_file.hpp"
 #include "tolerances.hpp"
 
 namespace {

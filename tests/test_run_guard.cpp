@@ -8,9 +8,9 @@
 #include <string>
 
 #include "psmc/errors.hpp"
-#include "psmc/io/scenario_file.hpp"
 #include "psmc/sim/metrics.hpp"
 #include "psmc/sim/scenario.hpp"
+#include "psmc/sim/scenario_file.hpp"
 #include "psmc/sim/stability.hpp"
 #include "tolerances.hpp"
 

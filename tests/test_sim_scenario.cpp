@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "psmc/io/scenario_file.hpp"
-#include "psmc/io/sim_output.hpp"
 #include "psmc/sim/scenario.hpp"
+#include "psmc/sim/scenario_file.hpp"
+#include "psmc/sim/sim_output.hpp"
 #include "tolerances.hpp"
 
 namespace {

@@ -10,7 +10,7 @@
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/io/scenario_file.hpp"
+#include "psmc/sim/scenario_file.hpp"
 #include "psmc/sim/stability.hpp"
 #include "test_models.hpp"
 

@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "psmc/io/interaction_report.hpp"
-#include "psmc/io/scenario_file.hpp"
-#include "psmc/io/sim_output.hpp"
+#include "psmc/sim/interaction_report.hpp"
+#include "psmc/sim/scenario_file.hpp"
+#include "psmc/sim/sim_output.hpp"
 #include "test_files.hpp"
 
 namespace {

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include "psmc/sim/gain_design.hpp"
 
 namespace psmc::io {
 
@@ -77,29 +76,6 @@ double peek_sample_period(const YamlCursor* node) {
   return T;
 }
 
-ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Model& model,
-                                                const GainDesignOptions& design) {
-  const double T = peek_sample_period(node);
-  bool all_given = node != nullptr;
-  for (const char* key : {"K_P", "K_D", "D_a", "lambda"}) all_given = all_given && node->has(key);
-  ControllerParams base;
-  if (all_given) {
-    // the mapping sets every designed gain: sizes only, parse_controller_params fills them
-    base.T = T;
-    base.K_P = base.K_D = base.D_a = base.lambda = base.K_I = Eigen::VectorXd::Zero(model.k);
-    base.Gamma = model.Gamma;
-  } else {
-    try {
-      base = default_params(model, T, design);
-    } catch (const DesignError& e) {
-      // a mapping names its file; without one the caller (the scenario reader) does
-      if (!node) throw;
-      throw DesignError((node->file.empty() ? std::string() : node->file + ": ") + "controller: " + e.what());
-    }
-  }
-  return node ? parse_controller_params(*node, model, base) : base;
-}
-
 namespace {
 
 // A double that reads back exactly (".inf" for +∞, YAML's spelling).
@@ -136,16 +112,6 @@ std::string controller_params_yaml(const ControllerParams& p, const std::vector<
   s += "  max_speed: " + yaml_number(p.max_speed) + "\n";
   s += "  range_margin: " + yaml_number(p.range_margin) + "\n";
   return s;
-}
-
-ControllerParams load_controller_params(const std::string& path, const Model& model) {
-  YamlCursor root = load_yaml_file(path);
-  root.require_map();
-  if (root.has("controller")) {
-    root.only_keys({"controller"});
-    root = root["controller"];
-  }
-  return parse_controller_with_defaults(&root, model);
 }
 
 }  // namespace psmc::io

@@ -9,7 +9,6 @@
 
 #include "psmc/control/controller.hpp"
 #include "psmc/io/yaml_util.hpp"
-#include "psmc/sim/gain_design.hpp"
 
 namespace psmc::io {
 
@@ -20,17 +19,6 @@ ControllerParams parse_controller_params(const YamlCursor& node, const Model& mo
 /// The T a controller mapping asks for (its `T`, default 1 ms; node may be null). Fails naming
 /// the file and key unless it is finite and > 0.
 double peek_sample_period(const YamlCursor* node);
-
-/// parse_controller_params on top of the robot's defaults at the mapping's T (default_params of
-/// psmc/sim/gain_design.hpp: the paper's for compact4, designed gains otherwise, with `design`'s
-/// options, e.g. the scenario's poses). When the mapping gives K_P, K_D, D_a and lambda all
-/// explicitly no design runs. node may be null (no controller section: the defaults alone).
-/// A design that misses its targets is a DesignError naming the file.
-ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Model& model,
-                                                const GainDesignOptions& design = {});
-
-/// Reads a parameter file (the mapping at its root, or under a `controller:` key).
-ControllerParams load_controller_params(const std::string& path, const Model& model);
 
 /// params as a YAML `controller:` block (every key parse_controller_params reads for the cascade:
 /// kind, form, T, K_P, K_I, K_D, Gamma, lambda, D_a, lq, qbar, max_speed, range_margin), numbers

@@ -4,9 +4,8 @@
 // [t0, t0 + T] exactly, so the zero-order hold on τ_m switches only at interval ends.
 #include <Eigen/Core>
 #include <algorithm>
-#include <boost/numeric/odeint.hpp>
 #include <cmath>
-#include <vector>
+#include <functional>
 
 namespace psmc::detail {
 
@@ -42,43 +41,15 @@ struct Rk4 {
 /// stepper) integrating each interval to its end exactly: the last step is shortened to
 /// land on t0 + T and the FSAL derivative is recomputed at every interval start (τ_m jumps
 /// there). The step size carries over between intervals. Allocates (the reference method).
+/// Boost.Odeint is used in src/sim/integrators.cpp only, so this header does not need Boost.
 struct Dopri5 {
-  using State = std::vector<double>;
-  using Stepper = boost::numeric::odeint::runge_kutta_dopri5<State>;
-  using Controlled = boost::numeric::odeint::controlled_runge_kutta<Stepper>;
+  /// The right-hand side f(t, y, dy).
+  using Rhs = std::function<void(double t, const ConstVec& y, MutVec dy)>;
   double abs_tol = 1e-11, rel_tol = 1e-11;
   double dt = 1e-4;    ///< current step size [s]
   long steps = 0;      ///< accepted steps
   long rejected = 0;   ///< rejected steps
-  template <class F>
-  void interval(F& f, double t0, double T, Eigen::VectorXd& y) {
-    Controlled stepper(boost::numeric::odeint::default_error_checker<double, Stepper::algebra_type,
-                                                                     Stepper::operations_type>(abs_tol, rel_tol));
-    State s(y.data(), y.data() + y.size());
-    auto sys = [&f](const State& x, State& dx, double t) {
-      const Eigen::Map<const Eigen::VectorXd> xm(x.data(), static_cast<Eigen::Index>(x.size()));
-      Eigen::Map<Eigen::VectorXd> dxm(dx.data(), static_cast<Eigen::Index>(dx.size()));
-      f(t, xm, dxm);
-    };
-    const double t1 = t0 + T;
-    double t = t0;
-    int guard = 0;
-    while (t < t1) {
-      // shorten the last step to land on t1
-      const bool last = t + dt >= t1;
-      double h = last ? t1 - t : dt;
-      if (stepper.try_step(sys, s, t, h) == boost::numeric::odeint::success) {
-        ++steps;
-        if (last) t = t1;          // exactly the interval end
-        else dt = h;               // suggested next step
-      } else {
-        ++rejected;
-        dt = h;                    // reduced step, retry
-        if (++guard > 100000) break;
-      }
-    }
-    y = Eigen::Map<const Eigen::VectorXd>(s.data(), y.size());
-  }
+  void interval(const Rhs& f, double t0, double T, Eigen::VectorXd& y);
 };
 
 }  // namespace psmc::detail

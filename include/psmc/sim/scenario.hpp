@@ -1,6 +1,6 @@
 #pragma once
 // A scenario: everything one closed-loop run needs, already parsed and validated (the YAML
-// reader is io/scenario_file.hpp; this area never reads files). run_scenario() is the entry
+// reader is sim/scenario_file.hpp; scenario.hpp and scenario.cpp never read files). run_scenario() is the entry
 // point of `psmc run` and `psmc paper`.
 #include <Eigen/Core>
 #include <optional>

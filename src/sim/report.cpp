@@ -1,5 +1,5 @@
 // The file side of `psmc paper`: paths, the plotting tool, report.md and the summary table.
-#include "psmc/io/report.hpp"
+#include "psmc/sim/report.hpp"
 
 #include <sys/wait.h>
 
@@ -12,10 +12,10 @@
 #include <sstream>
 
 #include "psmc/errors.hpp"
-#include "psmc/io/interaction_report.hpp"
 #include "psmc/io/paths.hpp"
-#include "psmc/io/sim_output.hpp"
 #include "psmc/io/text_format.hpp"
+#include "psmc/sim/interaction_report.hpp"
+#include "psmc/sim/sim_output.hpp"
 
 namespace psmc::io {
 

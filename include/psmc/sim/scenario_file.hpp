@@ -8,7 +8,9 @@
 #include <string>
 #include <vector>
 
+#include "psmc/control/controller.hpp"
 #include "psmc/io/yaml_util.hpp"
+#include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/scenario.hpp"
 
 namespace psmc::io {
@@ -54,6 +56,17 @@ void apply_override(YamlCursor& root, const std::string& assignment);
 /// Throws InputError naming the file and line.
 std::shared_ptr<ReferenceTable> load_reference_csv(const std::string& path, int k,
                                                    const std::vector<std::string>& columns = {});
+
+/// parse_controller_params (psmc/io/controller_params.hpp) on top of the robot's defaults at the mapping's T (default_params of
+/// psmc/sim/gain_design.hpp: the paper's for compact4, designed gains otherwise, with `design`'s
+/// options, e.g. the scenario's poses). When the mapping gives K_P, K_D, D_a and lambda all
+/// explicitly no design runs. node may be null (no controller section: the defaults alone).
+/// A design that misses its targets is a DesignError naming the file.
+ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Model& model,
+                                                const GainDesignOptions& design = {});
+
+/// Reads a parameter file (the mapping at its root, or under a `controller:` key).
+ControllerParams load_controller_params(const std::string& path, const Model& model);
 
 /// The top-level keys a scenario accepts.
 const std::vector<std::string>& scenario_keys();

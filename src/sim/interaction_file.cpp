@@ -1,10 +1,10 @@
 // `interaction:` of a scenario file → InteractionSpec, with every check before a run; and the
 // "interaction" object of metrics.json.
-#include "psmc/io/interaction_file.hpp"
+#include "psmc/sim/interaction_file.hpp"
 
 #include <cmath>
 
-#include "psmc/io/sim_output.hpp"
+#include "psmc/sim/sim_output.hpp"
 
 namespace psmc::io {
 

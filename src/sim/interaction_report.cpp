@@ -1,5 +1,5 @@
 // The interaction runs of `psmc paper`, their files, the figure tool and the report section.
-#include "psmc/io/interaction_report.hpp"
+#include "psmc/sim/interaction_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +7,10 @@
 #include <cstdlib>
 
 #include "psmc/dynamics/rigid_body.hpp"
-#include "psmc/io/report.hpp"
-#include "psmc/io/scenario_file.hpp"
-#include "psmc/io/sim_output.hpp"
 #include "psmc/io/text_format.hpp"
+#include "psmc/sim/report.hpp"
+#include "psmc/sim/scenario_file.hpp"
+#include "psmc/sim/sim_output.hpp"
 #include "psmc/sim/stability.hpp"
 
 namespace psmc::io {

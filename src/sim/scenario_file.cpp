@@ -1,5 +1,5 @@
 // Scenario files: YAML → Scenario (docs/scenarios.md), with every check done before a run.
-#include "psmc/io/scenario_file.hpp"
+#include "psmc/sim/scenario_file.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,11 +10,34 @@
 #include <sstream>
 
 #include "psmc/io/controller_params.hpp"
-#include "psmc/io/interaction_file.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/gain_design.hpp"
+#include "psmc/sim/interaction_file.hpp"
 
 namespace psmc::io {
+
+ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Model& model,
+                                                const GainDesignOptions& design) {
+  const double T = peek_sample_period(node);
+  bool all_given = node != nullptr;
+  for (const char* key : {"K_P", "K_D", "D_a", "lambda"}) all_given = all_given && node->has(key);
+  ControllerParams base;
+  if (all_given) {
+    // the mapping sets every designed gain: sizes only, parse_controller_params fills them
+    base.T = T;
+    base.K_P = base.K_D = base.D_a = base.lambda = base.K_I = Eigen::VectorXd::Zero(model.k);
+    base.Gamma = model.Gamma;
+  } else {
+    try {
+      base = default_params(model, T, design);
+    } catch (const DesignError& e) {
+      // a mapping names its file; without one the caller (the scenario reader) does
+      if (!node) throw;
+      throw DesignError((node->file.empty() ? std::string() : node->file + ": ") + "controller: " + e.what());
+    }
+  }
+  return node ? parse_controller_params(*node, model, base) : base;
+}
 
 const std::vector<std::string>& scenario_keys() {
   static const std::vector<std::string> keys = {"name",       "description", "model",   "controller", "reference",
@@ -593,6 +616,16 @@ std::shared_ptr<ReferenceTable> load_reference_csv(const std::string& path, int 
     }
   }
   return tab;
+}
+
+ControllerParams load_controller_params(const std::string& path, const Model& model) {
+  YamlCursor root = load_yaml_file(path);
+  root.require_map();
+  if (root.has("controller")) {
+    root.only_keys({"controller"});
+    root = root["controller"];
+  }
+  return parse_controller_with_defaults(&root, model);
 }
 
 }  // namespace psmc::io
