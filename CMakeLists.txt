@@ -51,33 +51,96 @@ if(PSMC_FUZZ)
   # numeric code (dynamics, controllers' update, simulation) is left out: its coverage counters
   # on top of UBSan's checks made the sanitizer test suite ~2.5x slower. The harnesses add
   # the libFuzzer main at link time (fuzz/CMakeLists.txt).
-  file(GLOB PSMC_FUZZ_COVERED CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp
-       ${CMAKE_CURRENT_SOURCE_DIR}/src/control/lq_design.cpp
-       ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/reference.cpp)
+  file(GLOB PSMC_FUZZ_COVERED CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
+  foreach(f scenario_file interaction_file interaction_report report sim_output reference)
+    list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/${f}.cpp)
+  endforeach()
+  list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/control/lq_design.cpp)
   set_source_files_properties(${PSMC_FUZZ_COVERED} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 endif()
 
-# The library: every source under src/ (one file per area topic; the layout mirrors include/psmc/).
-file(GLOB_RECURSE PSMC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(psmc ${PSMC_SOURCES})
-add_library(psmc::psmc ALIAS psmc)
-target_include_directories(psmc PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
-target_include_directories(psmc SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
-target_link_libraries(psmc
-  PUBLIC Eigen3::Eigen yaml-cpp
-  PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
-target_compile_options(psmc PRIVATE ${PSMC_WARNINGS})
-if(PSMC_CHECKED)
-  target_compile_definitions(psmc PUBLIC EIGEN_RUNTIME_NO_MALLOC)
-  target_compile_options(psmc PRIVATE -UNDEBUG -O1)
+# The libraries, one per layer (docs/layout.md; the include rules are checked by
+# tools/check_includes.py): psmc_core (model, dynamics, control) <- psmc_io (file formats of the
+# robot and the controller) <- psmc_sim (simulation, plants, gain design, scenarios, reports);
+# psmc links all three. Shared by default: the installed libraries find their data in
+# <prefix>/share/psmc from their own location (src/io/paths.cpp). The sanitizer and fuzz builds
+# stay static, as before the split.
+if(PSMC_SANITIZE OR PSMC_FUZZ)
+  set(PSMC_SHARED_DEFAULT OFF)
+else()
+  set(PSMC_SHARED_DEFAULT ON)
 endif()
+option(PSMC_SHARED "Build psmc_core, psmc_io and psmc_sim as shared libraries" ${PSMC_SHARED_DEFAULT})
+if(PSMC_SHARED)
+  set(PSMC_LIBRARY_TYPE SHARED)
+else()
+  set(PSMC_LIBRARY_TYPE STATIC)
+endif()
+find_package(Boost 1.74 REQUIRED)  # header-only Odeint, used in src/sim/integrators.cpp only
 include(GNUInstallDirs)
-target_compile_definitions(psmc
-  PUBLIC $<BUILD_INTERFACE:PSMC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}">
-  PRIVATE PSMC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/psmc")
-set_target_properties(psmc PROPERTIES POSITION_INDEPENDENT_CODE ON)
+file(GLOB_RECURSE PSMC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/dynamics/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/control/*.cpp)
+file(GLOB_RECURSE PSMC_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
+file(GLOB_RECURSE PSMC_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp)
+# every source (the checked test library, tests/CMakeLists.txt)
+set(PSMC_SOURCES ${PSMC_CORE_SOURCES} ${PSMC_IO_SOURCES} ${PSMC_SIM_SOURCES})
+
+add_library(psmc_core ${PSMC_LIBRARY_TYPE} ${PSMC_CORE_SOURCES})
+add_library(psmc_io ${PSMC_LIBRARY_TYPE} ${PSMC_IO_SOURCES})
+add_library(psmc_sim ${PSMC_LIBRARY_TYPE} ${PSMC_SIM_SOURCES})
+add_library(psmc::core ALIAS psmc_core)
+add_library(psmc::io ALIAS psmc_io)
+add_library(psmc::sim ALIAS psmc_sim)
+target_link_libraries(psmc_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
+# yaml-cpp is PUBLIC: psmc/io/yaml_util.hpp (YamlCursor) includes <yaml-cpp/yaml.h>
+target_link_libraries(psmc_io
+  PUBLIC psmc_core yaml-cpp
+  PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${CMAKE_DL_LIBS})
+target_include_directories(psmc_io SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+target_link_libraries(psmc_sim
+  PUBLIC psmc_io psmc_core
+  PRIVATE ${MUJOCO_LIBRARY} Boost::headers)
+foreach(t psmc_core psmc_io psmc_sim)
+  target_include_directories(${t} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_options(${t} PRIVATE ${PSMC_WARNINGS})
+  if(PSMC_SHARED)
+    # each layer links with only its declared dependencies (an io function calling sim fails here)
+    target_link_options(${t} PRIVATE LINKER:--no-undefined)
+    # calls between a shared library's own functions stay direct (and inlinable) under -fPIC
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      target_compile_options(${t} PRIVATE -fno-semantic-interposition)
+    endif()
+  endif()
+  if(PSMC_CHECKED)
+    target_compile_definitions(${t} PUBLIC EIGEN_RUNTIME_NO_MALLOC)
+    target_compile_options(${t} PRIVATE -UNDEBUG -O1)
+  endif()
+  # installed, the three find each other in the same lib/ directory, wherever the prefix is moved
+  set_target_properties(${t} PROPERTIES POSITION_INDEPENDENT_CODE ON
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+    INSTALL_RPATH "$ORIGIN")
+endforeach()
+set_target_properties(psmc_core PROPERTIES EXPORT_NAME core)
+set_target_properties(psmc_io PROPERTIES EXPORT_NAME io)
+set_target_properties(psmc_sim PROPERTIES EXPORT_NAME sim)
+# everything: the three layers (the target existing consumers link)
+add_library(psmc INTERFACE)
+add_library(psmc::psmc ALIAS psmc)
+target_link_libraries(psmc INTERFACE psmc_sim psmc_io psmc_core)
+
+# The build tree as a data prefix: build/share/psmc/{models,scenarios,tools} link to the source
+# tree, so the libraries in build/ find the data next to them as installed ones do in
+# <prefix>/share/psmc (src/io/paths.cpp); no source path is compiled into a library.
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/psmc)
+foreach(d models scenarios tools)
+  if(NOT EXISTS ${CMAKE_BINARY_DIR}/share/psmc/${d})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${d} ${CMAKE_BINARY_DIR}/share/psmc/${d} SYMBOLIC)
+  endif()
+endforeach()
 
 # The command line tool: build/psmc
 file(GLOB PSMC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
@@ -87,6 +150,7 @@ target_link_libraries(psmc_cli PRIVATE psmc::psmc CLI11::CLI11)
 target_compile_options(psmc_cli PRIVATE ${PSMC_WARNINGS})
 # `psmc --version` prints the project version
 target_compile_definitions(psmc_cli PRIVATE PSMC_VERSION="${PROJECT_VERSION}")
+set_target_properties(psmc_cli PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 if(PSMC_BUILD_TESTS)
   enable_testing()
@@ -104,15 +168,19 @@ if(PSMC_SANITIZE AND PSMC_BUILD_TESTS)
                             <yaml-cpp/yaml.h> <filesystem> <fstream> <random> <sstream> <string> <vector>)
 endif()
 
-# Installation: find_package(psmc) → psmc::psmc
-include(GNUInstallDirs)
+# Installation: find_package(psmc [COMPONENTS core io sim]) -> psmc::core, psmc::io, psmc::sim and
+# psmc::psmc (all three). Relocatable: no installed file names the build or the source tree
+# (tests/install_test.sh moves the prefix and checks).
 include(CMakePackageConfigHelpers)
-install(TARGETS psmc EXPORT psmcTargets
+install(TARGETS psmc_core psmc_io psmc_sim psmc EXPORT psmcTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS psmc_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/psmc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY models scenarios tools DESTINATION ${CMAKE_INSTALL_DATADIR}/psmc)
+# the shipped data (src/io/paths.cpp finds it from the libraries' location); not the developer tools
+install(DIRECTORY models scenarios tools DESTINATION ${CMAKE_INSTALL_DATADIR}/psmc
+  PATTERN check_includes.py EXCLUDE PATTERN __pycache__ EXCLUDE)
 install(EXPORT psmcTargets NAMESPACE psmc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psmc)
 configure_package_config_file(cmake/psmcConfig.cmake.in ${CMAKE_BINARY_DIR}/psmcConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psmc)

@@ -1,7 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# The tests run against a checked build of the library: the same sources compiled with
+# The tests run against a checked build of the library: the same sources (all three layers,
+# psmc_core, psmc_io and psmc_sim, in one static library) compiled with
 # assertions on (no NDEBUG) and EIGEN_RUNTIME_NO_MALLOC, so that
 # Eigen::internal::set_is_malloc_allowed(false) really aborts on a heap allocation made
 # anywhere in our code (in a Release build Eigen's check is compiled out).
@@ -15,9 +16,9 @@ else()
   target_include_directories(psmc_checked SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
   target_link_libraries(psmc_checked
     PUBLIC Eigen3::Eigen yaml-cpp
-    PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
-  target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    PSMC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/psmc")
+    PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran
+            Boost::headers ${CMAKE_DL_LIBS})
+  target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(psmc_checked PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
 endif()
 
@@ -26,7 +27,10 @@ file(GLOB PSMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*
 add_executable(psmc_tests ${PSMC_TEST_SOURCES})
 target_link_libraries(psmc_tests PRIVATE psmc_checked GTest::gtest_main GTest::gmock ${MUJOCO_LIBRARY} ${orocos_kdl_LIBRARIES})
 target_include_directories(psmc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
+# PSMC_SOURCE_DIR: the tests read the source tree's models/, scenarios/ and docs/ (the library
+# itself finds its data from its own location, src/io/paths.cpp)
 target_compile_definitions(psmc_tests PRIVATE
+  PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PSMC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PSMC_CLI="$<TARGET_FILE:psmc_cli>"
   PSMC_VERSION="${PROJECT_VERSION}")
