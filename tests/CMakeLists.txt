@@ -37,3 +37,9 @@ target_compile_definitions(psmc_tests PRIVATE
 target_compile_options(psmc_tests PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
 add_dependencies(psmc_tests psmc_cli)
 gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120)
+
+# The include rules of the layers (tools/check_includes.py, docs/layout.md), and a fixture with
+# forbidden includes on which the check must fail (so that it can).
+add_test(NAME include_rules COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py ${CMAKE_SOURCE_DIR})
+add_test(NAME include_rules_fixture COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/include_rules_fixture/check.sh
+         /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py)

@@ -1,0 +1,7 @@
+#pragma once
+// Fixture of tests/include_rules_fixture/check.sh: core including sim and MuJoCo (two violations).
+#include "psmc/sim/simulation.hpp"
+#include <mujoco/mujoco.h>
+#include <Eigen/Core>
+#include <vector>
+#include "psmc/dynamics/data.hpp"
