@@ -43,3 +43,12 @@ gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_
 add_test(NAME include_rules COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py ${CMAKE_SOURCE_DIR})
 add_test(NAME include_rules_fixture COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/include_rules_fixture/check.sh
          /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py)
+
+# The relocatable install (tests/install_test.sh): install, move the prefix, build examples/
+# against it, run the example and the installed CLI. Not in the sanitizer and fuzz builds, whose
+# instrumented static libraries need the sanitizer runtime in the consumer.
+if(NOT PSMC_SANITIZE AND NOT PSMC_FUZZ)
+  add_test(NAME install COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR}
+           ${CMAKE_SOURCE_DIR} ${CMAKE_COMMAND})
+  set_tests_properties(install PROPERTIES TIMEOUT 300)
+endif()
