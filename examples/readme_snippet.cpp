@@ -11,15 +11,15 @@
 
 int main() {
   const psmc::Model model = psmc::io::load_default_robot();             // compact4, docs/model.md
-  auto ctrl = psmc::make_controller(model, psmc::paper_params(model));  // the default robot's defaults
+  const psmc::ControllerParams params = psmc::paper_params(model);      // the default robot's defaults
+  auto ctrl = psmc::make_controller(model, params);
   psmc::Sensors sensors(model.k);      // at rest: θ = q = 0, θ̇ = q̇ = 0
   psmc::Reference reference(model.k);
   reference.q_d.setConstant(0.1);      // constant q_d [rad], q̇_d = 0
   psmc::Command command(model.k);
-  const double T = 1e-3;               // the sample period of paper_params [s]
   ctrl->reset(sensors);
   for (int n = 0; n < 5; ++n) {
-    const double t = n * T;
+    const double t = n * params.T;       // T = 1 ms
     ctrl->update(t, sensors, reference, command);  // every T; noexcept, allocation-free
     std::printf("t = %.3f s  tau_m [N m] =", t);
     for (const double tau : command.tau_m) std::printf(" %9.4f", tau);
