@@ -8,6 +8,7 @@
 #      with no PSMC_* variable set and from a directory outside the source tree;
 #   4. hides <moved prefix>/share/psmc: the same run must then fail (the data came from the prefix,
 #      not from the source tree, which the installed files cannot know).
+# With static libraries (PSMC_SHARED=OFF) the example, not in <prefix>/bin, runs with PSMC_DATA_DIR.
 # Also checks that README.md shows examples/readme_snippet.cpp exactly.
 # Usage: install_test.sh BUILD_DIR SOURCE_DIR CMAKE   (ctest `install`, tests/CMakeLists.txt)
 set -eu
@@ -45,14 +46,25 @@ compile=$(grep 'readme_snippet.cpp.o -c' "$tmp/build.log" || true)
 echo "install_test: compile line: $compile"
 case "$compile" in *"$src/include"*) fail "the example was compiled with the source tree's include/";; esac
 case "$compile" in *"$p/include"*) ;; *) fail "the example was not compiled with $p/include";; esac
-libs=$(ldd "$tmp/example/readme_snippet" | grep psmc || true)
-echo "$libs"
-echo "$libs" | grep -q "libpsmc_io.*=> $p/" || fail "the example does not load libpsmc_io from $p"
-echo "$libs" | grep -qF "$build" && fail "the example loads a library of the build tree"
+# shared libraries (the default): the example loads them from the moved prefix and finds the data
+# from libpsmc_io's location; static ones (PSMC_SHARED=OFF): the example, outside <prefix>/bin,
+# needs PSMC_DATA_DIR (docs/layout.md)
+if [ -n "$(find "$p" -name 'libpsmc_io.so*')" ]; then
+  shared=1
+  libs=$(ldd "$tmp/example/readme_snippet" | grep psmc || true)
+  echo "$libs"
+  echo "$libs" | grep -q "libpsmc_io.*=> $p/" || fail "the example does not load libpsmc_io from $p"
+  echo "$libs" | grep -qF "$build" && fail "the example loads a library of the build tree"
+  example_env=""
+else
+  shared=0
+  echo "install_test: static libraries: the example runs with PSMC_DATA_DIR=$p/share/psmc"
+  example_env="PSMC_DATA_DIR=$p/share/psmc"
+fi
 
 # 3. run from outside the source tree
 cd "$tmp"
-"$tmp/example/readme_snippet" > "$tmp/example.out" 2>&1 || { cat "$tmp/example.out"; fail "the example"; }
+env $example_env "$tmp/example/readme_snippet" > "$tmp/example.out" 2>&1 || { cat "$tmp/example.out"; fail "the example"; }
 cat "$tmp/example.out"
 grep -q 'tau_m' "$tmp/example.out" || fail "the example printed no tau_m"
 version=$("$p/bin/psmc" --version) || fail "psmc --version"
@@ -69,8 +81,10 @@ if "$p/bin/psmc" run "$p/share/psmc.hidden/scenarios/step.yaml" --set duration=0
   cat "$tmp/run2.log"; fail "psmc run found the robot without <prefix>/share/psmc"
 fi
 grep -q "$p/share/psmc/models" "$tmp/run2.log" || { cat "$tmp/run2.log"; fail "the message does not name $p/share/psmc/models"; }
-if "$tmp/example/readme_snippet" > "$tmp/example2.out" 2>&1; then fail "the example found the robot without <prefix>/share/psmc"; fi
-echo "install_test: with share/psmc hidden both fail: $(head -n 1 "$tmp/run2.log")"
+if [ "$shared" = 1 ] && "$tmp/example/readme_snippet" > "$tmp/example2.out" 2>&1; then
+  fail "the example found the robot without <prefix>/share/psmc"
+fi
+echo "install_test: with share/psmc hidden psmc run (and the example, shared) fail: $(head -n 1 "$tmp/run2.log")"
 # PSMC_DATA_DIR points elsewhere
 PSMC_DATA_DIR="$p/share/psmc.hidden" "$tmp/example/readme_snippet" > /dev/null 2>&1 || fail "the example with PSMC_DATA_DIR"
 mv "$p/share/psmc.hidden" "$p/share/psmc"
