@@ -1,7 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# The tests run against a checked build of the library: the same sources compiled with
+# The tests run against a checked build of the library: the same sources (all three layers,
+# psmc_core, psmc_io and psmc_sim, in one static library) compiled with
 # assertions on (no NDEBUG) and EIGEN_RUNTIME_NO_MALLOC, so that
 # Eigen::internal::set_is_malloc_allowed(false) really aborts on a heap allocation made
 # anywhere in our code (in a Release build Eigen's check is compiled out).
@@ -15,9 +16,9 @@ else()
   target_include_directories(psmc_checked SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
   target_link_libraries(psmc_checked
     PUBLIC Eigen3::Eigen yaml-cpp
-    PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran)
-  target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    PSMC_INSTALL_DATADIR="${CMAKE_INSTALL_FULL_DATADIR}/psmc")
+    PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran
+            Boost::headers ${CMAKE_DL_LIBS})
+  target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(psmc_checked PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
 endif()
 
@@ -27,7 +28,10 @@ file(GLOB PSMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*
 add_executable(psmc_tests ${PSMC_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/support/allocation_counter.cpp)
 target_link_libraries(psmc_tests PRIVATE psmc_checked GTest::gtest_main GTest::gmock ${MUJOCO_LIBRARY} ${orocos_kdl_LIBRARIES})
 target_include_directories(psmc_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${orocos_kdl_INCLUDE_DIRS})
+# PSMC_SOURCE_DIR: the tests read the source tree's models/, scenarios/ and docs/ (the library
+# itself finds its data from its own location, src/io/paths.cpp)
 target_compile_definitions(psmc_tests PRIVATE
+  PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   PSMC_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PSMC_CLI="$<TARGET_FILE:psmc_cli>"
   PSMC_VERSION="${PROJECT_VERSION}")
@@ -42,3 +46,17 @@ set_tests_properties(PaperEndToEnd.RunOnce PROPERTIES FIXTURES_SETUP paper_e2e)
 gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120 TEST_FILTER "PaperEndToEnd.*"
                      PROPERTIES FIXTURES_REQUIRED paper_e2e ENVIRONMENT PSMC_PAPER_E2E_DIR=${PSMC_PAPER_E2E_DIR})
 
+# The include rules of the layers (tools/check_includes.py, docs/layout.md), and a fixture with
+# forbidden includes on which the check must fail (so that it can).
+add_test(NAME include_rules COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py ${CMAKE_SOURCE_DIR})
+add_test(NAME include_rules_fixture COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/include_rules_fixture/check.sh
+         /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py)
+
+# The relocatable install (tests/install_test.sh): install, move the prefix, build examples/
+# against it, run the example and the installed CLI. Not in the sanitizer and fuzz builds, whose
+# instrumented static libraries need the sanitizer runtime in the consumer.
+if(NOT PSMC_SANITIZE AND NOT PSMC_FUZZ)
+  add_test(NAME install COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_BINARY_DIR}
+           ${CMAKE_SOURCE_DIR} ${CMAKE_COMMAND})
+  set_tests_properties(install PROPERTIES TIMEOUT 300)
+endif()
