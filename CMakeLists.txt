@@ -55,7 +55,7 @@ if(PSMC_FUZZ)
   foreach(f scenario_file interaction_file interaction_report report sim_output reference)
     list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/${f}.cpp)
   endforeach()
-  list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/control/lq_design.cpp)
+  list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/control/lq_design.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/math/care.cpp)
   set_source_files_properties(${PSMC_FUZZ_COVERED} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 endif()
 
@@ -78,7 +78,7 @@ else()
 endif()
 find_package(Boost 1.74 REQUIRED)  # header-only Odeint, used in src/sim/integrators.cpp only
 include(GNUInstallDirs)
-file(GLOB_RECURSE PSMC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp
+file(GLOB_RECURSE PSMC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/math/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/src/dynamics/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/control/*.cpp)
 file(GLOB_RECURSE PSMC_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
 file(GLOB_RECURSE PSMC_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp)

@@ -6,7 +6,7 @@ script's parent's parent). Scans ROOT/include/psmc, ROOT/src and ROOT/apps. Exit
 include follows the rules, 1 with one line "FILE:LINE: RULE" per violation otherwise.
 
 Layers, by the file's path (a header and its sources belong to the same target):
-  core  include/psmc/{model,dynamics,control}/, include/psmc/errors.hpp, src/{model,dynamics,control}/
+  core  include/psmc/{model,math,dynamics,control}/, include/psmc/errors.hpp, src/{model,math,dynamics,control}/
   io    include/psmc/io/, src/io/
   sim   include/psmc/sim/, src/sim/
   apps  apps/ (the CLI: may include anything)
@@ -37,7 +37,7 @@ syncstream system_error thread tuple type_traits typeindex typeinfo unordered_ma
 utility valarray variant vector version
 """.split())
 
-CORE_DIRS = ("model", "dynamics", "control")
+CORE_DIRS = ("model", "math", "dynamics", "control")
 ALLOWED = {"core": {"core"}, "io": {"core", "io"}, "sim": {"core", "io", "sim"}}
 
 

@@ -88,12 +88,6 @@ std::string fmt(std::complex<double> z) {
   return os.str();
 }
 
-std::string fmt(const VectorXd& v) {
-  std::string s = "(";
-  for (Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt(v(i));
-  return s + ")";
-}
-
 std::string size_str(const MatrixXd& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
