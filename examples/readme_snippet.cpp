@@ -20,7 +20,7 @@ int main() {
   ctrl->reset(sensors);
   for (int n = 0; n < 5; ++n) {
     const double t = n * params.T;       // T = 1 ms
-    ctrl->update(t, sensors, reference, command);  // every T; noexcept, allocation-free
+    ctrl->update(t, params.T, sensors, reference, command);  // every T: t, period; noexcept, allocation-free
     std::printf("t = %.3f s  tau_m [N m] =", t);
     for (const double tau : command.tau_m) std::printf(" %9.4f", tau);
     std::printf("\n");

@@ -2,9 +2,9 @@
 # The install is relocatable (README.md, "Using the library"; docs/layout.md): installs the build
 # into a temporary prefix, MOVES the prefix, then, from the moved prefix alone,
 #   1. no installed file names the source or the build tree;
-#   2. builds examples/ (README's snippet) with -DCMAKE_PREFIX_PATH=<moved prefix>, compiled with
+#   2. builds examples/ (README's snippet, the embedded loop, the ros2_control-style sketch) with -DCMAKE_PREFIX_PATH=<moved prefix>, compiled with
 #      the installed headers, not the source tree's include/, and linked to the installed libraries;
-#   3. runs it, and the installed `psmc --version` and a short `psmc run` of an installed scenario,
+#   3. runs them (the loop for 0.3 s), and the installed `psmc --version` and a short `psmc run` of an installed scenario,
 #      with no PSMC_* variable set and from a directory outside the source tree;
 #   4. hides <moved prefix>/share/psmc: the same run must then fail (the data came from the prefix,
 #      not from the source tree, which the installed files cannot know).
@@ -67,6 +67,12 @@ cd "$tmp"
 env $example_env "$tmp/example/readme_snippet" > "$tmp/example.out" 2>&1 || { cat "$tmp/example.out"; fail "the example"; }
 cat "$tmp/example.out"
 grep -q 'tau_m' "$tmp/example.out" || fail "the example printed no tau_m"
+# the embedded loop (0.3 s at 1 kHz) and the ros2_control-style wrapper
+env $example_env "$tmp/example/embedded_loop" 0.3 > "$tmp/loop.out" 2>&1 || { cat "$tmp/loop.out"; fail "embedded_loop"; }
+cat "$tmp/loop.out"
+grep -q 'update() \[us\]: median' "$tmp/loop.out" || fail "embedded_loop reported no update() time"
+env $example_env "$tmp/example/ros2_style_controller" > "$tmp/ros2.out" 2>&1 || { cat "$tmp/ros2.out"; fail "ros2_style_controller"; }
+grep -q 'ros2-style controller: 4 samples' "$tmp/ros2.out" || { cat "$tmp/ros2.out"; fail "ros2_style_controller output"; }
 version=$("$p/bin/psmc" --version) || fail "psmc --version"
 [ "$version" = "psmc $(sed -n 's/^project(psmc VERSION \([0-9.]*\).*/\1/p' "$src/CMakeLists.txt")" ] || fail "psmc --version said '$version'"
 echo "install_test: $version"
