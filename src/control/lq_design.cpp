@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "psmc/errors.hpp"
+#include "psmc/math/format.hpp"
 
 namespace psmc {
 namespace {
@@ -23,29 +24,8 @@ using Eigen::MatrixXd;
 using Eigen::VectorXcd;
 using Eigen::VectorXd;
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
-
-std::string fmt(std::complex<double> z) {
-  std::ostringstream os;
-  os.precision(6);
-  os << z.real() << (z.imag() < 0 ? " - " : " + ") << std::abs(z.imag()) << "i";
-  return os.str();
-}
-
-std::string fmt(const VectorXd& v) {
-  std::string s = "(";
-  for (Index i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt(v(i));
-  return s + ")";
-}
-
-std::string size_str(const MatrixXd& M) {
-  return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
-}
+using detail::fmt;
+using detail::size_str;
 
 }  // namespace
 

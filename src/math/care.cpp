@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "psmc/math/format.hpp"
+
 // SLICOT 5.0 (Fortran 77, no header shipped). gfortran convention: every argument by
 // pointer, arrays column-major, INTEGER = int, LOGICAL = int, one hidden size_t length per
 // CHARACTER argument appended in order.
@@ -74,23 +76,8 @@ constexpr double kNewtonTarget = 32.0 * std::numeric_limits<double>::epsilon();
 /// At most this many Newton (Kleinman) refinement steps after SB02OD.
 constexpr int kMaxNewton = 8;
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
-
-std::string fmt(std::complex<double> z) {
-  std::ostringstream os;
-  os.precision(6);
-  os << z.real() << (z.imag() < 0 ? " - " : " + ") << std::abs(z.imag()) << "i";
-  return os.str();
-}
-
-std::string size_str(const MatrixXd& M) {
-  return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
-}
+using detail::fmt;
+using detail::size_str;
 
 /// Throws unless M is symmetric within kSymTol (relative); `what` names M in the message.
 void require_symmetric(const MatrixXd& M, const std::string& where, const std::string& what) {
