@@ -2,6 +2,7 @@
 // feedback-linearising LQ torque loop, eq. 31) and Tomei's motor PD (docs/method.md §4).
 // configure = constructor (validates, designs, allocates); reset; update (noexcept, no allocation).
 // Gains staged by set_gains() are swapped in at a sample boundary through a one-slot handoff.
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <string>
@@ -71,7 +72,7 @@ PsmcGains law_gains(const ControllerParams& p) { return {p.K_P, p.K_I, p.K_D, p.
 
 }  // namespace
 
-ControllerGains gains_of(const ControllerParams& p) { return {p.K_P, p.K_I, p.K_D, p.Gamma, p.lambda, p.D_a}; }
+ControllerGains gains_of(const ControllerParams& p) { return {law_gains(p), p.D_a}; }
 
 void validate_params(const Model& model, const ControllerParams& p) {
   const int k = model.k;
@@ -118,39 +119,36 @@ namespace {
 
 // The gains in use and what is derived from them outside the loop.
 struct ActiveGains {
-  ControllerGains gains;          // as given
-  PsmcGains law;                  // K_P, K_I, K_D, Γ, Λ for the per-sample laws
+  ControllerGains gains;          // as given; the laws take them as PsmcGains
   Eigen::VectorXd safe_damping;   // [k] min(D_a, the bound at T) (safe_state_damping)
   Eigen::VectorXd oscillation_A;  // [k] chatter thresholds A_i = amplitude · Γ_i [N m]
 };
 
 // Everything derived from validated params (allocates; outside the loop).
 ActiveGains derive_gains(const Model& model, const ControllerParams& p) {
-  ActiveGains a{gains_of(p), law_gains(p), safe_state_damping(model, p.D_a, p.T), Eigen::VectorXd(model.k)};
+  ActiveGains a{gains_of(p), safe_state_damping(model, p.D_a, p.T), Eigen::VectorXd(model.k)};
   // A_i = amplitude · Γ_i (the model's torque limit where Γ_i is infinite)
   for (int i = 0; i < model.k; ++i)
     a.oscillation_A[i] = p.oscillation.amplitude * (std::isfinite(p.Gamma[i]) ? p.Gamma[i] : model.Gamma[i]);
   return a;
 }
 
-// dst = src element by element: equal sizes, so no allocation in dst (the staged buffer).
-void assign(ActiveGains& dst, const ActiveGains& src) {
-  for (auto [d, v] : {std::pair{&dst.gains.K_P, &src.gains.K_P}, {&dst.gains.K_I, &src.gains.K_I},
-                      {&dst.gains.K_D, &src.gains.K_D}, {&dst.gains.Gamma, &src.gains.Gamma},
-                      {&dst.gains.lambda, &src.gains.lambda}, {&dst.gains.D_a, &src.gains.D_a},
-                      {&dst.law.K_P, &src.law.K_P}, {&dst.law.K_I, &src.law.K_I}, {&dst.law.K_D, &src.law.K_D},
-                      {&dst.law.Gamma, &src.law.Gamma}, {&dst.law.lambda, &src.law.lambda},
-                      {&dst.safe_damping, &src.safe_damping}, {&dst.oscillation_A, &src.oscillation_A}})
-    *d = *v;
+// The vectors of an ActiveGains, in one order, for copying and swapping them one by one.
+std::array<Eigen::VectorXd*, 8> vectors(ActiveGains& a) {
+  ControllerGains& g = a.gains;
+  return {&g.K_P, &g.K_I, &g.K_D, &g.Gamma, &g.lambda, &g.D_a, &a.safe_damping, &a.oscillation_A};
+}
+
+// dst = src vector by vector: equal sizes, so no allocation in dst (the staged buffer).
+void assign(ActiveGains& dst, ActiveGains& src) {
+  const auto d = vectors(dst), v = vectors(src);
+  for (std::size_t i = 0; i < d.size(); ++i) *d[i] = *v[i];
 }
 
 // Swaps the buffers of a and b (pointers only: no allocation, no free).
 void swap(ActiveGains& a, ActiveGains& b) noexcept {
-  a.gains.K_P.swap(b.gains.K_P), a.gains.K_I.swap(b.gains.K_I), a.gains.K_D.swap(b.gains.K_D);
-  a.gains.Gamma.swap(b.gains.Gamma), a.gains.lambda.swap(b.gains.lambda), a.gains.D_a.swap(b.gains.D_a);
-  a.law.K_P.swap(b.law.K_P), a.law.K_I.swap(b.law.K_I), a.law.K_D.swap(b.law.K_D);
-  a.law.Gamma.swap(b.law.Gamma), a.law.lambda.swap(b.law.lambda);
-  a.safe_damping.swap(b.safe_damping), a.oscillation_A.swap(b.oscillation_A);
+  const auto va = vectors(a), vb = vectors(b);
+  for (std::size_t i = 0; i < va.size(); ++i) va[i]->swap(*vb[i]);
 }
 
 // Shared by every controller: the model, the q̄ solver, size, period and sensor checks, the
@@ -178,7 +176,7 @@ class ControllerBase : public Controller {
     ControllerParams p = params_;
     p.K_P = g.K_P, p.K_I = g.K_I, p.K_D = g.K_D, p.Gamma = g.Gamma, p.lambda = g.lambda, p.D_a = g.D_a;
     validate_params(model_, p);
-    const ActiveGains next = derive_gains(model_, p);
+    ActiveGains next = derive_gains(model_, p);
     int expected = 0;
     if (!staged_state_.compare_exchange_strong(expected, 1, std::memory_order_acquire)) return false;
     assign(staged_, next);
@@ -355,7 +353,7 @@ class CascadeController : public ControllerBase, public DiscreteState {
 
   void update(double, double period, const Sensors& s, const Reference& r, Command& out) noexcept override {
     if (!begin_update(period, s, r, out) || !begin_sample(s, r, out)) return;
-    const PsmcGains& g = active_.law;
+    const PsmcGains& g = active_.gains;
     bool sized = true;
     if (params_.kind == ControllerParams::Kind::psmc) {
       // one backward-Euler PSMC sample (docs/method.md §3)
@@ -390,7 +388,7 @@ class CascadeController : public ControllerBase, public DiscreteState {
     }
     dz.setZero();
     if (!begin_sample(s, r, out)) return;
-    const PsmcGains& g = active_.law;
+    const PsmcGains& g = active_.gains;
     if (params_.kind == ControllerParams::Kind::psmc) {
       // eq. (18)–(19): τ_c and ä from σ, a, ȧ
       continuous_psmc(g, sliding_error(r), z.segment(0, k), z.segment(k, k), out.tau_c, dz.segment(k, k));
@@ -432,7 +430,7 @@ class CascadeController : public ControllerBase, public DiscreteState {
 
   // σ = (q_d − q̄) + Λ(q̇_d − q̄̇)   (eq. 14)
   const Eigen::VectorXd& sliding_error(const Reference& r) noexcept {
-    sigma_.array() = (r.q_d - qd_.qbar).array() + active_.law.lambda.array() * (r.dq_d - qd_.dqbar).array();
+    sigma_.array() = (r.q_d - qd_.qbar).array() + active_.gains.lambda.array() * (r.dq_d - qd_.dqbar).array();
     return sigma_;
   }
 

@@ -99,9 +99,9 @@ ControllerParams paper_params(const Model& model);
 void validate_params(const Model& model, const ControllerParams& params);
 
 /// Gains that may change while the controller runs (set_gains): the position loop's K_P, K_I, K_D,
-/// Γ and Λ and the active damping D_a of eq. (31). All [k].
-struct ControllerGains {
-  Eigen::VectorXd K_P, K_I, K_D, Gamma, lambda, D_a;
+/// Γ and Λ (the PsmcGains the per-sample laws take) and the active damping D_a of eq. (31). All [k].
+struct ControllerGains : PsmcGains {
+  Eigen::VectorXd D_a;  ///< [k] active damping of eq. (31) [N m s/rad]
 };
 
 /// The gains of `params` as a ControllerGains (copies).
