@@ -26,11 +26,11 @@ void add_export_mjcf_command(CLI::App& app) {
       throw InputError("", "--scenario", "give either --scenario or --urdf/--actuators (the scenario names its robot)");
     if (o->scenario.empty() && !o->sets.empty()) throw InputError("", "--set", "only with --scenario");
     if (!o->scenario.empty()) {
-      // the model the MuJoCo plant of this scenario would compile: SimOptions::mujoco carries
+      // the model the MuJoCo plant of this scenario would compile: PlantOptions::mujoco carries
       // the scenario's MJCF options (contacts, extra_worldbody for obstacles), the step T / substeps
       const Scenario sc = io::load_scenario(o->scenario, o->sets);
-      sim::MjcfOptions mjcf = sc.sim.mujoco;
-      mjcf.timestep = sc.controller.T / sc.sim.integrator.substeps;
+      sim::MjcfOptions mjcf = sc.sim.plant.mujoco;
+      mjcf.timestep = sc.controller.T / resolve_integrator(sc.model, sc.controller.T, sc.sim.plant.integrator).substeps;
       std::cout << sim::mjcf_from_model(sc.model, mjcf);
       return;
     }

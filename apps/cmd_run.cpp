@@ -94,7 +94,9 @@ void add_run_command(CLI::App& app) {
     io::CsvLogStream csv(dir + "/" + sc.name + ".csv", sc.model.k);
     Scenario run_sc = sc;
     run_sc.sim.keep_trace = false;
-    run_sc.sim.log_sink = [&csv](const double* row, int cols) { csv.row(row, cols); };
+    run_sc.sim.keep_log = false;
+    LogStreamRecorder csv_rows(run_sc.model, run_sc.sim.log_every, [&csv](const double* row, int cols) { csv.row(row, cols); });
+    run_sc.sim.recorders = {&csv_rows};
     run_sc.sim.stop = stop.flag();
     const ScenarioResult res = run_scenario(run_sc);
     const RunHealth& health = res.sim.health();
@@ -108,11 +110,12 @@ void add_run_command(CLI::App& app) {
     csv.commit();
     io::write_metrics_json(dir + "/metrics.json", {&res});
     // plant and integrator: the MuJoCo plant steps with MuJoCo's RK4 at T / substeps
-    const std::string integ = sc.sim.integrator.method == Integrator::rk4
-                                  ? "rk4 x" + std::to_string(sc.sim.integrator.substeps) +
-                                        (sc.sim.integrator.substeps_auto ? " (auto)" : "")
+    const IntegratorOptions& io = sc.sim.plant.integrator;
+    const std::string integ = io.method == Integrator::rk4
+                                  ? "rk4 x" + std::to_string(resolve_integrator(sc.model, sc.controller.T, io).substeps) +
+                                        (io.substeps == 0 ? " (auto)" : "")
                                   : std::string("dopri5");
-    const std::string plant = (sc.sim.plant == PlantKind::mujoco ? "MuJoCo plant, " : "own plant, ") + integ;
+    const std::string plant = (sc.sim.plant.kind == PlantKind::mujoco ? "MuJoCo plant, " : "own plant, ") + integ;
     std::printf("%s: %s, %d joints, %.3g s at T = %g ms (%ld samples), %s, wall %.1f ms\n", sc.name.c_str(),
                 res.sim.controller.c_str(), sc.model.k, sc.sim.duration, sc.controller.T * 1e3,
                 std::lround(sc.sim.duration / sc.controller.T) + 1, plant.c_str(), res.sim.wall_time_s * 1e3);

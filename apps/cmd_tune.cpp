@@ -50,7 +50,7 @@ void add_tune_command(CLI::App& app) {
       const Scenario sc = io::load_scenario(o->scenario, sets);
       model = sc.model;
       if (!(o->T > 0)) T = sc.controller.T;
-      if (sc.sim.integrator.method == Integrator::rk4) opt.integrator = sc.sim.integrator;
+      if (sc.sim.plant.integrator.method == Integrator::rk4) opt.integrator = sc.sim.plant.integrator;
       opt.extra_poses.push_back(sc.x0.head(model.k));
       Reference r(model.k);
       const long N = std::max(1L, std::lround(sc.sim.duration / T));

@@ -12,6 +12,7 @@
 
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/gain_design.hpp"
+#include "psmc/sim/flexible_joint_plant.hpp"
 #include "psmc/sim/mujoco_plant.hpp"
 #include "psmc/sim/scenario.hpp"
 #include "psmc/sim/simulation.hpp"
@@ -26,7 +27,7 @@ psmc::Scenario step_on(psmc::PlantKind plant) {
   psmc::Scenario sc = psmc::default_scenario(model, "bench_plants", kSimSeconds);
   sc.reference = psmc::ReferenceTrajectory(
       std::vector<psmc::JointReference>(4, psmc::JointReference{{psmc::ReferenceTerm::step(0.1, 0.5)}, -1}));
-  sc.sim.plant = plant;
+  sc.sim.plant.kind = plant;
   return sc;
 }
 
@@ -75,8 +76,8 @@ BENCHMARK(BM_Plants_ClosedLoop_MuJoCo)->Unit(benchmark::kMillisecond);
 void BM_Plants_Ratio(benchmark::State& state) {
   ClosedLoop own(psmc::PlantKind::own), mj(psmc::PlantKind::mujoco);
   const double T = own.sc.controller.T;
-  psmc::Plant plant_own(own.sc.model, own.sc.sim.integrator);
-  psmc::MujocoPlant plant_mj(mj.sc.model, T, mj.sc.sim.integrator.substeps, mj.sc.sim.mujoco);
+  psmc::FlexibleJointPlant plant_own(own.sc.model, own.sc.sim.plant.integrator);
+  psmc::MujocoPlant plant_mj(mj.sc.model, mj.sc.sim.plant.integrator, mj.sc.sim.plant.mujoco);
   double t_own = 0, t_mj = 0, p_own = 0, p_mj = 0;
   for (auto _ : state) {
     const psmc::SimResult a = own.run();

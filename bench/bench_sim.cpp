@@ -6,6 +6,7 @@
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/scenario.hpp"
+#include "psmc/sim/flexible_joint_plant.hpp"
 #include "psmc/sim/simulation.hpp"
 
 namespace {
@@ -21,7 +22,7 @@ psmc::Scenario step_scenario(psmc::ControllerParams::Kind kind, psmc::Integrator
   sc.controller.kind = kind;
   sc.reference = psmc::ReferenceTrajectory(std::vector<psmc::JointReference>(
       4, psmc::JointReference{{psmc::ReferenceTerm::step(0.1, 0.5)}, -1}));
-  sc.sim.integrator.method = method;
+  sc.sim.plant.integrator.method = method;
   return sc;
 }
 
@@ -55,7 +56,7 @@ BENCHMARK(BM_ClosedLoop10s_PSMC_Dopri5)->Unit(benchmark::kMillisecond);
 
 // One plant sample (T = 1 ms, τ_m held) with the default RK4 sub-steps.
 void BM_PlantSample_RK4(benchmark::State& state) {
-  psmc::Plant plant(robot());
+  psmc::FlexibleJointPlant plant(robot());
   Eigen::VectorXd x = Eigen::VectorXd::Zero(16);
   x.head(4) << 0.3, -0.2, 0.4, 0.5;
   x.segment(4, 4) = x.head(4).array() + 0.01;

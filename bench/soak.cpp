@@ -38,10 +38,12 @@ int main(int argc, char** argv) {
     // no per-sample trace; the logged rows are checked as they are produced, then dropped
     long log_rows = 0, log_non_finite = 0;
     sc.sim.keep_trace = false;
-    sc.sim.log_sink = [&](const double* row, int cols) {
+    sc.sim.keep_log = false;
+    psmc::LogStreamRecorder stream(sc.model, sc.sim.log_every, [&](const double* row, int cols) {
       ++log_rows;
       if (!std::all_of(row, row + cols, [](double v) { return std::isfinite(v); })) ++log_non_finite;
-    };
+    });
+    sc.sim.recorders = {&stream};
     const std::clock_t cpu0 = std::clock();
     const psmc::ScenarioResult res = psmc::run_scenario(sc);
     // process CPU time as well: on a loaded machine the wall time overstates the cost

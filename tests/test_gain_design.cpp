@@ -48,7 +48,6 @@ ControllerParams times(ControllerParams p, double f) {
 // analyze_stability (sampled loop, Gauss–Newton equilibrium) at rest at pose q, q_d = q.
 StabilityReport analyze_at(const Model& m, const ControllerParams& p, const Eigen::VectorXd& q) {
   SimOptions sim;
-  sim.T = p.T;
   StabilityOptions so;
   so.continuous = false;
   return analyze_stability(m, p, ReferenceTrajectory::held(q), sim, equilibrium_state(m, q), so);

@@ -14,10 +14,12 @@
 
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "psmc/sim/flexible_joint_plant.hpp"
 #include "psmc/sim/gain_design.hpp"
 #include "psmc/sim/mujoco_plant.hpp"
 #include "psmc/sim/scenario.hpp"
 #include "psmc/sim/scenario_file.hpp"
+#include "psmc/sim/stability.hpp"
 #include "tolerances.hpp"
 
 namespace {
@@ -32,6 +34,13 @@ double max_dq(const SimResult& a, const SimResult& b) {
   return (a.trace.q - b.trace.q).cwiseAbs().maxCoeff();
 }
 
+// RK4 options with two sub-steps per sample (compact4's automatic choice at 1 ms).
+IntegratorOptions two_substeps() {
+  IntegratorOptions o;
+  o.substeps = 2;
+  return o;
+}
+
 bool all_finite(const SimResult& r) { return r.trace.q.allFinite() && r.trace.tau_m.allFinite() && r.x_final.allFinite(); }
 
 // Runs a scenario file on both plants (sets applied to both) and returns max |Δq| [rad].
@@ -40,8 +49,8 @@ double agreement(const std::string& file, const std::vector<std::string>& sets, 
   mj_sets.push_back("plant=mujoco");
   const Scenario own = io::load_scenario(kScenarios + "/" + file, sets);
   const Scenario mj = io::load_scenario(kScenarios + "/" + file, mj_sets);
-  EXPECT_EQ(own.sim.plant, PlantKind::own);
-  EXPECT_EQ(mj.sim.plant, PlantKind::mujoco);
+  EXPECT_EQ(own.sim.plant.kind, PlantKind::own);
+  EXPECT_EQ(mj.sim.plant.kind, PlantKind::mujoco);
   const ScenarioResult a = run_scenario(own);
   const ScenarioResult b = run_scenario(mj);
   EXPECT_TRUE(all_finite(a.sim)) << label;
@@ -67,7 +76,7 @@ TEST(MujocoPlant, AgreementDetectsAModelMismatch) {
   // the same comparison with MuJoCo's rotor inertia 1e-3 relative off must fail the bound
   Scenario own = io::load_scenario(kScenarios + "/step.yaml");
   Scenario mj = own;
-  mj.sim.plant = PlantKind::mujoco;
+  mj.sim.plant.kind = PlantKind::mujoco;
   mj.model.B *= 1.001;
   EXPECT_GT(max_dq(run_scenario(own).sim, run_scenario(mj).sim), 10 * tol::plant_agreement);
 }
@@ -76,12 +85,12 @@ TEST(MujocoPlant, AgreementNeedsTheSameStep) {
   // MuJoCo at one step per sample against ours at two: a different integration, visibly so
   Scenario own = io::load_scenario(kScenarios + "/step.yaml");
   Scenario mj = own;
-  own.sim.integrator.substeps = 1;
-  mj.sim.integrator.substeps = 1;
-  mj.sim.plant = PlantKind::mujoco;
+  own.sim.plant.integrator.substeps = 1;
+  mj.sim.plant.integrator.substeps = 1;
+  mj.sim.plant.kind = PlantKind::mujoco;
   const double same = max_dq(run_scenario(own).sim, run_scenario(mj).sim);
   EXPECT_LE(same, tol::plant_agreement);
-  own.sim.integrator.substeps = 4;
+  own.sim.plant.integrator.substeps = 4;
   const double different = max_dq(run_scenario(own).sim, run_scenario(mj).sim);
   std::cout << "[ agreement ] step psmc, 1 vs 1 substeps: " << same << ", 4 vs 1: " << different << " rad\n";
   EXPECT_GT(different, 100 * same);
@@ -103,7 +112,7 @@ struct Interaction {
 TEST(MujocoPlant, ExternalTorqueActsTheSameOnBothPlants) {
   Scenario own = io::load_scenario(kScenarios + "/step.yaml");
   Scenario mj = own;
-  mj.sim.plant = PlantKind::mujoco;
+  mj.sim.plant.kind = PlantKind::mujoco;
   auto hook_own = std::make_shared<Interaction>();
   auto hook_mj = std::make_shared<Interaction>();
   const ScenarioResult a = run_scenario(own, [hook_own](double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau) {
@@ -128,7 +137,7 @@ TEST(MujocoPlant, ExternalTorqueActsTheSameOnBothPlants) {
 
 TEST(MujocoPlant, HookErrorsAreRethrownAfterTheStep) {
   const Model model = io::load_default_robot();
-  MujocoPlant plant(model, 1e-3, 2);
+  MujocoPlant plant(model, two_substeps());
   plant.set_external_torque([](double, const VecRef&, Eigen::Ref<Eigen::VectorXd>) { throw Error("hook failed"); });
   Eigen::VectorXd x = equilibrium_state(model, Eigen::VectorXd::Zero(4));
   EXPECT_THROW(plant.advance(0.0, 1e-3, Eigen::VectorXd::Zero(4), x), Error);
@@ -140,7 +149,7 @@ TEST(MujocoPlant, HookErrorsAreRethrownAfterTheStep) {
 
 TEST(MujocoPlant, AdvanceDoesNotAllocate) {
   const Model model = io::load_default_robot();
-  MujocoPlant plant(model, 1e-3, 2);
+  MujocoPlant plant(model, two_substeps());
   plant.set_external_torque([](double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau) {
     tau = -0.1 * x.segment(8, 4);
     tau[0] += t;
@@ -157,7 +166,7 @@ TEST(MujocoPlant, AdvanceDoesNotAllocate) {
 TEST(MujocoPlant, ABlownUpStateIsNaNNotASilentReset) {
   // MuJoCo resets mjData on a bad qvel/qacc and zeroes a bad ctrl; the plant reports NaN instead
   const Model model = io::load_default_robot();
-  MujocoPlant plant(model, 1e-3, 2);
+  MujocoPlant plant(model, two_substeps());
   // MuJoCo's warnings would go to stderr and MUJOCO_LOG.TXT in the working directory: count them
   static int warnings = 0;
   warnings = 0;
@@ -179,10 +188,10 @@ TEST(MujocoPlant, ABlownUpStateIsNaNNotASilentReset) {
 }
 
 TEST(MujocoPlant, HookSeesTheRk4StageTimesAndStates) {
-  // MuJoCo's RK4 stages are classic RK4's: t, t + h/2, t + h/2, t + h per step, like psmc::Plant
+  // MuJoCo's RK4 stages are classic RK4's: t, t + h/2, t + h/2, t + h per step, like FlexibleJointPlant
   const Model model = io::load_default_robot();
-  MujocoPlant mj(model, 1e-3, 2);
-  Plant own(model);
+  MujocoPlant mj(model, two_substeps());
+  FlexibleJointPlant own(model);
   std::vector<double> t_mj, t_own;
   t_mj.reserve(16);
   t_own.reserve(16);
@@ -207,18 +216,71 @@ TEST(MujocoPlant, HookSeesTheRk4StageTimesAndStates) {
   EXPECT_LE((x1 - x2).cwiseAbs().maxCoeff(), 1e-12);
 }
 
+TEST(MujocoPlant, TheFactoryMakesThePlantOfItsKind) {
+  const Model model = io::load_default_robot();
+  PlantOptions opt;
+  EXPECT_NE(dynamic_cast<FlexibleJointPlant*>(make_plant(model, opt).get()), nullptr);
+  opt.kind = PlantKind::mujoco;
+  EXPECT_NE(dynamic_cast<MujocoPlant*>(make_plant(model, opt).get()), nullptr);
+  opt.integrator.substeps = -1;
+  EXPECT_THROW(make_plant(model, opt), InputError);
+}
+
+TEST(MujocoPlant, DerivativeAgreesWithOurs) {
+  // mj_forward's [q̇; θ̇; q̈; θ̈] against eq. (3)–(5) at states away from rest, with τ_ext
+  const Model model = io::load_default_robot();
+  MujocoPlant mj(model);
+  FlexibleJointPlant own(model);
+  const auto push = [](double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau) {
+    tau = Eigen::VectorXd::LinSpaced(4, 1.0, 4.0) * (t + x[0]);
+  };
+  mj.set_external_torque(push);
+  own.set_external_torque(push);
+  Eigen::VectorXd x(16), tau_m(4), dx_mj(16), dx_own(16);
+  for (int trial = 0; trial < 5; ++trial) {
+    x = Eigen::VectorXd::LinSpaced(16, -0.4, 0.6 + 0.1 * trial);
+    tau_m = Eigen::VectorXd::Constant(4, 0.5 * trial);
+    mj.derivative(0.25 * trial, x, tau_m, dx_mj);
+    own.derivative(0.25 * trial, x, tau_m, dx_own);
+    EXPECT_LE((dx_mj - dx_own).cwiseAbs().maxCoeff(), tol::mujoco_rel * dx_own.cwiseAbs().maxCoeff()) << trial;
+  }
+}
+
+TEST(MujocoPlant, TheStabilityAnalysisLinearisesTheScenariosPlant) {
+  // the same loop on both plants: the same A_d to the plants' agreement, computed through MuJoCo
+  Scenario own = io::load_scenario(kScenarios + "/step.yaml");
+  Scenario mj = own;
+  mj.sim.plant.kind = PlantKind::mujoco;
+  StabilityOptions so;
+  so.continuous = false;
+  const StabilityReport a = analyze_scenario(own, so), b = analyze_scenario(mj, so);
+  EXPECT_TRUE(a.sampled.stable);
+  EXPECT_TRUE(b.sampled.stable);
+  EXPECT_NEAR(a.sampled.spectral_radius, b.sampled.spectral_radius, tol::plant_agreement);
+  ASSERT_EQ(a.sampled.jacobian.rows(), b.sampled.jacobian.rows());
+  const double same = (a.sampled.jacobian - b.sampled.jacobian).cwiseAbs().maxCoeff();
+  // MuJoCo's own integrator option (which our plant ignores) reaches the analysis
+  mj.sim.plant.mujoco.integrator = "Euler";
+  own.sim.plant.mujoco.integrator = "Euler";
+  EXPECT_EQ(analyze_scenario(own, so).sampled.jacobian, a.sampled.jacobian);
+  const double euler = (analyze_scenario(mj, so).sampled.jacobian - a.sampled.jacobian).cwiseAbs().maxCoeff();
+  std::cout << "[ agreement ] A_d of step psmc, own vs MuJoCo RK4: " << same << ", vs MuJoCo Euler: " << euler << "\n";
+  EXPECT_GT(euler, 100 * same);
+}
+
 TEST(MujocoPlant, RejectsWhatItDoesNotSupport) {
   const Model model = io::load_default_robot();
   // dopri5 on the MuJoCo plant
   SimOptions opt;
-  opt.plant = PlantKind::mujoco;
-  opt.integrator.method = Integrator::dopri5;
+  opt.plant.kind = PlantKind::mujoco;
+  opt.plant.integrator.method = Integrator::dopri5;
   EXPECT_THROW(Simulator(model, opt), InputError);
+  EXPECT_THROW(make_plant(model, opt.plant), InputError);
   // a continuous-form controller on the MuJoCo plant
-  opt.integrator.method = Integrator::rk4;
+  opt.plant.integrator.method = Integrator::rk4;
   opt.duration = 0.01;
   Simulator sim(model, opt);
-  ASSERT_NE(sim.mujoco_plant(), nullptr);
+  ASSERT_NE(dynamic_cast<MujocoPlant*>(&sim.plant()), nullptr);
   ControllerParams p = default_params(model);
   p.form = ControllerParams::Form::continuous;
   auto c = make_controller(model, p);
@@ -239,7 +301,7 @@ TEST(MujocoPlant, RejectsWhatItDoesNotSupport) {
       EXPECT_NE(std::string(e.what()).find("plant"), std::string::npos) << e.what();
     }
   }
-  EXPECT_EQ(io::parse_scenario("duration: 1\nplant: own\n", "ok.yaml", kScenarios).sim.plant, PlantKind::own);
+  EXPECT_EQ(io::parse_scenario("duration: 1\nplant: own\n", "ok.yaml", kScenarios).sim.plant.kind, PlantKind::own);
 }
 
 // Runs `psmc export-mjcf ARGS > file`, loads the file with mj_loadXML; null on failure.

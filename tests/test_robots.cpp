@@ -20,6 +20,7 @@
 #include "kdl_chain.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "psmc/sim/flexible_joint_plant.hpp"
 #include "psmc/sim/scenario.hpp"
 #include "psmc/sim/scenario_file.hpp"
 #include "random_chain.hpp"
@@ -99,7 +100,7 @@ Accuracy plant_against_dopri5(const Model& m, const Eigen::VectorXd& q0, int sam
   ref.method = Integrator::dopri5;
   ref.abs_tol = 1e-12;
   ref.rel_tol = 1e-10;
-  Plant p_auto(m), p_two(m, two), p_ref(m, ref);
+  FlexibleJointPlant p_auto(m), p_two(m, two), p_ref(m, ref);
   Data data(m);
   const Eigen::VectorXd x0 = equilibrium_state(m, q0);
   const Eigen::VectorXd g0 = gravity(m, data, q0), theta0 = x0.segment(k, k);
@@ -195,10 +196,10 @@ TEST(Robots, ShippedScenariosParseWithReferencesInsideTheJointRanges) {
     ASSERT_TRUE(m.k == 6 || m.k == 7);
     // the reference over the whole run stays inside the ranges, with the start pose
     Reference r(m.k);
-    const long N = std::lround(sc.sim.duration / sc.sim.T);
+    const long N = std::lround(sc.sim.duration / sc.controller.T);
     Eigen::VectorXd lo = sc.x0.head(m.k), hi = lo;
     for (long n = 0; n <= N; n += 5) {
-      sc.reference.at_sample(n, sc.sim.T, r);
+      sc.reference.at_sample(n, sc.controller.T, r);
       lo = lo.cwiseMin(r.q_d);
       hi = hi.cwiseMax(r.q_d);
     }
@@ -239,12 +240,16 @@ TEST(Robots, DefaultSubstepsFollowTheFastestMode) {
   const Model c4 = io::load_default_robot();
   EXPECT_EQ(auto_substeps(c4, 1e-3), 2);
   const Scenario step = io::load_scenario(kScenarios + "/step.yaml");
-  EXPECT_EQ(step.sim.integrator.substeps, 2);
-  EXPECT_TRUE(step.sim.integrator.substeps_auto);
-  // an explicit substeps: is kept
+  EXPECT_EQ(step.sim.plant.integrator.substeps, 0);
+  EXPECT_EQ(make_plant(step.model, step.sim.plant)->substeps(step.controller.T), 2);
+  EXPECT_EQ(run_scenario(step).metrics.substeps, 2);
+  // an explicit substeps: is kept, whatever T
   const Scenario four = io::load_scenario(kScenarios + "/step.yaml", {"substeps=4"});
-  EXPECT_EQ(four.sim.integrator.substeps, 4);
-  EXPECT_FALSE(four.sim.integrator.substeps_auto);
+  EXPECT_EQ(four.sim.plant.integrator.substeps, 4);
+  EXPECT_EQ(make_plant(four.model, four.sim.plant)->substeps(1e-2), 4);
+  // automatic sub-steps follow the period the plant is advanced over
+  EXPECT_EQ(make_plant(step.model, step.sim.plant)->substeps(1e-2), auto_substeps(c4, 1e-2));
+  EXPECT_GT(auto_substeps(c4, 1e-2), 2);
   // the rule: max(ceil(|Im s|max T / 0.1), ceil(|s|max T / 1)), from a second computation
   for (const Model& m : {c4, sea(6), sea(7)}) {
     const FastestMode fm = find_fastest_mode(m, 64);
@@ -283,7 +288,7 @@ TEST(Robots, DefaultSubstepsFollowTheFastestMode) {
   Model raw = one;
   raw.fastest_mode_rate = 0.0;
   EXPECT_EQ(auto_substeps(raw, 1e-3), auto_substeps(one, 1e-3));
-  EXPECT_EQ(Plant(raw).substeps(1e-3), auto_substeps(one, 1e-3));
+  EXPECT_EQ(FlexibleJointPlant(raw).substeps(1e-3), auto_substeps(one, 1e-3));
 }
 
 TEST(Robots, DefaultIntegrationOfTheShippedArmsMatchesDopri5) {
@@ -318,8 +323,7 @@ TEST(Robots, DefaultIntegrationOfTheShippedArmsMatchesDopri5) {
   const double d = (a.sim.trace.q - b.sim.trace.q).cwiseAbs().maxCoeff();
   // the old fixed default of 2 sub-steps misses the bound here: the test can tell
   Scenario two = rk;
-  two.sim.integrator.substeps = 2;
-  two.sim.integrator.substeps_auto = false;
+  two.sim.plant.integrator.substeps = 2;
   const double d2 = (run_scenario(two).sim.trace.q - b.sim.trace.q).cwiseAbs().maxCoeff();
   std::printf("sea6_step, PSMC with gains set here: %d sub-steps, max |q_rk4 - q_dopri5| = %.2e rad (2 sub-steps: %.2e)\n",
               a.metrics.substeps, d, d2);

@@ -334,9 +334,10 @@ TEST(RunStatus, StopFlagEndsTheRunAtASampleBoundary) {
   sc.sim.stop = &stop;
   sc.sim.keep_trace = false;
   // the flag is raised while sample 100 is logged: the run ends after that sample
-  sc.sim.log_sink = [&](const double*, int) {
+  LogStreamRecorder stream(sc.model, sc.sim.log_every, [&](const double*, int) {
     if (++rows == 101) stop.store(true);
-  };
+  });
+  sc.sim.recorders = {&stream};
   const ScenarioResult r = run_scenario(sc);
   EXPECT_TRUE(r.sim.health().interrupted);
   EXPECT_EQ(r.sim.health().samples_run, 101);

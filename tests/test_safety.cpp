@@ -23,7 +23,7 @@
 #include "psmc/io/robot_files.hpp"
 #include "psmc/io/yaml_util.hpp"
 #include "psmc/sim/paper.hpp"
-#include "psmc/sim/plant.hpp"
+#include "psmc/sim/flexible_joint_plant.hpp"
 #include "psmc/sim/scenario.hpp"
 #include "psmc/sim/scenario_file.hpp"
 #include "psmc/sim/simulation.hpp"
@@ -195,7 +195,6 @@ Scenario panda_step(const ControllerParams& p, double duration) {
   for (int i = 0; i < 7; ++i)
     joints[static_cast<std::size_t>(i)].terms = {ReferenceTerm::constant(q0[i]), ReferenceTerm::step(0.1, 0.1)};
   sc.reference = ReferenceTrajectory(joints);
-  sc.sim.T = p.T;
   sc.sim.duration = duration;
   sc.x0 = equilibrium_state(sc.model, q0);
   sc.metrics.event_time = 0.1;
@@ -363,7 +362,7 @@ struct EnergyRun {
 EnergyRun faulted_run(const Model& m, Controller& ctl, const Eigen::VectorXd& x0, double T, long N,
                       const IntegratorOptions& integ) {
   const int k = m.k;
-  Plant plant(m, integ);
+  FlexibleJointPlant plant(m, integ);
   Sensors s(k);
   Reference r(k);
   r.q_d.setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -467,7 +466,7 @@ TEST(SafeStateDamping, EnergyDoesNotGrowFromFaultedStatesOnRandomRobots) {
     for (int i = 0; i < k; ++i) beyond |= p.D_a[i] * T / m.B[i] > 2.5;
     if (beyond && trial % 3 == 0) {
       // simulate the uncapped safe state by hand: τ_m = g_s − D_a θ̇_n
-      Plant plant(m, integ);
+      FlexibleJointPlant plant(m, integ);
       Eigen::VectorXd x = x0;
       QbarData qd(m);
       reset_qbar(qd, x0.segment(k, k));
@@ -499,7 +498,7 @@ TEST(SafeStateDamping, Compact4AtTenMillisecondsFaultsAndDecays) {
     // RK4 at h = 0.5 ms (ω h ≤ 0.1 for compact4's fastest mode, ~140 rad/s)
     IntegratorOptions integ;
     integ.substeps = 20;
-    Plant plant(m, integ);
+    FlexibleJointPlant plant(m, integ);
     Sensors s(k);
     Reference r(k);
     Command c(k);

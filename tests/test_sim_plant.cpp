@@ -8,7 +8,7 @@
 
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/plant.hpp"
+#include "psmc/sim/flexible_joint_plant.hpp"
 #include "tolerances.hpp"
 #include "test_models.hpp"
 
@@ -43,7 +43,7 @@ Eigen::VectorXd exact_zoh(const Model& m, const Eigen::VectorXd& x0, const std::
 double rk4_error(const Model& m, int substeps, const std::vector<double>& taus, double T) {
   IntegratorOptions opt;
   opt.substeps = substeps;
-  Plant plant(m, opt);
+  FlexibleJointPlant plant(m, opt);
   Eigen::VectorXd x(4);
   x << 0.1, 0.3, 0.0, -0.5;
   const Eigen::VectorXd exact = exact_zoh(m, x, taus, T);
@@ -80,7 +80,7 @@ TEST(SimPlant, Dopri5MatchesTheExactZeroOrderHold) {
   IntegratorOptions opt;
   opt.method = Integrator::dopri5;
   opt.abs_tol = opt.rel_tol = 1e-12;
-  Plant plant(m, opt);
+  FlexibleJointPlant plant(m, opt);
   Eigen::VectorXd x(4);
   x << 0.1, 0.3, 0.0, -0.5;
   const Eigen::VectorXd exact = exact_zoh(m, x, taus, T);
@@ -99,7 +99,7 @@ TEST(SimPlant, Dopri5MatchesTheExactZeroOrderHold) {
 
 TEST(SimPlant, ExternalTorqueEntersTheLinkEquation) {
   const Model m = test::linear_sea();
-  Plant plant(m);
+  FlexibleJointPlant plant(m);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(4), dx(4);
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(1);
   plant.set_external_torque([](double t, const VecRef&, Eigen::Ref<Eigen::VectorXd> te) { te[0] = 2.0 + t; });
@@ -128,7 +128,7 @@ Eigen::VectorXd displaced_state() {
 }
 
 double energy_drift(const Model& m, const IntegratorOptions& opt, double T, int samples) {
-  Plant plant(m, opt);
+  FlexibleJointPlant plant(m, opt);
   Data data(m);
   Eigen::VectorXd x = displaced_state();
   const double E0 = flexible_joint_energy(m, data, x);
@@ -161,7 +161,7 @@ TEST(SimPlant, PassiveRunConservesEnergyToTheIntegratorsOrder) {
 
 TEST(SimPlant, DampedPassiveEnergyDecreasesMonotonically) {
   const Model m = compact4(true);
-  Plant plant(m);
+  FlexibleJointPlant plant(m);
   Data data(m);
   Eigen::VectorXd x = displaced_state();
   const Eigen::VectorXd tau = Eigen::VectorXd::Zero(4);
@@ -178,7 +178,7 @@ TEST(SimPlant, DampedPassiveEnergyDecreasesMonotonically) {
 
 TEST(SimPlant, Rk4SampleDoesNotAllocate) {
   const Model m = io::load_default_robot();
-  Plant plant(m);
+  FlexibleJointPlant plant(m);
   Eigen::VectorXd x = displaced_state();
   const Eigen::VectorXd tau = Eigen::VectorXd::Constant(4, 0.3);
   plant.advance(0.0, 1e-3, tau, x);

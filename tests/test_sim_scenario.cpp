@@ -123,7 +123,7 @@ TEST(SimScenario, PaperScenariosParseWithTheirEvents) {
   EXPECT_EQ(o.sim.duration, 1.0);
   EXPECT_EQ(o.model.B[2], 0.3);
   EXPECT_EQ(o.name, "other");
-  EXPECT_EQ(o.sim.integrator.method, Integrator::dopri5);
+  EXPECT_EQ(o.sim.plant.integrator.method, Integrator::dopri5);
   const Scenario s2 = io::load_scenario(kScenarios + "/sine.yaml", {"reference.0=0.2"});
   Reference r(4);
   s2.reference.at_sample(0, 1e-3, r);
@@ -224,7 +224,10 @@ TEST(SimScenario, StreamedRunKeepsNoTraceAndGivesTheSameResults) {
   Scenario lean = sc;
   std::vector<double> rows;
   lean.sim.keep_trace = false;
-  lean.sim.log_sink = [&](const double* row, int cols) { rows.insert(rows.end(), row, row + cols); };
+  lean.sim.keep_log = false;
+  LogStreamRecorder stream(lean.model, lean.sim.log_every,
+                           [&](const double* row, int cols) { rows.insert(rows.end(), row, row + cols); });
+  lean.sim.recorders = {&stream};
   const ScenarioResult streamed = run_scenario(lean);
   EXPECT_EQ(streamed.sim.trace.samples(), 0);
   EXPECT_EQ(streamed.sim.log.rows, 0);
@@ -273,3 +276,47 @@ TEST(SimScenario, CliRunWritesTheCsvAndMetrics) {
 }
 
 }  // namespace
+
+// A recorder of our own sees every sample once, in order, with the state the trace keeps.
+class CountingRecorder final : public psmc::Recorder {
+ public:
+  long begins = 0, samples = 0, out_of_order = 0, N = -1;
+  double T = 0, max_q_diff = 0, max_t_error = 0;
+  const psmc::SampleTrace* trace = nullptr;
+  std::vector<double> q1;
+  void begin(const psmc::RunLayout& run) override {
+    ++begins;
+    N = run.last_sample;
+    T = run.T;
+  }
+  void record(const psmc::SampleRecord& s) override {
+    if (s.n != samples) ++out_of_order;
+    max_t_error = std::max(max_t_error, std::abs(s.t - static_cast<double>(s.n) * T));
+    q1.push_back(s.x[0]);
+    ++samples;
+  }
+};
+
+TEST(SimRecorders, ACallersRecorderSeesEverySampleInOrder) {
+  using namespace psmc;
+  Scenario sc = io::load_scenario(kScenarios + "/step.yaml", {"duration=0.5"});
+  CountingRecorder rec;
+  sc.sim.recorders = {&rec};
+  const ScenarioResult r = run_scenario(sc);
+  EXPECT_EQ(rec.begins, 1);
+  EXPECT_EQ(rec.N, 500);
+  EXPECT_EQ(rec.T, sc.controller.T);
+  EXPECT_EQ(rec.samples, 501);
+  EXPECT_EQ(rec.out_of_order, 0);
+  EXPECT_EQ(rec.max_t_error, 0.0);
+  ASSERT_EQ(r.sim.trace.samples(), 501);
+  for (long n = 0; n < 501; ++n) ASSERT_EQ(rec.q1[static_cast<std::size_t>(n)], r.sim.trace.q(n, 0)) << n;
+  // an exception from a recorder ends the run and reaches the caller
+  struct Throwing final : Recorder {
+    void record(const SampleRecord& s) override {
+      if (s.n == 10) throw Error("recorder full");
+    }
+  } bad;
+  sc.sim.recorders = {&bad};
+  EXPECT_THROW(run_scenario(sc), Error);
+}

@@ -127,7 +127,7 @@ TEST(Stability, SampledJacobianMatchesTheHandDerivedLinearLoop) {
   const Model m = test::linear_sea();
   const ControllerParams p = pid_params(m);
   SimOptions sim;
-  sim.integrator.substeps = 50;  // RK4 close to the exact ZOH of the closed form
+  sim.plant.integrator.substeps = 50;  // RK4 close to the exact ZOH of the closed form
   const StabilityReport rep = analyze_stability(m, p, ReferenceTrajectory::zero(1), sim, Eigen::VectorXd::Zero(4));
   const Eigen::MatrixXd Phi = closed_form_sampled(m, p);
   ASSERT_EQ(rep.sampled.jacobian.rows(), 8);

@@ -60,8 +60,7 @@ struct PoseCheck {
 // The sampled map of (model, params) with ideal sensors and the given plant integration.
 SampledLoopMap make_map(const Model& model, const ControllerParams& p, const IntegratorOptions& integ) {
   SimOptions sim;
-  sim.T = p.T;
-  sim.integrator = integ;
+  sim.plant.integrator = integ;
   const Eigen::VectorXd q = Eigen::VectorXd::Zero(model.k);
   return SampledLoopMap(model, p, ReferenceTrajectory::zero(model.k), sim, equilibrium_state(model, q));
 }
@@ -140,8 +139,7 @@ PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerPa
   PoseCheck out;
   if (phi.size() != 8 * k || faults != 0 || !((y1 - y0).lpNorm<Eigen::Infinity>() <= 1e-10 * scale)) {
     SimOptions sim;
-    sim.T = p.T;
-    sim.integrator = integ;
+    sim.plant.integrator = integ;
     StabilityOptions so;
     so.continuous = false;
     const StabilityReport r = analyze_stability(model, p, ReferenceTrajectory::held(q), sim, x0, so);

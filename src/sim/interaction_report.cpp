@@ -208,7 +208,7 @@ std::vector<InteractionOutcome> run_interaction_experiments(const std::string& d
     if (o.result.sim.health().interrupted) {
       std::fprintf(stderr, "interrupted\n");
       throw InterruptedError("interaction run " + r.name + " interrupted at t = " +
-                             fmt("%.4g", static_cast<double>(o.result.sim.health().samples_run - 1) * o.scenario.sim.T) +
+                             fmt("%.4g", static_cast<double>(o.result.sim.health().samples_run - 1) * o.scenario.controller.T) +
                              " s; its files were not written");
     }
     write_csv(dir + "/" + r.name + ".csv", o.result.sim.log);

@@ -49,65 +49,80 @@ struct ActiveGuard {
   ActiveGuard& operator=(const ActiveGuard&) = delete;
 };
 
-// MJCF options of the plant: the caller's, with the step of the sample split.
-sim::MjcfOptions plant_options(sim::MjcfOptions mjcf, double T, int substeps) {
-  if (!(T > 0.0) || !std::isfinite(T)) throw InputError("", "T", "the sample period must be > 0");
-  if (substeps < 1) throw InputError("", "substeps", "must be >= 1");
-  mjcf.timestep = T / substeps;
-  return mjcf;
+// The MuJoCo plant steps with MuJoCo's integrator; our options only choose the sub-steps.
+const IntegratorOptions& checked(const IntegratorOptions& opt) {
+  if (opt.substeps < 0) throw InputError("", "substeps", "must be >= 1");
+  if (opt.method != Integrator::rk4)
+    throw InputError("", "integrator", "the MuJoCo plant steps with MuJoCo's integrator at T / substeps; use rk4");
+  return opt;
 }
 
 }  // namespace
 
-MujocoPlant::MujocoPlant(const Model& model, double T, int substeps, const sim::MjcfOptions& mjcf)
-    : model_(&model), mj_(model, plant_options(mjcf, T, substeps)), substeps_(substeps),
-      x_stage_(Eigen::VectorXd::Zero(4 * model.k)), tau_ext_(Eigen::VectorXd::Zero(model.k)) {
+MujocoPlant::MujocoPlant(const Model& model, const IntegratorOptions& opt, const sim::MjcfOptions& mjcf)
+    : Plant(model, checked(opt)), mj_(model, mjcf), x_stage_(Eigen::VectorXd::Zero(4 * model.k)),
+      tau_ext_(Eigen::VectorXd::Zero(model.k)), acc_(Eigen::VectorXd::Zero(2 * model.k)) {
   install_passive_callback();
 }
 
 void MujocoPlant::apply_external_torque() {
-  if (!tau_ext_fn_ || hook_error_) return;
+  if (!has_external_torque() || hook_error_) return;
   mj_.get_state(x_stage_);
   try {
-    tau_ext_fn_(mj_.data->time, x_stage_, tau_ext_);
+    external_torque(mj_.data->time, x_stage_, tau_ext_);
   } catch (...) {
-    // exceptions must not cross MuJoCo's C frames: keep it for advance()
+    // exceptions must not cross MuJoCo's C frames: keep it for the caller
     hook_error_ = std::current_exception();
     return;
   }
-  const int k = model_->k;
+  const int k = model().k;
   for (int i = 0; i < k; ++i) mj_.data->qfrc_passive[mj_.index.q_dof[i]] += tau_ext_[i];
 }
 
-void MujocoPlant::advance(double t0, double T, const VecRef& tau_m, Eigen::VectorXd& x) {
-  mjModel* m = mj_.model;
-  mjData* d = mj_.data;
-  m->opt.timestep = T / substeps_;
-  mj_.set_state(x);
-  mj_.set_ctrl(tau_m);
-  d->time = t0;
-  // MuJoCo resets mjData when a state goes bad (and zeroes a bad ctrl); its warning counters tell us
-  const int bad0 = bad_state_warnings(d);
+template <class F>
+void MujocoPlant::with_hook(F&& f) {
   {
     ActiveGuard guard(this);
-    for (int s = 0; s < substeps_; ++s) mj_step(m, d);
+    f();
   }
   if (hook_error_) {
     const std::exception_ptr e = hook_error_;
     hook_error_ = nullptr;
     std::rethrow_exception(e);
   }
+}
+
+void MujocoPlant::derivative(double t, const VecRef& x, const VecRef& tau_m, Eigen::Ref<Eigen::VectorXd> dx) {
+  const int k = model().k;
+  mj_.set_state(x);
+  mj_.set_ctrl(tau_m);
+  mj_.data->time = t;
+  with_hook([this] { mj_forward(mj_.model, mj_.data); });
+  // dx = [q̇; θ̇; q̈; θ̈]
+  mj_.get_accelerations(acc_);
+  dx.head(2 * k) = x.tail(2 * k);
+  dx.tail(2 * k) = acc_;
+}
+
+void MujocoPlant::advance(double t0, double T, const VecRef& tau_m, Eigen::VectorXd& x) {
+  mjModel* m = mj_.model;
+  mjData* d = mj_.data;
+  const int n = substeps(T);
+  m->opt.timestep = T / n;
+  mj_.set_state(x);
+  mj_.set_ctrl(tau_m);
+  d->time = t0;
+  // MuJoCo resets mjData when a state goes bad (and zeroes a bad ctrl); its warning counters tell us
+  const int bad0 = bad_state_warnings(d);
+  with_hook([m, d, n] {
+    for (int s = 0; s < n; ++s) mj_step(m, d);
+  });
   const int bad1 = bad_state_warnings(d);
   if (bad1 != bad0) {
     x.setConstant(std::numeric_limits<double>::quiet_NaN());
     return;
   }
   mj_.get_state(x);
-}
-
-void MujocoPlant::transmission(const VecRef& x, Eigen::Ref<Eigen::VectorXd> out) const {
-  const int k = model_->k;
-  transmission_torque(*model_, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k), x.segment(3 * k, k), out);
 }
 
 }  // namespace psmc

@@ -1,8 +1,12 @@
-// The simulated plant (docs/method.md §1) with zero-order hold on τ_m (docs/method.md §6).
+// The plant interface (docs/method.md §1, eq. 3–5), its automatic sub-steps and the factory.
 #include "psmc/sim/plant.hpp"
 
 #include <algorithm>
 #include <cmath>
+
+#include "psmc/errors.hpp"
+#include "psmc/sim/flexible_joint_plant.hpp"
+#include "psmc/sim/mujoco_plant.hpp"
 
 namespace psmc {
 
@@ -34,37 +38,32 @@ int auto_substeps(const Model& model, double T) { return substeps_for(fastest_mo
 IntegratorOptions resolve_integrator(const Model& model, double T, IntegratorOptions opt) {
   if (opt.substeps != 0 || !(T > 0.0) || !std::isfinite(T)) return opt;
   opt.substeps = auto_substeps(model, T);
-  opt.substeps_auto = true;
   return opt;
 }
 
 Plant::Plant(const Model& model, const IntegratorOptions& opt)
-    : model_(&model), opt_(opt), fastest_(opt.substeps == 0 ? fastest_modes(model) : FastestMode{}), data_(model),
-      tau_ext_(Eigen::VectorXd::Zero(model.k)), tau_hold_(Eigen::VectorXd::Zero(model.k)) {
-  rk4_.resize(4 * model.k);
-  dopri5_.abs_tol = opt.abs_tol;
-  dopri5_.rel_tol = opt.rel_tol;
-}
+    : model_(&model), opt_(opt),
+      fastest_(opt.substeps == 0 ? fastest_modes(model) : FastestMode{}) {}
 
-void Plant::derivative(double t, const VecRef& x, const VecRef& tau_m, Eigen::Ref<Eigen::VectorXd> dx) {
-  // τ_ext(t, x), 0 without a hook
-  if (tau_ext_fn_) tau_ext_fn_(t, x, tau_ext_);
-  else tau_ext_.setZero();
-  flexible_joint_derivative(*model_, data_, x, tau_m, tau_ext_, dx);
-}
+Plant::~Plant() = default;
 
-void Plant::advance(double t0, double T, const VecRef& tau_m, Eigen::VectorXd& x) {
-  tau_hold_ = tau_m;
-  auto f = [this](double t, const detail::ConstVec& y, detail::MutVec dy) { derivative(t, y, tau_hold_, dy); };
-  if (opt_.method == Integrator::rk4) rk4_.interval(f, t0, T, substeps(T), x);
-  else dopri5_.interval(f, t0, T, x);
+int Plant::substeps(double T) const {
+  // an explicit value is kept; 0 follows T
+  return opt_.substeps > 0 ? opt_.substeps : substeps_for(fastest_, T);
 }
-
-int Plant::substeps(double T) const { return opt_.substeps > 0 ? opt_.substeps : substeps_for(fastest_, T); }
 
 void Plant::transmission(const VecRef& x, Eigen::Ref<Eigen::VectorXd> out) const {
   const int k = model_->k;
   transmission_torque(*model_, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k), x.segment(3 * k, k), out);
+}
+
+std::unique_ptr<Plant> make_plant(const Model& model, const PlantOptions& opt) {
+  // substeps 0 is "automatic" (resolve_integrator)
+  if (opt.integrator.substeps < 0) throw InputError("", "substeps", "must be >= 1");
+  if (opt.kind == PlantKind::own) return std::make_unique<FlexibleJointPlant>(model, opt.integrator);
+  if (opt.integrator.method != Integrator::rk4)
+    throw InputError("", "integrator", "the MuJoCo plant steps with MuJoCo's integrator at T / substeps; use rk4");
+  return std::make_unique<MujocoPlant>(model, opt.integrator, opt.mujoco);
 }
 
 }  // namespace psmc

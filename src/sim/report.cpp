@@ -60,7 +60,7 @@ void setup_section(std::ostream& md, const PaperOutcome& ref) {
         "λ ∈ {0.1, 0.5, 1} for the step and {0.1, 0.5} for the sine (the paper shows only 0.1 there). PD is the "
         "torque-limited PD on q̄ of Albu-Schäffer et al. 2012 with the same gains and Γ. Tomei (1991) is a third, "
         "non-paper baseline.\n\n";
-  md << "**Simulation:** " << (s.integrator.method == Integrator::rk4 ? "fixed-step RK4 with " + std::to_string(s.integrator.substeps) + " sub-steps per sample" : std::string("Dormand–Prince 5(4)"))
+  md << "**Simulation:** " << (s.plant.integrator.method == Integrator::rk4 ? "fixed-step RK4 with " + std::to_string(resolve_integrator(m, c.T, s.plant.integrator).substeps) + " sub-steps per sample" : std::string("Dormand–Prince 5(4)"))
      << ", zero-order hold on τ_m, ideal sensors, start at rest at q = θ = 0 (arm hanging). Step: every joint 0 → 0.5 rad at "
         "t = 0.1 s, 3 s. Sine: joints 1–2 hold 0, joints 3–4 track 0.5 sin(π t) rad with +0.6 rad added at t = 2.7 s, 5 s.\n\n";
 }

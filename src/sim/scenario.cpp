@@ -32,23 +32,17 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
     throw scenario_design_error(sc, e);
   }
   SimOptions opt = sc.sim;
-  opt.T = sc.controller.T;
+  const double T = sc.controller.T;
   // a run diverges where the controller's range and speed checks would fault (docs/simulator.md)
   opt.divergence.range_margin = sc.controller.range_margin;
   opt.divergence.max_speed = sc.controller.max_speed;
-  // sub-steps chosen for sc.sim.T are chosen again if the controller's T was changed since
-  // (an explicit value, or one set in code with T unchanged, is kept)
-  if (opt.integrator.substeps_auto && sc.sim.T != sc.controller.T) {
-    opt.integrator.substeps = 0;
-    opt.integrator = resolve_integrator(sc.model, opt.T, opt.integrator);
-  }
   // the interaction metrics are computed from the samples
   if (!sc.interaction.empty()) opt.keep_trace = true;
   Simulator sim(sc.model, opt);
   // contacts and forces of the scenario (docs/interaction.md), plus the caller's hook
   std::shared_ptr<InteractionModel> inter;
   if (!sc.interaction.empty()) {
-    inter = std::make_shared<InteractionModel>(sc.model, sc.interaction, opt.T, std::lround(opt.duration / opt.T) + 1);
+    inter = std::make_shared<InteractionModel>(sc.model, sc.interaction, T, std::lround(opt.duration / T) + 1);
     if (tau_ext)
       sim.set_external_torque([inter, tau_ext, extra = Eigen::VectorXd(Eigen::VectorXd::Zero(sc.model.k))](
                                   double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau) mutable {
@@ -66,7 +60,7 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   if (sc.controller.oscillation.samples > 0) metrics.chatter_samples = sc.controller.oscillation.samples;
   out.sim = sim.run(*controller, sc.reference, sc.x0, metrics);
   out.metrics = out.sim.metrics;
-  out.metrics.substeps = opt.integrator.method == Integrator::rk4 ? sim.options().integrator.substeps : 0;
+  out.metrics.substeps = opt.plant.integrator.method == Integrator::rk4 ? sim.plant().substeps(T) : 0;
   if (inter) out.interaction = compute_interaction_metrics(*inter, out.sim.trace);
   return out;
 }
@@ -81,8 +75,6 @@ Scenario default_scenario(const Model& model, const std::string& name, double du
   sc.model = model;
   sc.controller = params;
   sc.reference = ReferenceTrajectory::zero(model.k);
-  sc.sim.T = sc.controller.T;
-  sc.sim.integrator = resolve_integrator(model, sc.sim.T, sc.sim.integrator);
   sc.sim.duration = duration;
   sc.x0 = equilibrium_state(model, Eigen::VectorXd::Zero(model.k));
   sc.metrics.jump = Eigen::VectorXd::Zero(model.k);

@@ -215,10 +215,10 @@ ReferenceTrajectory parse_reference(const YamlCursor& root, int k, const std::st
 // bound (constants, the running sums of its steps, the ramps' ends, ± |A| per sine), and where the
 // bound leaves the range, sample by sample (the values the discrete loop sees). Throws InputError
 // naming the joint, the value, the time and the range.
-void check_reference_range(const YamlCursor& root, const Scenario& sc) {
+void check_reference_range(const YamlCursor& root, const Scenario& sc, double T) {
   const Model& m = sc.model;
   const int k = m.k;
-  const double T = sc.sim.T, D = sc.sim.duration;
+  const double D = sc.sim.duration;
   const long N = std::lround(D / T);
   const ReferenceTrajectory& ref = sc.reference;
   auto refuse = [&](int j, double v, double t, const std::string& how) {
@@ -354,26 +354,26 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
   std::optional<YamlCursor> controller_node;
   if (root.has("controller")) controller_node = root["controller"];
   const YamlCursor* controller = controller_node ? &*controller_node : nullptr;
-  sc.sim.T = peek_sample_period(controller);
-  if (std::lround(sc.sim.duration / sc.sim.T) < 1) root["duration"].fail("shorter than one sample period");
-  check_reference_range(root, sc);
+  const double T = peek_sample_period(controller);
+  if (std::lround(sc.sim.duration / T) < 1) root["duration"].fail("shorter than one sample period");
+  check_reference_range(root, sc, T);
   // integrator
   if (root.has("integrator")) {
     const std::string m = root["integrator"].as_string();
-    if (m == "rk4") sc.sim.integrator.method = Integrator::rk4;
-    else if (m == "dopri5") sc.sim.integrator.method = Integrator::dopri5;
+    if (m == "rk4") sc.sim.plant.integrator.method = Integrator::rk4;
+    else if (m == "dopri5") sc.sim.plant.integrator.method = Integrator::dopri5;
     else root["integrator"].fail("expected rk4 or dopri5, got '" + m + "'");
   }
   if (root.has("substeps")) {
-    sc.sim.integrator.substeps = root["substeps"].as_int();
-    if (sc.sim.integrator.substeps < 1) root["substeps"].fail("must be >= 1");
+    sc.sim.plant.integrator.substeps = root["substeps"].as_int();
+    if (sc.sim.plant.integrator.substeps < 1) root["substeps"].fail("must be >= 1");
   }
-  // without `substeps:` the RK4 sub-steps follow from the model's fastest mode (docs/simulator.md)
-  sc.sim.integrator = resolve_integrator(sc.model, sc.sim.T, sc.sim.integrator);
+  // without `substeps:` (0) the plant chooses the RK4 sub-steps from the model's fastest mode and
+  // the controller's T (docs/simulator.md)
   if (root.has("tolerances")) {
     const YamlCursor t = root["tolerances"];
     t.only_keys({"abs", "rel"});
-    for (auto [key, v] : {std::pair{"abs", &sc.sim.integrator.abs_tol}, {"rel", &sc.sim.integrator.rel_tol}})
+    for (auto [key, v] : {std::pair{"abs", &sc.sim.plant.integrator.abs_tol}, {"rel", &sc.sim.plant.integrator.rel_tol}})
       if (t.has(key)) {
         *v = t[key].as_double();
         if (!(*v > 0) || !std::isfinite(*v)) t[key].fail("must be a finite value > 0");
@@ -401,9 +401,8 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
   {
     const YamlCursor* node = controller;
     GainDesignOptions design;
-    design.integrator = sc.sim.integrator;
+    design.integrator = resolve_integrator(sc.model, T, sc.sim.plant.integrator);
     design.extra_poses.push_back(sc.x0.head(k));
-    const double T = sc.sim.T;
     Reference r(k);
     const long N = std::max(1L, std::lround(sc.sim.duration / T));
     for (long j = 0; j <= 16; ++j) {
@@ -425,12 +424,12 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
   // plant: ours (default) or MuJoCo's (discrete controllers, RK4 at T / substeps)
   if (root.has("plant")) {
     const std::string p = root["plant"].as_string();
-    if (p == "own") sc.sim.plant = PlantKind::own;
-    else if (p == "mujoco") sc.sim.plant = PlantKind::mujoco;
+    if (p == "own") sc.sim.plant.kind = PlantKind::own;
+    else if (p == "mujoco") sc.sim.plant.kind = PlantKind::mujoco;
     else root["plant"].fail("expected own or mujoco, got '" + p + "'");
-    if (sc.sim.plant == PlantKind::mujoco && sc.sim.integrator.method != Integrator::rk4)
+    if (sc.sim.plant.kind == PlantKind::mujoco && sc.sim.plant.integrator.method != Integrator::rk4)
       root["plant"].fail("the MuJoCo plant steps with MuJoCo's RK4 at T / substeps; remove integrator: dopri5");
-    if (sc.sim.plant == PlantKind::mujoco && sc.controller.form == ControllerParams::Form::continuous)
+    if (sc.sim.plant.kind == PlantKind::mujoco && sc.controller.form == ControllerParams::Form::continuous)
       root["plant"].fail("the MuJoCo plant runs discrete-time controllers only; use controller.form: discrete");
   }
   if (sc.controller.form == ControllerParams::Form::continuous && !sc.sim.sensors.ideal())
@@ -464,7 +463,7 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
     if (e.has("jump")) sc.metrics.jump = e["jump"].as_vector(k);
   }
   if (sc.metrics.jump.size() != k)
-    sc.metrics.jump = sc.metrics.event_time >= 0 ? sc.reference.jump_at(sc.metrics.event_time, sc.sim.T)
+    sc.metrics.jump = sc.metrics.event_time >= 0 ? sc.reference.jump_at(sc.metrics.event_time, sc.controller.T)
                                                  : Eigen::VectorXd::Zero(k);
   return sc;
 }

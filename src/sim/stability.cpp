@@ -149,18 +149,16 @@ SampledLoopMap::SampledLoopMap(const Model& model, const ControllerParams& param
     : model_(&model),
       controller_(make_controller(model, with_form(params, ControllerParams::Form::discrete))),
       state_(discrete_state(*controller_)),
-      plant_(model, sim.integrator),
+      plant_(make_plant(model, sim.plant)),
       T_(params.T),
       delay_(sim.sensors.delay),
       nc_(0),
-      r_(model.k),
-      s_(model.k),
-      cmd_(model.k) {
+      io_(model.k) {
   const int k = model.k;
   if (x0.size() != 4 * k) throw InputError("", "initial", "state must have 4k = " + std::to_string(4 * k) + " entries");
   if (ref.k() != k) throw InputError("", "reference", "expected " + std::to_string(k) + " joint references");
   // the reference of sample 0, held
-  ref.at_sample(0, T_, r_);
+  ref.at_sample(0, T_, io_.r);
   nc_ = state_ ? state_->discrete_state_size() : 0;
   x_ = x0;
   c_ = Eigen::VectorXd::Zero(nc_);
@@ -169,8 +167,8 @@ SampledLoopMap::SampledLoopMap(const Model& model, const ControllerParams& param
   y0_.resize(nx + nc_);
   y0_.head(4 * k) = x0;
   if (delay_) y0_.segment(4 * k, 4 * k) = x0;
-  SensorModel::ideal(x0, s_);
-  controller_->reset(s_);
+  SensorModel::ideal(x0, io_.s);
+  controller_->reset(io_.s);
   if (state_) state_->get_discrete_state(c_);
   y0_.tail(nc_) = c_;
   plant_names(k, "", names_);
@@ -182,9 +180,10 @@ std::uint32_t SampledLoopMap::map(const VecRef& y, Eigen::VectorXd& y_next) {
   const int k = model_->k;
   const int nx = delay_ ? 8 * k : 4 * k;
   y_next.resize(y.size());
-  const std::uint32_t faults = control(y, cmd_.tau_m, c_);
+  const std::uint32_t faults = control(y, io_.cmd.tau_m, c_);
   // x_{n+1}: the plant over one period with τ_m(n) held
-  advance(y.head(4 * k), cmd_.tau_m, x_);
+  x_ = y.head(4 * k);
+  hold_sample(*plant_, 0.0, T_, io_, x_);
   y_next.head(4 * k) = x_;
   if (delay_) y_next.segment(4 * k, 4 * k) = y.head(4 * k);
   y_next.segment(nx, nc_) = c_;
@@ -194,26 +193,26 @@ std::uint32_t SampledLoopMap::map(const VecRef& y, Eigen::VectorXd& y_next) {
 std::uint32_t SampledLoopMap::control(const VecRef& y, Eigen::VectorXd& tau_m, Eigen::VectorXd& c_next) {
   const int k = model_->k;
   // sensors read x_n (or x_{n−1} with the delay); a fresh reset, then the state c_{n−1}
-  SensorModel::ideal(delay_ ? y.segment(4 * k, 4 * k) : y.head(4 * k), s_);
-  controller_->reset(s_);
+  SensorModel::ideal(delay_ ? y.segment(4 * k, 4 * k) : y.head(4 * k), io_.s);
+  controller_->reset(io_.s);
   if (state_) state_->set_discrete_state(y.tail(nc_));
-  controller_->update(0.0, T_, s_, r_, cmd_);
+  control_sample(*controller_, 0.0, T_, io_);
   c_next.resize(nc_);
   if (state_) state_->get_discrete_state(c_next);
-  tau_m = cmd_.tau_m;
+  if (&tau_m != &io_.cmd.tau_m) tau_m = io_.cmd.tau_m;
   return controller_->faults();
 }
 
 void SampledLoopMap::advance(const VecRef& x, const VecRef& tau_m, Eigen::VectorXd& x_next) {
   x_next = x;
-  plant_.advance(0.0, T_, tau_m, x_next);
+  plant_->advance(0.0, T_, tau_m, x_next);
 }
 
 void SampledLoopMap::hold_reference(const VecRef& q_d, const VecRef& dq_d) {
   if (q_d.size() != model_->k || dq_d.size() != model_->k)
     throw InputError("", "reference", "expected " + std::to_string(model_->k) + " joint references");
-  r_.q_d = q_d;
-  r_.dq_d = dq_d;
+  io_.r.q_d = q_d;
+  io_.r.dq_d = dq_d;
 }
 
 // ---- the continuous-time loop -------------------------------------------------------------
@@ -223,20 +222,16 @@ ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerPar
     : model_(&model),
       controller_(make_controller(model, with_form(params, ControllerParams::Form::continuous))),
       form_(continuous_form(*controller_)),
-      plant_(model, sim.integrator),
+      plant_(make_plant(model, sim.plant)),
       nz_(0),
-      r_(model.k),
-      s_(model.k),
-      cmd_(model.k) {
+      io_(model.k) {
   const int k = model.k;
   if (x0.size() != 4 * k) throw InputError("", "initial", "state must have 4k = " + std::to_string(4 * k) + " entries");
   if (ref.k() != k) throw InputError("", "reference", "expected " + std::to_string(k) + " joint references");
   // the reference at t = 0, held
-  ref.evaluate(0, 0.0, params.T, r_);
+  ref.evaluate(0, 0.0, params.T, io_.r);
   if (!form_) throw Error("ContinuousLoopField: the controller has no continuous form");
   nz_ = form_->state_size();
-  dz_ = Eigen::VectorXd::Zero(nz_);
-  dx_ = Eigen::VectorXd::Zero(4 * k);
   y0_.resize(4 * k + nz_);
   y0_.head(4 * k) = x0;
   form_->initial_state(y0_.tail(nz_));
@@ -247,13 +242,10 @@ ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerPar
 std::uint32_t ContinuousLoopField::rhs(const VecRef& y, Eigen::VectorXd& dy) {
   const int k = model_->k;
   dy.resize(y.size());
-  // ideal sensors of x; a fresh reset so that q̄ is solved from a cold start at θ
-  SensorModel::ideal(y.head(4 * k), s_);
-  controller_->reset(s_);
-  form_->evaluate(0.0, s_, r_, y.tail(nz_), dz_, cmd_);
-  plant_.derivative(0.0, y.head(4 * k), cmd_.tau_m, dx_);
-  dy.head(4 * k) = dx_;
-  dy.tail(nz_) = dz_;
+  // a fresh reset so that q̄ is solved from a cold start at θ, then the loop's field
+  SensorModel::ideal(y.head(4 * k), io_.s);
+  controller_->reset(io_.s);
+  loop_field(*form_, *plant_, 0.0, y, io_, dy);
   return controller_->faults();
 }
 
@@ -421,8 +413,9 @@ StabilityReport analyze_stability(const Model& model, const ControllerParams& pa
 }
 
 StabilityReport analyze_scenario(const Scenario& sc, const StabilityOptions& opt) {
+  // the plant's automatic sub-steps chosen once for every map built below
   SimOptions sim = sc.sim;
-  sim.T = sc.controller.T;
+  sim.plant.integrator = resolve_integrator(sc.model, sc.controller.T, sim.plant.integrator);
   try {
     return analyze_stability(sc.model, sc.controller, sc.reference, sim, sc.x0, opt);
   } catch (const DesignError& e) {
@@ -502,8 +495,9 @@ LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt
   LoopGuardReport rep;
   rep.scenario = sc.file.empty() ? sc.name : sc.file;
   rep.T = sc.controller.T;
+  // the plant's automatic sub-steps chosen once for every map built below
   SimOptions sim = sc.sim;
-  sim.T = sc.controller.T;
+  sim.plant.integrator = resolve_integrator(sc.model, sc.controller.T, sim.plant.integrator);
   // the operating points: the initial state, then rest at q_d(t_i); the reference and x of each
   struct Op {
     ReferenceTrajectory ref;

@@ -2,7 +2,7 @@
 // Physical interaction with the arm (docs/interaction.md): contact and force models on
 // a point of a link, turned into the external joint torque τ_ext of eq. (3), and the safety
 // metrics of a run with them. Everything here works on the plant state x = [q; θ; q̇; θ̇] only,
-// so the same model drives our plant (psmc::Plant) and MuJoCo's (psmc::MujocoPlant) through
+// so the same model drives our plant (psmc::FlexibleJointPlant) and MuJoCo's (psmc::MujocoPlant) through
 // the ExternalTorque hook.
 //
 // A force F (world frame) on the point p of body b gives the joint torque

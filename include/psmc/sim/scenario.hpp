@@ -23,7 +23,7 @@ struct Scenario {
   Model model;                 ///< the robot, actuator overrides applied, validated
   ControllerParams controller; ///< defaults of the model with the scenario's overrides, validated
   ReferenceTrajectory reference;
-  SimOptions sim;              ///< sim.T == controller.T
+  SimOptions sim;              ///< plant, sensors, duration, output (T is controller.T)
   Eigen::VectorXd x0;          ///< [4k] initial plant state [q; θ; q̇; θ̇]
   MetricsSpec metrics;         ///< event time and jump per joint (docs/method.md §9)
   InteractionSpec interaction; ///< contacts and forces on link points (docs/interaction.md); empty: none

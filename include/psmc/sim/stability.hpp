@@ -37,6 +37,7 @@
 #include "psmc/control/controller.hpp"
 #include "psmc/control/controller_forms.hpp"
 #include "psmc/model/model.hpp"
+#include "psmc/sim/closed_loop.hpp"
 #include "psmc/sim/reference.hpp"
 #include "psmc/sim/scenario.hpp"
 #include "psmc/sim/simulation.hpp"
@@ -108,8 +109,8 @@ struct StabilityReport {
 /// the controller and a plant; not thread-safe.
 class SampledLoopMap {
  public:
-  /// params.form is forced to discrete; T = params.T; from sim only the integrator and the
-  /// sensor delay flag are used. Throws InputError / DesignError like make_controller.
+  /// params.form is forced to discrete; T = params.T; from sim only the plant (make_plant) and
+  /// the sensor delay flag are used. Throws InputError / DesignError like make_controller.
   SampledLoopMap(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
                  const SimOptions& sim, const VecRef& x0);
   int size() const { return static_cast<int>(y0_.size()); }
@@ -120,7 +121,7 @@ class SampledLoopMap {
   /// Size of the controller state c (0 for a controller without one).
   int controller_state_size() const { return nc_; }
   /// y_next = Φ(y); y, y_next [size()]. Returns the controller fault bits of the sample.
-  /// Φ is control() followed by advance().
+  /// Φ is control() followed by advance(): the simulator's sample (sim/closed_loop.hpp).
   std::uint32_t map(const VecRef& y, Eigen::VectorXd& y_next);
   /// The controller half of Φ: the sample's τ_m [k] and the controller state c_n [size() − nx]
   /// from y [size()]. Returns the controller fault bits.
@@ -135,13 +136,11 @@ class SampledLoopMap {
   const Model* model_;
   std::unique_ptr<Controller> controller_;
   DiscreteState* state_;  // controller_'s state access, nullptr when it has none
-  Plant plant_;
+  std::unique_ptr<Plant> plant_;
   double T_;
   bool delay_;
   int nc_;
-  Reference r_;
-  Sensors s_;
-  Command cmd_;
+  LoopSignals io_;
   Eigen::VectorXd x_, c_, y0_;
   std::vector<std::string> names_;
 };
@@ -150,26 +149,26 @@ class SampledLoopMap {
 /// continuous-form copy of the controller and a plant.
 class ContinuousLoopField {
  public:
-  /// params.form is forced to continuous. Throws InputError if the gains have no continuous form.
+  /// params.form is forced to continuous; from sim only the plant is used. Throws InputError if
+  /// the gains have no continuous form.
   ContinuousLoopField(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
                       const SimOptions& sim, const VecRef& x0);
   int size() const { return static_cast<int>(y0_.size()); }
   /// y0 = [x0; z at reset].
   const Eigen::VectorXd& initial() const { return y0_; }
   const std::vector<std::string>& state_names() const { return names_; }
-  /// dy = f(y); y, dy [size()]. Returns the controller fault bits.
+  /// dy = f(y); y, dy [size()] (loop_field of sim/closed_loop.hpp after a fresh reset).
+  /// Returns the controller fault bits.
   std::uint32_t rhs(const VecRef& y, Eigen::VectorXd& dy);
 
  private:
   const Model* model_;
   std::unique_ptr<Controller> controller_;
   ContinuousForm* form_;  // controller_'s continuous form
-  Plant plant_;
+  std::unique_ptr<Plant> plant_;
   int nz_;
-  Reference r_;
-  Sensors s_;
-  Command cmd_;
-  Eigen::VectorXd dz_, dx_, y0_;
+  LoopSignals io_;
+  Eigen::VectorXd y0_;
   std::vector<std::string> names_;
 };
 

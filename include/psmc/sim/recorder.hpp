@@ -1,0 +1,110 @@
+#pragma once
+// What a run leaves behind, sample by sample: the loop hands every sample to its recorders
+// (docs/simulator.md, "Recorders"). Three are built in: the log in memory (LogRecorder), the log
+// streamed to a function as each row is computed (LogStreamRecorder, e.g. a CSV file of a long
+// run), and the per-sample trace the metrics and plots need (TraceRecorder). A caller adds its
+// own through SimOptions::recorders.
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "psmc/control/controller.hpp"
+#include "psmc/model/model.hpp"
+#include "psmc/sim/metrics.hpp"
+
+namespace psmc {
+
+/// The run a recorder is about to see: k joints sampled at period T, samples n = 0..N.
+struct RunLayout {
+  int k = 0;
+  double T = 0.0;       ///< sample period [s]
+  long last_sample = 0; ///< N = round(duration / T); fewer are recorded when the run is interrupted
+};
+
+/// One sample as the loop hands it to its recorders: references into the loop's buffers, valid
+/// during Recorder::record only.
+struct SampleRecord {
+  long n;                     ///< sample index
+  double t;                   ///< t_n = n T [s]
+  const Eigen::VectorXd& x;   ///< [4k] plant state [q; θ; q̇; θ̇] at t_n
+  const Reference& reference; ///< q_d, q̇_d of sample n
+  const Command& command;     ///< τ_m(n) and the controller's other outputs
+  std::uint32_t faults;       ///< controller fault bits latched after the update of sample n
+};
+
+/// Receives every sample of a run, in order, from the loop (Simulator::run).
+class Recorder {
+ public:
+  virtual ~Recorder() = default;
+  /// Before sample 0; may allocate.
+  virtual void begin(const RunLayout& run) { (void)run; }
+  /// Sample n. Called from the loop: an exception it throws ends the run (and propagates).
+  virtual void record(const SampleRecord& sample) = 0;
+};
+
+/// Logged rows, row-major [rows × (1 + 10k)]: t, then per joint i
+/// qd q dq theta dtheta qbar p tau_r tau_t tau_m (log_columns()).
+struct SimLog {
+  int k = 0;
+  long rows = 0;
+  std::vector<double> values;  ///< [rows·cols]
+  int cols() const { return 1 + 10 * k; }
+  double at(long row, int col) const { return values[static_cast<std::size_t>(row * cols() + col)]; }
+  /// Column index of signal s (0 = qd … 9 = tau_m) of joint j (0-based).
+  static int column(int j, int s) { return 1 + 10 * j + s; }
+};
+
+/// Column names: "t", then qd{i} q{i} dq{i} theta{i} dtheta{i} qbar{i} p{i} tau_r{i} tau_t{i} tau_m{i}, i = 1..k.
+std::vector<std::string> log_columns(int k);
+
+/// The log row of a sample into row [1 + 10k], in log_columns order; τ_t of the plant state
+/// (eq. 5) through tau_t [k] (scratch). Outputs the controller does not have (q̄, p, τ_r of
+/// Tomei's) are 0. No allocation.
+void log_row(const Model& model, const SampleRecord& sample, Eigen::Ref<Eigen::VectorXd> tau_t, double* row);
+
+/// Log rows every `every` samples (sample 0 always) into log(), allocated at begin().
+class LogRecorder final : public Recorder {
+ public:
+  LogRecorder(const Model& model, int every);
+  void begin(const RunLayout& run) override;
+  void record(const SampleRecord& sample) override;
+  SimLog& log() { return log_; }
+
+ private:
+  const Model* model_;
+  int every_;
+  SimLog log_;
+  Eigen::VectorXd tau_t_;  ///< [k] scratch
+};
+
+/// Log rows every `every` samples (sample 0 always) handed to `sink(row, cols)` as soon as each
+/// is computed: memory independent of the run length.
+class LogStreamRecorder final : public Recorder {
+ public:
+  using Sink = std::function<void(const double* row, int cols)>;
+  LogStreamRecorder(const Model& model, int every, Sink sink);
+  void record(const SampleRecord& sample) override;
+
+ private:
+  const Model* model_;
+  int every_;
+  Sink sink_;
+  Eigen::VectorXd tau_t_;    ///< [k] scratch
+  std::vector<double> row_;  ///< [1 + 10k]
+};
+
+/// Every sample's q_d, q, q̇, τ_m and Newton–Raphson steps into trace() ([N+1] rows, allocated at
+/// begin(); ~130 bytes per sample for k = 4).
+class TraceRecorder final : public Recorder {
+ public:
+  void begin(const RunLayout& run) override;
+  void record(const SampleRecord& sample) override;
+  SampleTrace& trace() { return trace_; }
+
+ private:
+  SampleTrace trace_;
+};
+
+}  // namespace psmc
