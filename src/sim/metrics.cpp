@@ -9,23 +9,6 @@
 
 namespace psmc {
 
-const char* to_string(RunStatus s) {
-  switch (s) {
-    case RunStatus::ok: return "ok";
-    case RunStatus::faulted: return "faulted";
-    case RunStatus::diverged: return "diverged";
-  }
-  return "unknown";
-}
-
-void SampleTrace::resize(long n_samples, int k) {
-  q_d.setZero(n_samples, k);
-  q.setZero(n_samples, k);
-  dq.setZero(n_samples, k);
-  tau_m.setZero(n_samples, k);
-  nr_iterations.assign(static_cast<std::size_t>(n_samples), 0);
-}
-
 MetricsAccumulator::MetricsAccumulator(const MetricsSpec& spec, double T, int k)
     : spec_(spec), T_(T), joints_(static_cast<std::size_t>(k)) {
   has_event_ = spec.event_time >= 0.0;
@@ -150,6 +133,24 @@ RunMetrics compute_metrics(const SampleTrace& tr, const MetricsSpec& spec) {
     acc.add(tr.q_d.row(n).transpose(), tr.q.row(n).transpose(), tr.dq.row(n).transpose(), tr.tau_m.row(n).transpose(),
             tr.nr_iterations[static_cast<std::size_t>(n)]);
   return acc.result();
+}
+
+void MetricsRecorder::begin(const RunLayout& run) { acc_ = MetricsAccumulator(spec_, run.T, run.k); }
+
+void MetricsRecorder::record(const SampleRecord& s) {
+  const int k = static_cast<int>(s.reference.q_d.size());
+  // the loop's divergence first, so that the sample it was found at is n_d
+  if (s.diverged) acc_.diverge();
+  acc_.add(s.reference.q_d, s.x.segment(0, k), s.x.segment(2 * k, k), s.command.tau_m, s.command.nr_iterations);
+}
+
+RunMetrics MetricsRecorder::result(const SimResult& run) const {
+  RunMetrics m = acc_.result();
+  m.health = run.health();
+  m.wall_time_s = run.wall_time_s;
+  m.faults = run.faults;
+  m.non_finite_samples = run.non_finite_samples;
+  return m;
 }
 
 }  // namespace psmc

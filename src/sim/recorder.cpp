@@ -35,6 +35,14 @@ void log_row(const Model& model, const SampleRecord& s, Eigen::Ref<Eigen::Vector
   }
 }
 
+void SampleTrace::resize(long n_samples, int k) {
+  q_d.setZero(n_samples, k);
+  q.setZero(n_samples, k);
+  dq.setZero(n_samples, k);
+  tau_m.setZero(n_samples, k);
+  nr_iterations.assign(static_cast<std::size_t>(n_samples), 0);
+}
+
 LogRecorder::LogRecorder(const Model& model, int every)
     : model_(&model), every_(every), tau_t_(Eigen::VectorXd::Zero(model.k)) {
   log_.k = model.k;

@@ -58,8 +58,9 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   // the chatter metric counts over the detector's window (the default one when the detector is off)
   MetricsSpec metrics = sc.metrics;
   if (sc.controller.oscillation.samples > 0) metrics.chatter_samples = sc.controller.oscillation.samples;
-  out.sim = sim.run(*controller, sc.reference, sc.x0, metrics);
-  out.metrics = out.sim.metrics;
+  MetricsRecorder metrics_rec(metrics);
+  out.sim = sim.run(*controller, sc.reference, sc.x0, {&metrics_rec});
+  out.metrics = metrics_rec.result(out.sim);
   out.metrics.substeps = opt.plant.integrator.method == Integrator::rk4 ? sim.plant().substeps(T) : 0;
   if (inter) out.interaction = compute_interaction_metrics(*inter, out.sim.trace);
   return out;

@@ -14,6 +14,15 @@
 
 namespace psmc {
 
+const char* to_string(RunStatus s) {
+  switch (s) {
+    case RunStatus::ok: return "ok";
+    case RunStatus::faulted: return "faulted";
+    case RunStatus::diverged: return "diverged";
+  }
+  return "unknown";
+}
+
 Eigen::VectorXd equilibrium_state(const Model& model, const VecRef& q0) {
   const int k = model.k;
   Data data(model);
@@ -65,16 +74,16 @@ std::string describe_divergence(const Model& model, const DivergenceLimits& lim,
   return buf;
 }
 
-// The run's own bookkeeping of sample n: health (first fault, first divergence), the metrics on
-// the fly, the count of non-finite samples; then every recorder.
+// The run's own bookkeeping of sample n: health (first fault, first divergence), the count of
+// non-finite samples, the largest Newton–Raphson count; then every recorder.
 struct SampleBook {
   const Model& model;
   SimResult& res;
   const SimOptions& opt;
-  MetricsAccumulator metrics;
   std::vector<Recorder*> recorders;
   int diverged_at = -1;     // entry of x that diverged first (−1: none)
   double diverged_value = 0.0;
+  long first_non_finite = -1;  // first sample with a non-finite q_d, q, q̇ or τ_m (−1: none)
 
   void record(long n, double t, const Eigen::VectorXd& x, const LoopSignals& io, std::uint32_t faults) {
     const int k = model.k;
@@ -82,7 +91,7 @@ struct SampleBook {
     const Reference& r = io.r;
     const Command& c = io.cmd;
     // the first sample whose update latched a fault, the first diverged plant state
-    RunHealth& h = res.metrics.health;
+    RunHealth& h = res.run_health;
     if (faults != 0 && !h.fault_sample) {
       h.fault_sample = n;
       h.fault_time_s = t;
@@ -94,13 +103,15 @@ struct SampleBook {
         h.divergence_time_s = t;
         diverged_at = e;
         diverged_value = x[e];
-        metrics.diverge();
       }
     }
     h.samples_run = n + 1;
-    metrics.add(r.q_d, q, dq, c.tau_m, c.nr_iterations);
-    if (!(r.q_d.allFinite() && q.allFinite() && dq.allFinite() && c.tau_m.allFinite())) ++res.non_finite_samples;
-    const SampleRecord sample{n, t, x, r, c, faults};
+    res.nr_iterations_max = std::max(res.nr_iterations_max, c.nr_iterations);
+    if (!(r.q_d.allFinite() && q.allFinite() && dq.allFinite() && c.tau_m.allFinite())) {
+      ++res.non_finite_samples;
+      if (first_non_finite < 0) first_non_finite = n;
+    }
+    const SampleRecord sample{n, t, x, r, c, faults, h.divergence_sample.has_value()};
     for (Recorder* rec : recorders) rec->record(sample);
   }
 };
@@ -108,7 +119,7 @@ struct SampleBook {
 }  // namespace
 
 SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_in, const VecRef& x0,
-                         const MetricsSpec& metrics) {
+                         const std::vector<Recorder*>& extra) {
   const Model& model = *model_;
   Plant& plant = *plant_;
   const int k = model.k;
@@ -138,10 +149,11 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
   res.log.k = k;
   LogRecorder log(model, opt_.log_every);
   TraceRecorder trace;
-  SampleBook book{model, res, opt_, MetricsAccumulator(metrics, T, k), {}, -1, 0.0};
+  SampleBook book{model, res, opt_, {}};
   if (opt_.keep_log) book.recorders.push_back(&log);
   if (opt_.keep_trace) book.recorders.push_back(&trace);
   book.recorders.insert(book.recorders.end(), opt_.recorders.begin(), opt_.recorders.end());
+  book.recorders.insert(book.recorders.end(), extra.begin(), extra.end());
   for (Recorder* rec : book.recorders) rec->begin(layout);
   // the reference with its steps in a schedule for this T, for the continuous loop's stage times;
   // the discrete loop walks it sample by sample (steps counted on, sines turned by a rotation)
@@ -173,7 +185,7 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       control_sample(controller, t, T, io);
       book.record(n, t, x, io, controller.faults());
       if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) {
-        res.metrics.health.interrupted = n < N;
+        res.run_health.interrupted = n < N;
         break;
       }
       if (n < N) hold_sample(plant, t, T, io, x);
@@ -200,7 +212,7 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       book.record(n, t, x, io, controller.faults());
       if (n == N) break;
       if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) {
-        res.metrics.health.interrupted = true;
+        res.run_health.interrupted = true;
         break;
       }
       if (method == Integrator::rk4) rk4.interval(f, t, T, m, y);
@@ -214,10 +226,10 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
   res.x_final = x;
   res.faults = controller.faults();
   res.integrator_steps = method != Integrator::dopri5 ? 0 : nz > 0 ? dp.steps : plant.integrator_steps() - steps0;
-  RunHealth health = std::move(res.metrics.health);
+  RunHealth& health = res.run_health;
   // a non-finite τ_m or q_d (the plant state was checked above) is a divergence too
-  if (!health.divergence_sample && book.metrics.divergence_sample() >= 0) {
-    health.divergence_sample = book.metrics.divergence_sample();
+  if (!health.divergence_sample && book.first_non_finite >= 0) {
+    health.divergence_sample = book.first_non_finite;
     health.divergence_time_s = static_cast<double>(*health.divergence_sample) * T;
     health.divergence = "a non-finite reference or motor torque";
   } else if (health.divergence_sample) {
@@ -226,12 +238,6 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
   health.status = health.divergence_sample ? RunStatus::diverged
                   : res.faults != 0        ? RunStatus::faulted
                                            : RunStatus::ok;
-  res.metrics = book.metrics.result();
-  res.metrics.health = std::move(health);
-  res.metrics.wall_time_s = res.wall_time_s;
-  res.metrics.faults = res.faults;
-  res.metrics.non_finite_samples = res.non_finite_samples;
-  res.nr_iterations_max = res.metrics.nr_iterations_max;
   return res;
 }
 

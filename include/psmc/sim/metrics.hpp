@@ -7,20 +7,10 @@
 #include <string>
 #include <vector>
 
-namespace psmc {
+#include "psmc/sim/recorder.hpp"
+#include "psmc/sim/simulation.hpp"
 
-/// Every controller sample of a run (n = 0..N, t_n = n T): the signals the metrics need.
-struct SampleTrace {
-  double T = 1e-3;             ///< sample period [s]
-  Eigen::MatrixXd q_d;         ///< [(N+1)×k] reference q_d(t_n) [rad]
-  Eigen::MatrixXd q;           ///< [(N+1)×k] link position q(t_n) of the plant [rad]
-  Eigen::MatrixXd dq;          ///< [(N+1)×k] link velocity q̇(t_n) of the plant [rad/s]
-  Eigen::MatrixXd tau_m;       ///< [(N+1)×k] motor torque τ_m(n) held on [t_n, t_{n+1}) [N m]
-  std::vector<int> nr_iterations;  ///< [N+1] Newton–Raphson steps of each sample
-  long samples() const { return static_cast<long>(q.rows()); }
-  int k() const { return static_cast<int>(q.cols()); }
-  void resize(long n_samples, int k);
-};
+namespace psmc {
 
 /// The event the after-event metrics refer to (docs/method.md §9).
 struct MetricsSpec {
@@ -48,28 +38,9 @@ struct JointMetrics {
   double tau_m_chatter_amplitude = 0.0;
 };
 
-/// Outcome of a run (docs/simulator.md, "Run status"): ok; faulted (the controller latched a
-/// fault, the plant stayed within its limits); diverged (the plant state became non-finite or left
-/// the divergence limits of SimOptions::divergence, whether or not the controller noticed).
-enum class RunStatus { ok, faulted, diverged };
-/// "ok", "faulted", "diverged" (the metrics.json value).
-const char* to_string(RunStatus s);
-
-/// When and how a run failed; every field unset in a healthy run.
-struct RunHealth {
-  RunStatus status = RunStatus::ok;
-  std::optional<long> fault_sample;         ///< first sample n whose update latched a controller fault
-  std::optional<double> fault_time_s;       ///< its time t_n [s]
-  std::optional<long> divergence_sample;    ///< first diverged sample n
-  std::optional<double> divergence_time_s;  ///< its time t_n [s]
-  std::string divergence;                   ///< what diverged first, e.g. "q3 = 4.5 rad outside [-3.14, 3.14] +- 1 rad"
-  bool interrupted = false;                 ///< the run was stopped early (SimOptions::stop)
-  long samples_run = 0;                     ///< samples computed (N + 1 unless interrupted)
-};
-
 struct RunMetrics {
   std::vector<JointMetrics> joints;  ///< [k]
-  RunHealth health;                  ///< status, first fault and first divergence (set by the simulator)
+  RunHealth health;                  ///< status, first fault and first divergence (the simulator's)
   int nr_iterations_max = 0;         ///< largest Newton–Raphson iteration count of the run
   std::uint32_t faults = 0;          ///< controller fault bits latched at the end of the run (Fault)
   long non_finite_samples = 0;       ///< samples with a non-finite q_d, q, q̇ or τ_m
@@ -147,5 +118,21 @@ class MetricsAccumulator {
 /// (searched to the end of the run). Settling: t_{m+1} − t_e where m ≥ n_e is the last sample with
 /// |q − q_d| > band·|J| (0 if none, null if m is the final sample).
 RunMetrics compute_metrics(const SampleTrace& trace, const MetricsSpec& spec);
+
+/// The metrics as a recorder of the run (sim/recorder.hpp): a MetricsAccumulator fed every sample
+/// as the loop produces it, with the divergence the loop found.
+class MetricsRecorder final : public Recorder {
+ public:
+  explicit MetricsRecorder(const MetricsSpec& spec) : spec_(spec) {}
+  void begin(const RunLayout& run) override;
+  void record(const SampleRecord& sample) override;
+  /// The metrics of the samples recorded, with the run's health, faults, non-finite count and
+  /// wall time from `run` (the result the loop returned).
+  RunMetrics result(const SimResult& run) const;
+
+ private:
+  MetricsSpec spec_;
+  MetricsAccumulator acc_;
+};
 
 }  // namespace psmc

@@ -12,7 +12,6 @@
 
 #include "psmc/control/controller.hpp"
 #include "psmc/model/model.hpp"
-#include "psmc/sim/metrics.hpp"
 
 namespace psmc {
 
@@ -32,6 +31,7 @@ struct SampleRecord {
   const Reference& reference; ///< q_d, q̇_d of sample n
   const Command& command;     ///< τ_m(n) and the controller's other outputs
   std::uint32_t faults;       ///< controller fault bits latched after the update of sample n
+  bool diverged;              ///< the plant state has diverged at this sample or before (RunHealth)
 };
 
 /// Receives every sample of a run, in order, from the loop (Simulator::run).
@@ -42,6 +42,19 @@ class Recorder {
   virtual void begin(const RunLayout& run) { (void)run; }
   /// Sample n. Called from the loop: an exception it throws ends the run (and propagates).
   virtual void record(const SampleRecord& sample) = 0;
+};
+
+/// Every controller sample of a run (n = 0..N, t_n = n T): the signals the metrics need.
+struct SampleTrace {
+  double T = 1e-3;             ///< sample period [s]
+  Eigen::MatrixXd q_d;         ///< [(N+1)×k] reference q_d(t_n) [rad]
+  Eigen::MatrixXd q;           ///< [(N+1)×k] link position q(t_n) of the plant [rad]
+  Eigen::MatrixXd dq;          ///< [(N+1)×k] link velocity q̇(t_n) of the plant [rad/s]
+  Eigen::MatrixXd tau_m;       ///< [(N+1)×k] motor torque τ_m(n) held on [t_n, t_{n+1}) [N m]
+  std::vector<int> nr_iterations;  ///< [N+1] Newton–Raphson steps of each sample
+  long samples() const { return static_cast<long>(q.rows()); }
+  int k() const { return static_cast<int>(q.cols()); }
+  void resize(long n_samples, int k);
 };
 
 /// Logged rows, row-major [rows × (1 + 10k)]: t, then per joint i

@@ -14,11 +14,11 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "psmc/control/controller.hpp"
-#include "psmc/sim/metrics.hpp"
 #include "psmc/sim/plant.hpp"
 #include "psmc/sim/recorder.hpp"
 #include "psmc/sim/reference.hpp"
@@ -62,19 +62,37 @@ struct SimOptions {
   const std::atomic<bool>* stop = nullptr;
 };
 
+/// Outcome of a run (docs/simulator.md, "Run status"): ok; faulted (the controller latched a
+/// fault, the plant stayed within its limits); diverged (the plant state became non-finite or left
+/// the divergence limits of SimOptions::divergence, whether or not the controller noticed).
+enum class RunStatus { ok, faulted, diverged };
+/// "ok", "faulted", "diverged" (the metrics.json value).
+const char* to_string(RunStatus s);
+
+/// When and how a run failed; every field unset in a healthy run.
+struct RunHealth {
+  RunStatus status = RunStatus::ok;
+  std::optional<long> fault_sample;         ///< first sample n whose update latched a controller fault
+  std::optional<double> fault_time_s;       ///< its time t_n [s]
+  std::optional<long> divergence_sample;    ///< first diverged sample n
+  std::optional<double> divergence_time_s;  ///< its time t_n [s]
+  std::string divergence;                   ///< what diverged first, e.g. "q3 = 4.5 rad outside [-3.14, 3.14] +- 1 rad"
+  bool interrupted = false;                 ///< the run was stopped early (SimOptions::stop)
+  long samples_run = 0;                     ///< samples computed (N + 1 unless interrupted)
+};
+
 struct SimResult {
   std::string controller;      ///< controller.name()
   SimLog log;                  ///< logged rows (SimOptions::keep_log; else 0 rows)
   SampleTrace trace;           ///< every sample (SimOptions::keep_trace; else 0 rows)
-  RunMetrics metrics;          ///< docs/method.md §9 on every sample (wall_time_s set), for the MetricsSpec given to run()
   Eigen::VectorXd x_final;     ///< [4k] plant state at t_N
   double wall_time_s = 0.0;    ///< the loop only (allocation of the result before, metrics after)
   int nr_iterations_max = 0;   ///< largest Newton–Raphson step count of any sample
   long non_finite_samples = 0; ///< samples with a non-finite q_d, q, q̇ or τ_m (0 in a healthy run)
   std::uint32_t faults = 0;    ///< controller fault bits latched at the end
   long integrator_steps = 0;   ///< dopri5 accepted steps (0 for RK4)
-  /// Status, first fault, first divergence, interruption (metrics.health).
-  const RunHealth& health() const { return metrics.health; }
+  RunHealth run_health;        ///< status, first fault, first divergence, interruption
+  const RunHealth& health() const { return run_health; }
 };
 
 /// Owns the plant, the sensor model and every buffer of the loop for one model and options.
@@ -92,12 +110,13 @@ class Simulator {
   const SimOptions& options() const { return opt_; }
 
   /// Runs the closed loop from x0 [4k] at the controller's period T = controller.period();
-  /// resets the controller first (controller.reset with the sensors at t = 0). The metrics of
-  /// `metrics` are computed on every sample as it is produced. Throws InputError if ref.k() or
-  /// x0 do not match the model, T is not > 0, or the continuous form is combined with non-ideal
-  /// sensors or the MuJoCo plant.
+  /// resets the controller first (controller.reset with the sensors at t = 0). Every sample goes
+  /// to the recorders (the built-in log and trace, then SimOptions::recorders and `extra`, e.g. a
+  /// MetricsRecorder) as it is produced. Throws InputError if ref.k() or x0 do not match the
+  /// model, T is not > 0, or the continuous form is combined with non-ideal sensors or the
+  /// MuJoCo plant.
   SimResult run(Controller& controller, const ReferenceTrajectory& ref, const VecRef& x0,
-                const MetricsSpec& metrics = {});
+                const std::vector<Recorder*>& extra = {});
 
  private:
   const Model* model_;
