@@ -1,5 +1,6 @@
 // Actuator file: parse_actuators on the compact4 chain, then validation.
 #include "fuzz_common.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/io/robot_files.hpp"
 
 PSMC_FUZZ_TARGET(fuzz_actuators) {
@@ -7,6 +8,6 @@ PSMC_FUZZ_TARGET(fuzz_actuators) {
   return psmc::fuzz::guarded([&] {
     psmc::Model m = chain;
     psmc::io::parse_actuators(m, psmc::fuzz::text(data, size), "fuzz.yaml");
-    psmc::validate_model(m, 64);
+    psmc::require_valid_model(m, 64);
   });
 }

@@ -1,5 +1,6 @@
-// URDF loader: parse_urdf_chain + validate_model on arbitrary text.
+// URDF loader: parse_urdf_chain + require_valid_model on arbitrary text.
 #include "fuzz_common.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/io/robot_files.hpp"
 
 PSMC_FUZZ_TARGET(fuzz_urdf) {
@@ -11,6 +12,6 @@ PSMC_FUZZ_TARGET(fuzz_urdf) {
     m.B.setConstant(m.k, 0.1);
     m.D_m.setConstant(m.k, 0.1);
     m.Gamma.setConstant(m.k, 10.0);
-    if (m.k <= 12) psmc::validate_model(m, 64);
+    if (m.k <= 12) psmc::require_valid_model(m, 64);
   });
 }

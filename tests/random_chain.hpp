@@ -7,7 +7,7 @@
 //   - inertias of solid boxes (edges 0.02–0.3 m) in random orientations, so the principal
 //     moments satisfy the triangle inequality strictly,
 //   - actuators K_t ∈ [50, 300], D_t ∈ [0.5, 3], B ∈ [0.05, 1], D_m ∈ [0.1, 2], Γ ∈ [10, 50],
-//     ranges [−π, π]; K_t is doubled until validate_model() accepts the uniqueness bound of docs/method.md §2.
+//     ranges [−π, π]; K_t is doubled until require_valid_model() accepts the uniqueness bound of docs/method.md §2.
 // Same (k, seed) → same model (std::mt19937_64; libstdc++'s distributions).
 // random_chain(k, seed, ActuatorDraw::wide): the same chain with K_t log-uniform in [50, 5000] and
 // B log-uniform in [0.005, 2] (the gain design's test range); the default draw is unchanged.
@@ -17,6 +17,7 @@
 #include <random>
 #include <string>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/model/model.hpp"
 
@@ -101,7 +102,7 @@ inline Model random_chain(int k, std::uint64_t seed, ActuatorDraw draw = Actuato
   // stiffen until the equivalent position is unique (docs/method.md §2)
   for (int attempt = 0;; ++attempt) {
     try {
-      validate_model(m);
+      require_valid_model(m);
       return m;
     } catch (const ModelError&) {
       if (attempt >= 30) throw;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <string>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/model/model.hpp"
 
 namespace psmc::test {
@@ -69,7 +70,7 @@ inline Model ur5_like() {
                         {5, 5, 3, 0.5, 0.2, 0.2}, {150, 150, 150, 28, 28, 28});
   m.q_min = Eigen::VectorXd::Constant(6, -pi);
   m.q_max = Eigen::VectorXd::Constant(6, pi);
-  validate_model(m);
+  require_valid_model(m);
   return m;
 }
 
@@ -111,7 +112,7 @@ inline Model panda_like() {
   hi << 2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973;
   m.q_min = lo;
   m.q_max = hi;
-  validate_model(m);
+  require_valid_model(m);
   return m;
 }
 

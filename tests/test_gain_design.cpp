@@ -16,6 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/gain_design.hpp"
@@ -34,7 +35,7 @@ using namespace psmc;
 Model compact4_heavy_elbow() {
   Model m = io::load_default_robot();
   m.B << 0.6, 0.6, 0.3, 0.3;
-  validate_model(m);
+  require_valid_model(m);
   return m;
 }
 

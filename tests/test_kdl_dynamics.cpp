@@ -18,6 +18,7 @@
 
 #include "kdl_chain.hpp"
 #include "random_chain.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "tolerances.hpp"
@@ -147,7 +148,7 @@ TEST(KdlDynamics, RandomChainsWithCoordinateAxes) {
       }
       // the new axes change ∂g/∂q: stiffen until the uniqueness bound holds again
       for (bool ok = false; !ok;) try {
-          psmc::validate_model(model, 64);
+          psmc::require_valid_model(model, 64);
           ok = true;
         } catch (const psmc::ModelError&) {
           model.K_t *= 2.0;

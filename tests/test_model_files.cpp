@@ -11,6 +11,7 @@
 #include <fstream>
 #include <regex>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
@@ -38,7 +39,7 @@ std::string load_error(const std::string& urdf, const std::string& yaml) {
   try {
     Model m = io::parse_urdf_chain(urdf, "arm.urdf");
     io::parse_actuators(m, yaml, "arm.yaml");
-    validate_model(m, 256);
+    require_valid_model(m, 256);
   } catch (const Error& e) {
     return e.what();
   }
@@ -67,8 +68,9 @@ TEST(ModelFiles, Compact4LoadsWithSpecValues) {
   crba(m, d, Eigen::VectorXd::Zero(4));
   EXPECT_NEAR(d.M(2, 2), 0.0055, 1e-12);
   // the uniqueness condition holds with margin (max ‖∂g/∂q‖ ≈ 9.7 vs λ_min(K_t) = 103)
-  EXPECT_GT(m.J_U_min, 80.0);
-  EXPECT_LT(m.max_dgdq_norm, 20.0);
+  const UniquenessReport u = check_uniqueness(m);
+  EXPECT_GT(u.margin(), 80.0);
+  EXPECT_LT(u.max_dgdq_norm, 20.0);
 }
 
 TEST(ModelFiles, DefaultRobotIsCachedButReadAgainWhenItsFilesChange) {
@@ -240,7 +242,7 @@ std::string point_mass(const std::string& mass, const std::string& xyz) {
 Model load_ok(const std::string& urdf) {
   Model m = io::parse_urdf_chain(urdf, "arm.urdf");
   io::parse_actuators(m, kYaml, "arm.yaml");
-  validate_model(m, 256);
+  require_valid_model(m, 256);
   return m;
 }
 
@@ -330,14 +332,60 @@ TEST(ModelFiles, EachLinkMustStillBePhysicallySane) {
                             "iyz=\"0\" izz=\"0.001\"/></inertial>";
   EXPECT_THAT(load_error(edit(kUrdf, "</robot>", fixed_link("forearm", "tool0", "0 0 -0.32", neg_I) + "</robot>"), kYaml),
               AllOf(HasSubstr("link 'tool0'"), HasSubstr("positive semi-definite")));
-  // validate_model on a model built in code: a massless, inertia-free body is named
+  // require_valid_model on a model built in code: a massless, inertia-free body is named
   Model m = io::load_default_robot();
   m.links[2].mass = 0.0;
   m.links[2].inertia.setZero();
   try {
-    validate_model(m, 64);
+    require_valid_model(m, 64);
     FAIL() << "accepted";
   } catch (const ModelError& e) {
     EXPECT_THAT(std::string(e.what()), AllOf(HasSubstr("body 'upper_arm'"), HasSubstr("no mass and no inertia")));
   }
+}
+
+TEST(ModelFiles, CheckModelReportsEveryProblemAndRequireValidModelThrowsTheFirst) {
+  // a valid model: no problem, and the reports are those of the separate checks
+  const Model good = io::load_default_robot();
+  const ModelReport ok = check_model(good, 256);
+  EXPECT_TRUE(ok.ok());
+  EXPECT_EQ(ok.uniqueness.max_dgdq_norm, check_uniqueness(good, 256).max_dgdq_norm);
+  EXPECT_EQ(ok.uniqueness.samples, 256);
+  EXPECT_EQ(ok.mass.ratio_min, check_mass_matrix(good, 256).ratio_min);
+  const FastestMode fm = find_fastest_mode(good);
+  EXPECT_EQ(ok.fastest.frequency, fm.frequency);
+  EXPECT_EQ(ok.fastest.rate, fm.rate);
+  EXPECT_EQ(ok.fastest.joint, fm.joint);
+  EXPECT_NO_THROW(require_valid_model(good, 256));
+  // three problems: every one is reported, in require_valid_model's order, and the dynamic
+  // checks are not run on invalid values
+  Model bad = good;
+  bad.links[2].mass = 0.0;
+  bad.links[2].inertia.setZero();
+  bad.B[1] = 0.0;
+  bad.q_min[3] = bad.q_max[3];
+  const ModelReport r = check_model(bad, 256);
+  ASSERT_EQ(r.problems.size(), 3u);
+  EXPECT_THAT(r.problems[0], HasSubstr("no mass and no inertia"));
+  EXPECT_THAT(r.problems[1], HasSubstr("joint 2 ('shoulder_abduction'): B must be > 0"));
+  EXPECT_THAT(r.problems[2], HasSubstr("range must be finite with lower < upper"));
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.mass.samples, 0);
+  EXPECT_EQ(r.uniqueness.samples, 0);
+  EXPECT_EQ(r.fastest.samples, 0);
+  try {
+    require_valid_model(bad, 256);
+    FAIL() << "accepted";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(std::string(e.what()), r.problems[0]);
+  }
+  // the uniqueness condition fails alone: its report is there with the message
+  Model soft = good;
+  soft.K_t.setConstant(5.0);
+  const ModelReport u = check_model(soft, 256);
+  ASSERT_EQ(u.problems.size(), 1u);
+  EXPECT_THAT(u.problems[0], HasSubstr("not guaranteed unique"));
+  EXPECT_FALSE(u.uniqueness.ok());
+  EXPECT_TRUE(u.mass.ok());
+  EXPECT_GT(u.fastest.samples, 0);
 }

@@ -2,6 +2,7 @@
 // Small models built in code, shared by the tests.
 #include <Eigen/Core>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/model/model.hpp"
 
 namespace psmc::test {
@@ -29,7 +30,7 @@ inline Model linear_sea() {
   m.Gamma = Eigen::VectorXd::Constant(1, 10.0);
   m.q_min = Eigen::VectorXd::Constant(1, -3.14);
   m.q_max = Eigen::VectorXd::Constant(1, 3.14);
-  validate_model(m);
+  require_valid_model(m);
   return m;
 }
 

@@ -13,6 +13,7 @@
 
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/mujoco_model.hpp"
@@ -249,7 +250,7 @@ TEST(MujocoDynamics, CrossCheckDetectsAModelMismatch) {
 TEST(RandomChain, IsDeterministicAndValid) {
   const Model a = test::random_chain(5, 42), b = test::random_chain(5, 42), c = test::random_chain(5, 43);
   EXPECT_EQ(a.k, 5);
-  EXPECT_GT(a.J_U_min, 0.0);
+  EXPECT_GT(check_uniqueness(a).margin(), 0.0);
   EXPECT_EQ(a.links[3].inertia, b.links[3].inertia);
   EXPECT_EQ(a.K_t, b.K_t);
   EXPECT_NE(a.links[3].axis, c.links[3].axis);

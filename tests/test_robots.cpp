@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "kdl_chain.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/scenario.hpp"
@@ -146,17 +147,18 @@ TEST(Robots, ShippedArmsLoadWithTheirToolFramesMerged) {
     EXPECT_GT(m->K_t[0], m->K_t[m->k - 1]);
     EXPECT_GT(m->B[0], m->B[m->k - 1]);
     // the uniqueness condition of q̄ holds with margin
-    EXPECT_GT(m->J_U_min, 0.5 * m->K_t.minCoeff()) << m->name;
+    EXPECT_GT(check_uniqueness(*m).margin(), 0.5 * m->K_t.minCoeff()) << m->name;
     EXPECT_TRUE(check_mass_matrix(*m).ok());
   }
   // Panda joint ranges (joint 4 is always bent, joint 6 nearly one-sided)
   EXPECT_EQ(s7.q_min[3], -3.0718);
   EXPECT_EQ(s7.q_max[3], -0.0698);
   EXPECT_EQ(s7.q_max[5], 3.7525);
+  const ModelReport r6 = check_model(s6), r7 = check_model(s7);
   std::printf("sea6: max |dg/dq| %.1f N m/rad, |Im s| %.0f rad/s (joint %d), |s| %.0f /s; sea7: max |dg/dq| %.1f, "
               "|Im s| %.0f rad/s (joint %d), |s| %.0f /s\n",
-              s6.max_dgdq_norm, s6.fastest_mode_frequency, s6.fastest_mode_joint + 1, s6.fastest_mode_rate,
-              s7.max_dgdq_norm, s7.fastest_mode_frequency, s7.fastest_mode_joint + 1, s7.fastest_mode_rate);
+              r6.uniqueness.max_dgdq_norm, r6.fastest.frequency, r6.fastest.joint + 1, r6.fastest.rate,
+              r7.uniqueness.max_dgdq_norm, r7.fastest.frequency, r7.fastest.joint + 1, r7.fastest.rate);
 }
 
 TEST(Robots, MassMatrixAndGravityOfTheShippedArmsAgreeWithKdlFromTheUrdf) {
@@ -248,8 +250,9 @@ TEST(Robots, DefaultSubstepsFollowTheFastestMode) {
   // the rule: max(ceil(|Im s|max T / 0.1), ceil(|s|max T / 1)), from a second computation
   for (const Model& m : {c4, sea(6), sea(7)}) {
     const FastestMode fm = find_fastest_mode(m, 64);
-    EXPECT_EQ(fm.rate, m.fastest_mode_rate);
-    EXPECT_EQ(fm.frequency, m.fastest_mode_frequency);
+    const FastestMode reported = check_model(m).fastest;
+    EXPECT_EQ(fm.rate, reported.rate);
+    EXPECT_EQ(fm.frequency, reported.frequency);
     EXPECT_LE(fm.frequency, fm.rate);
     for (const double T : {5e-4, 1e-3, 2e-3}) {
       const double need = std::max(fm.frequency * T / kRk4MaxFrequencyStep, fm.rate * T / kRk4MaxRateStep);
@@ -276,14 +279,12 @@ TEST(Robots, DefaultSubstepsFollowTheFastestMode) {
   one.Gamma = Eigen::VectorXd::Constant(1, 10.0);
   one.q_min = Eigen::VectorXd::Constant(1, -3.0);
   one.q_max = Eigen::VectorXd::Constant(1, 3.0);
-  validate_model(one, 64);
-  EXPECT_NEAR(one.fastest_mode_frequency, std::sqrt(400.0 * (1 / 0.01 + 1 / 0.012)), 1e-9);
-  EXPECT_NEAR(one.fastest_mode_rate, one.fastest_mode_frequency, 1e-9);
-  // a model built in code and never validated: the plant finds the mode itself
-  Model raw = one;
-  raw.fastest_mode_rate = 0.0;
-  EXPECT_EQ(auto_substeps(raw, 1e-3), auto_substeps(one, 1e-3));
-  EXPECT_EQ(Plant(raw).substeps(1e-3), auto_substeps(one, 1e-3));
+  require_valid_model(one, 64);
+  const FastestMode f1 = find_fastest_mode(one);
+  EXPECT_NEAR(f1.frequency, std::sqrt(400.0 * (1 / 0.01 + 1 / 0.012)), 1e-9);
+  EXPECT_NEAR(f1.rate, f1.frequency, 1e-9);
+  // the plant finds the mode itself
+  EXPECT_EQ(Plant(one).substeps(1e-3), auto_substeps(one, 1e-3));
 }
 
 TEST(Robots, DefaultIntegrationOfTheShippedArmsMatchesDopri5) {
@@ -295,9 +296,10 @@ TEST(Robots, DefaultIntegrationOfTheShippedArmsMatchesDopri5) {
   }
   for (const auto& [m, q0] : cases) {
     const Accuracy a = plant_against_dopri5(m, q0, 400, 11);
+    const FastestMode fm = find_fastest_mode(m);
     std::printf("%s: |Im s| %.0f rad/s (joint %d), |s| %.0f /s: %d sub-steps, max |q_rk4 - q_dopri5| = %.2e rad "
                 "(2 sub-steps: %.2e; travel %.3f rad)\n",
-                m.name.c_str(), m.fastest_mode_frequency, m.fastest_mode_joint + 1, m.fastest_mode_rate, a.substeps,
+                m.name.c_str(), fm.frequency, fm.joint + 1, fm.rate, a.substeps,
                 a.error, a.error_2, a.travel);
     EXPECT_GT(a.travel, 1e-3) << m.name;
     EXPECT_LT(a.error, tol::rk4_vs_dopri5) << m.name;
@@ -345,7 +347,7 @@ TEST(Robots, DefaultIntegrationOfRandomChainsMatchesDopri5) {
     // stiffen until q̄ is unique (docs/method.md §2), as random_chain does
     for (int attempt = 0;; ++attempt) {
       try {
-        validate_model(m, 512);
+        require_valid_model(m, 512);
         break;
       } catch (const ModelError&) {
         ASSERT_LT(attempt, 30);
@@ -353,9 +355,10 @@ TEST(Robots, DefaultIntegrationOfRandomChainsMatchesDopri5) {
       }
     }
     const Accuracy a = plant_against_dopri5(m, Eigen::VectorXd::Constant(k, 0.3), 250, 100 + static_cast<std::uint64_t>(c));
+    const FastestMode fm = find_fastest_mode(m);
     std::printf("random k=%d: |Im s| %.0f rad/s, |s| %.0f /s: %d sub-steps, max |q_rk4 - q_dopri5| = %.2e rad (2 sub-steps: "
                 "%.2e)\n",
-                k, m.fastest_mode_frequency, m.fastest_mode_rate, a.substeps, a.error, a.error_2);
+                k, fm.frequency, fm.rate, a.substeps, a.error, a.error_2);
     EXPECT_GT(a.travel, 1e-4) << m.name;
     EXPECT_LT(a.error, tol::rk4_vs_dopri5) << m.name;
     worst = std::max(worst, a.error);

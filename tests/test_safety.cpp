@@ -17,6 +17,7 @@
 #include "psmc/control/controller.hpp"
 #include "psmc/control/safety.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/controller_params.hpp"
@@ -164,7 +165,7 @@ Model panda_class_arm(double wrist_K_t = 400, double wrist_B = 0.05) {
     m.q_min[i] = a.lo;
     m.q_max[i] = a.hi;
   }
-  validate_model(m);
+  require_valid_model(m);
   return m;
 }
 
@@ -406,7 +407,7 @@ Model wide_random_robot(int k, std::uint64_t seed) {
   }
   for (int attempt = 0;; ++attempt) {
     try {
-      validate_model(m);
+      require_valid_model(m);
       return m;
     } catch (const ModelError&) {
       if (attempt >= 30) throw;

@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/paths.hpp"
 #include "psmc/io/yaml_util.hpp"
@@ -54,7 +55,7 @@ struct Body {
 // Each link must be physically sane on its own: mass >= 0 and finite, inertia finite, positive
 // semi-definite and satisfying the triangle inequality. Zero mass, zero inertia (a `tool0`
 // frame) and a point mass are accepted here; whether the body a moving joint carries after the
-// merge is valid is decided by the caller (check_merged_body) and by validate_model (M(q) > 0).
+// merge is valid is decided by the caller (check_merged_body) and by require_valid_model (M(q) > 0).
 Body link_body(const urdf::Link& link, const Eigen::Matrix3d& R, const Eigen::Vector3d& p, const std::string& file) {
   Body b;
   if (!link.inertial) return b;
@@ -389,7 +390,7 @@ void load_actuators(Model& model, const std::string& path) {
 Model load_robot(const std::string& urdf_path, const std::string& actuators_path) {
   Model model = load_urdf_chain(urdf_path);
   load_actuators(model, actuators_path);
-  validate_model(model);
+  require_valid_model(model);
   return model;
 }
 

@@ -12,6 +12,7 @@
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/dynamics/data.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/sim/reference.hpp"
@@ -258,7 +259,7 @@ Model single_joint(const Model& model, int i, double m) {
     *dst = Eigen::VectorXd::Constant(1, (*src)[i]);
   s.q_min = Eigen::VectorXd::Constant(1, -3.14159265358979323846);
   s.q_max = Eigen::VectorXd::Constant(1, 3.14159265358979323846);
-  validate_model(s, 8);
+  require_valid_model(s, 8);
   return s;
 }
 

@@ -8,16 +8,8 @@ namespace psmc {
 
 namespace {
 
-// The model's fastest modes: stored by validate_model, computed for a model built in code.
-FastestMode fastest_modes(const Model& model) {
-  if (model.fastest_mode_rate > 0.0) {
-    FastestMode f;
-    f.frequency = model.fastest_mode_frequency;
-    f.rate = model.fastest_mode_rate;
-    return f;
-  }
-  return find_fastest_mode(model);
-}
+// The model's fastest modes (64 poses, once per plant or per choice of sub-steps).
+FastestMode fastest_modes(const Model& model) { return find_fastest_mode(model); }
 
 int substeps_for(const FastestMode& f, double T) {
   // the stricter of the oscillation and the decay-rate bounds, at least 1; a non-finite value

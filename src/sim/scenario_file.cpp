@@ -9,6 +9,7 @@
 #include <optional>
 #include <sstream>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/gain_design.hpp"
@@ -98,7 +99,7 @@ Model parse_model(const YamlCursor& root, const std::string& base_dir, const Sce
   }
   if (changed) {
     try {
-      validate_model(model);
+      require_valid_model(model);
     } catch (const Error& e) {
       m.fail(std::string("the overridden model is invalid: ") + e.what());
     }

@@ -1,6 +1,6 @@
 #pragma once
 // Loading a robot: a URDF serial chain (urdfdom) plus an actuator file (YAML), see
-// docs/model.md for the formats. The result is validated (validate_model) before it is returned.
+// docs/model.md for the formats. The result is validated (require_valid_model, dynamics/model_check.hpp) before it is returned.
 #include <string>
 
 #include "psmc/model/model.hpp"

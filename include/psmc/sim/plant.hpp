@@ -7,6 +7,7 @@
 
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/model/model.hpp"
 #include "psmc/sim/integrators.hpp"
 
@@ -25,20 +26,19 @@ struct IntegratorOptions {
 };
 
 /// Largest |Im s| h of the default RK4 step h = T / substeps over the plant's modes s
-/// (Model::fastest_mode_frequency): RK4's error per step on an oscillation is ≈ (|s| h)^5 / 120
+/// (FastestMode::frequency): RK4's error per step on an oscillation is ≈ (|s| h)^5 / 120
 /// of its amplitude and accumulates over the lightly damped mode's many periods; 0.1 keeps the
 /// link positions within 1e-6 rad of a tight dopri5 run (tests/test_robots.cpp,
 /// docs/simulator.md) and gives compact4 (|Im s| ≈ 103 rad/s) the 2 sub-steps it had at 1 ms.
 inline constexpr double kRk4MaxFrequencyStep = 0.1;
-/// Largest |s| h over every mode (Model::fastest_mode_rate), real decay rates included: RK4 is
+/// Largest |s| h over every mode (FastestMode::rate), real decay rates included: RK4 is
 /// stable to |s| h ≈ 2.8; 1 keeps a factor 2.8 from that, and the error of a mode that decays
 /// within a few steps does not accumulate.
 inline constexpr double kRk4MaxRateStep = 1.0;
 
 /// Default RK4 sub-steps per sample of period T [s]:
 ///   max(1, ceil(ω T / kRk4MaxFrequencyStep), ceil(r T / kRk4MaxRateStep)),
-/// ω = model.fastest_mode_frequency, r = model.fastest_mode_rate (find_fastest_mode when the
-/// model was not validated).
+/// ω and r the frequency and rate of find_fastest_mode(model).
 int auto_substeps(const Model& model, double T);
 
 /// opt with substeps = auto_substeps(model, T) and substeps_auto = true when opt.substeps is 0;

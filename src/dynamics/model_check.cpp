@@ -1,15 +1,17 @@
-// Model validation and the uniqueness condition of docs/method.md §2.
+// The checks of a robot Model that need its dynamics: M(q) positive definite, the uniqueness
+// condition of docs/method.md §2, the fastest mode of the plant eq. (3)–(5) at rest.
+#include "psmc/dynamics/model_check.hpp"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <random>
 #include <sstream>
+#include <utility>
 
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
-#include "psmc/model/model.hpp"
 
 namespace psmc {
 
@@ -19,15 +21,27 @@ std::string joint_label(const Model& m, int i) {
   return "joint " + std::to_string(i + 1) + " ('" + m.links[i].joint_name + "')";
 }
 
-void check_vector(const Model& m, const Eigen::VectorXd& v, const char* name, bool strictly_positive) {
-  if (v.size() != m.k)
-    throw ModelError(m.source + ": " + name + " has " + std::to_string(v.size()) + " entries, expected " +
-                     std::to_string(m.k) + " (one per joint)");
+// A problem found: thrown at once by require_valid_model, collected by check_model.
+struct Problems {
+  bool first_only;
+  std::vector<std::string>& list;
+  void operator()(std::string message) {
+    if (first_only) throw ModelError(message);
+    list.push_back(std::move(message));
+  }
+};
+
+void check_vector(const Model& m, const Eigen::VectorXd& v, const char* name, bool strictly_positive, Problems& problem) {
+  if (v.size() != m.k) {
+    problem(m.source + ": " + name + " has " + std::to_string(v.size()) + " entries, expected " +
+            std::to_string(m.k) + " (one per joint)");
+    return;
+  }
   for (int i = 0; i < m.k; ++i) {
     const bool bad = !std::isfinite(v[i]) || (strictly_positive ? v[i] <= 0.0 : v[i] < 0.0);
     if (bad)
-      throw ModelError(m.source + ": " + joint_label(m, i) + ": " + name + " must be " +
-                       (strictly_positive ? "> 0" : ">= 0") + " and finite, got " + std::to_string(v[i]));
+      problem(m.source + ": " + joint_label(m, i) + ": " + name + " must be " + (strictly_positive ? "> 0" : ">= 0") +
+              " and finite, got " + std::to_string(v[i]));
   }
 }
 
@@ -38,26 +52,6 @@ double spectral_norm_sym(const Eigen::MatrixXd& A) {
 }
 
 }  // namespace
-
-void for_each_sampled_pose(const Model& model, int samples, const std::function<void(const Eigen::VectorXd&)>& f) {
-  Eigen::VectorXd q(model.k);
-  std::mt19937_64 rng(12345);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  int n = 0;
-  // centre and every corner of the range box (up to 2^10), then pseudo-random samples
-  f(0.5 * (model.q_min + model.q_max));
-  ++n;
-  if (model.k <= 10) {
-    for (long c = 0; c < (1L << model.k); ++c, ++n) {
-      for (int i = 0; i < model.k; ++i) q[i] = (c >> i) & 1 ? model.q_max[i] : model.q_min[i];
-      f(q);
-    }
-  }
-  for (; n < samples; ++n) {
-    for (int i = 0; i < model.k; ++i) q[i] = model.q_min[i] + u(rng) * (model.q_max[i] - model.q_min[i]);
-    f(q);
-  }
-}
 
 MassMatrixReport check_mass_matrix(const Model& model, int samples) {
   MassMatrixReport r;
@@ -139,45 +133,59 @@ UniquenessReport check_uniqueness(const Model& model, int samples) {
   return r;
 }
 
-void validate_model(Model& m, int uniqueness_samples) {
-  if (m.k <= 0 || static_cast<int>(m.links.size()) != m.k)
-    throw ModelError(m.source + ": the model has " + std::to_string(m.links.size()) + " links for k = " +
-                     std::to_string(m.k));
-  if (!m.gravity.allFinite()) throw ModelError(m.source + ": gravity must be finite");
+namespace {
+
+// Every check of check_model in require_valid_model's order; the fastest mode only with_fastest.
+void check(const Model& m, int uniqueness_samples, Problems problem, bool with_fastest, ModelReport& r) {
+  if (m.k <= 0 || static_cast<int>(m.links.size()) != m.k) {
+    // nothing else can be indexed
+    problem(m.source + ": the model has " + std::to_string(m.links.size()) + " links for k = " + std::to_string(m.k));
+    return;
+  }
+  if (!m.gravity.allFinite()) problem(m.source + ": gravity must be finite");
   for (int i = 0; i < m.k; ++i) {
     const Link& L = m.links[i];
     const std::string where = m.source + ": body '" + L.body_name + "' (" + joint_label(m, i) + ")";
     // each merged body: mass >= 0, inertia PSD with the triangle inequality; zero mass or zero
     // inertia alone is a valid body (a point mass, a massless frame), both at once is not
     if (!std::isfinite(L.mass) || L.mass < 0.0)
-      throw ModelError(where + ": mass must be >= 0 and finite [kg], got " + std::to_string(L.mass));
-    if (!L.com.allFinite() || !L.p0.allFinite() || !L.R0.allFinite() || !L.inertia.allFinite())
-      throw ModelError(where + ": non-finite geometry or inertia");
-    if (std::fabs(L.axis.norm() - 1.0) > 1e-9) throw ModelError(where + ": joint axis must be a unit vector");
+      problem(where + ": mass must be >= 0 and finite [kg], got " + std::to_string(L.mass));
+    if (!L.com.allFinite() || !L.p0.allFinite() || !L.R0.allFinite() || !L.inertia.allFinite()) {
+      // the inertia checks below need finite values
+      problem(where + ": non-finite geometry or inertia");
+      continue;
+    }
+    if (std::fabs(L.axis.norm() - 1.0) > 1e-9) problem(where + ": joint axis must be a unit vector");
     if ((L.inertia - L.inertia.transpose()).cwiseAbs().maxCoeff() > 1e-12 * (1.0 + L.inertia.cwiseAbs().maxCoeff()))
-      throw ModelError(where + ": inertia must be symmetric");
+      problem(where + ": inertia must be symmetric");
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(L.inertia, Eigen::EigenvaluesOnly);
     const Eigen::Vector3d ev = es.eigenvalues();
     const double slack = 1e-12 * ev.cwiseAbs().sum();
-    if (ev.minCoeff() < -slack) throw ModelError(where + ": inertia must be positive semi-definite (principal moments >= 0)");
+    if (ev.minCoeff() < -slack) problem(where + ": inertia must be positive semi-definite (principal moments >= 0)");
     if (ev[0] + ev[1] < ev[2] - slack)
-      throw ModelError(where + ": principal moments violate the triangle inequality (I1 + I2 >= I3)");
+      problem(where + ": principal moments violate the triangle inequality (I1 + I2 >= I3)");
     if (L.mass == 0.0 && L.inertia.isZero(0.0))
-      throw ModelError(where + ": the body has no mass and no inertia, so the mass matrix M(q) would be singular; "
-                               "expected mass > 0 or a non-zero inertia");
+      problem(where + ": the body has no mass and no inertia, so the mass matrix M(q) would be singular; "
+                      "expected mass > 0 or a non-zero inertia");
   }
-  check_vector(m, m.K_t, "K_t", true);
-  check_vector(m, m.D_t, "D_t", false);
-  check_vector(m, m.B, "B", true);
-  check_vector(m, m.D_m, "D_m", false);
-  check_vector(m, m.Gamma, "torque_limit", true);
-  if (m.q_min.size() != m.k || m.q_max.size() != m.k) throw ModelError(m.source + ": joint ranges must have k entries");
-  for (int i = 0; i < m.k; ++i)
-    if (!std::isfinite(m.q_min[i]) || !std::isfinite(m.q_max[i]) || !(m.q_min[i] < m.q_max[i]))
-      throw ModelError(m.source + ": " + joint_label(m, i) + ": range must be finite with lower < upper");
+  check_vector(m, m.K_t, "K_t", true, problem);
+  check_vector(m, m.D_t, "D_t", false, problem);
+  check_vector(m, m.B, "B", true, problem);
+  check_vector(m, m.D_m, "D_m", false, problem);
+  check_vector(m, m.Gamma, "torque_limit", true, problem);
+  if (m.q_min.size() != m.k || m.q_max.size() != m.k) {
+    problem(m.source + ": joint ranges must have k entries");
+  } else {
+    for (int i = 0; i < m.k; ++i)
+      if (!std::isfinite(m.q_min[i]) || !std::isfinite(m.q_max[i]) || !(m.q_min[i] < m.q_max[i]))
+        problem(m.source + ": " + joint_label(m, i) + ": range must be finite with lower < upper");
+  }
+  // the dynamics need valid sizes and values
+  if (!r.problems.empty()) return;
   // M(q) positive definite over the joint range (a point mass on the axis of the last joint
   // passes every per-body check but leaves that joint without inertia)
-  const MassMatrixReport mr = check_mass_matrix(m, std::min(uniqueness_samples, 512));
+  r.mass = check_mass_matrix(m, std::min(uniqueness_samples, 512));
+  const MassMatrixReport& mr = r.mass;
   if (!mr.ok()) {
     std::ostringstream s;
     s << m.source << ": the mass matrix M(q) is singular at q = [" << mr.q_worst.transpose() << "] (smallest eigenvalue "
@@ -185,25 +193,34 @@ void validate_model(Model& m, int uniqueness_samples) {
       << " carries (with the links after it) no inertia about its axis there, e.g. only a point mass on the axis or "
          "a massless body; expected M(q) positive definite over the joint range (give body '"
       << m.links[mr.joint].body_name << "' a mass off the axis or an inertia about it)";
-    throw ModelError(s.str());
+    problem(s.str());
   }
   // uniqueness of q̄ (docs/method.md §2): λ_min(K_t) > max ‖∂g/∂q‖₂ over the joint range
-  const UniquenessReport u = check_uniqueness(m, uniqueness_samples);
+  r.uniqueness = check_uniqueness(m, uniqueness_samples);
+  const UniquenessReport& u = r.uniqueness;
   if (!u.ok()) {
     std::ostringstream s;
     s << m.source << ": the equivalent link position is not guaranteed unique (docs/method.md §2): lambda_min(K_t) = "
       << u.lambda_min_K_t << " N m/rad but max ||dg/dq||_2 = " << u.max_dgdq_norm << " N m/rad at q = ["
       << u.q_worst.transpose() << "]; short by " << -u.margin()
       << " N m/rad (stiffen the transmissions or lighten the links)";
-    throw ModelError(s.str());
+    problem(s.str());
   }
-  m.max_dgdq_norm = u.max_dgdq_norm;
-  m.J_U_min = u.margin();
-  // the fastest mode of the plant, for the default integration step (plant.hpp)
-  const FastestMode fm = find_fastest_mode(m);
-  m.fastest_mode_frequency = fm.frequency;
-  m.fastest_mode_rate = fm.rate;
-  m.fastest_mode_joint = fm.joint;
+  // the fastest mode of the plant (plant.hpp's default integration step) needs M⁻¹
+  if (with_fastest && mr.ok()) r.fastest = find_fastest_mode(m);
+}
+
+}  // namespace
+
+ModelReport check_model(const Model& model, int uniqueness_samples) {
+  ModelReport r;
+  check(model, uniqueness_samples, Problems{false, r.problems}, true, r);
+  return r;
+}
+
+void require_valid_model(const Model& model, int uniqueness_samples) {
+  ModelReport r;
+  check(model, uniqueness_samples, Problems{true, r.problems}, false, r);
 }
 
 }  // namespace psmc
