@@ -13,6 +13,8 @@ Layers, by the file's path (a header and its sources belong to the same target):
 Rules:
   core may include core, Eigen and the C++ standard library only (no third-party or POSIX header:
     mujoco, yaml-cpp, urdf, tinyxml, boost, CLI, ...);
+  model/ (the robot Model, pure data) may include of psmc only model/ and errors.hpp: the checks
+    that need the dynamics live in dynamics/model_check.hpp;
   io may include core and io; sim may include core, io and sim;
   a public header (include/psmc/) of io or sim may include, besides psmc, the standard library,
     Eigen and yaml-cpp only: urdfdom, tinyxml, MuJoCo and Boost are PRIVATE dependencies;
@@ -73,6 +75,18 @@ def layer_of_include(name):
     return "unknown"
 
 
+def is_model_file(rel):
+    """True for a file of model/ (include/psmc/model/, src/model/)."""
+    parts = rel.parts
+    return parts[:3] == ("include", "psmc", "model") or parts[:2] == ("src", "model")
+
+
+def model_may_include(name):
+    """True for the psmc headers a file of model/ may include: model/ and errors.hpp."""
+    parts = name.split("/")
+    return parts[1] == "errors.hpp" or parts[1] == "model"
+
+
 def is_eigen(name):
     return name.startswith("Eigen/") or name.startswith("unsupported/Eigen/")
 
@@ -100,6 +114,9 @@ def check_file(root, path):
                 if inc_layer not in ALLOWED[layer]:
                     allowed = " and ".join(sorted(ALLOWED[layer]))
                     out.append(f"{where}: {layer} may include only {allowed} of psmc, not {name} ({inc_layer})")
+                elif is_model_file(rel) and not model_may_include(name):
+                    out.append(f"{where}: model may include only model and errors.hpp of psmc, not {name} "
+                               f"({name.split('/')[1]})")
                 continue
             if m.group(1) == '"':
                 # a file next to this one (e.g. a private header of src/)
