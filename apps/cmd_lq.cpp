@@ -38,14 +38,13 @@ void add_lq_command(CLI::App& app) {
     LqDesign d;
     try {
       d = design_lq(model.K_t, model.D_t, model.B, w);
-    } catch (const DesignError& e) {
+    } catch (const LqDesignError& e) {
       // name the option the user typed, not the library function (docs/errors.md, section 6)
-      const LqMessage m = split_lq_message(e.what());
-      const std::string option = m.weight == "mu"  ? "--mu"
-                                 : m.weight == "r" ? "--r"
-                                 : m.weight == "q" ? "--q-weights"
-                                                   : "--mu/--q-weights/--r";
-      throw DesignError(option + ": " + m.text);
+      const std::string option = e.weight == LqWeight::mu  ? "--mu"
+                                 : e.weight == LqWeight::r ? "--r"
+                                 : e.weight == LqWeight::q ? "--q-weights"
+                                                           : "--mu/--q-weights/--r";
+      throw DesignError(option + ": " + e.text);
     }
     io::JsonWriter j(std::cout);
     j.begin_object();

@@ -9,8 +9,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "psmc/control/lq_design.hpp"
@@ -82,18 +84,42 @@ TEST(Suggest, ClosestNameWithinMaxOfTwoAndAThirdOfTheLength) {
   EXPECT_EQ(closest_name("rn", {"lq", "run"}), "run");                        // the closest, not the first
 }
 
-// ---- LQ messages split for the option names ---------------------------------------------------
+// ---- LQ design errors name their weight, for the option names ---------------------------------
 
-TEST(LqMessage, SplitNamesTheWeightAndDropsTheFunctionName) {
-  using psmc::split_lq_message;
-  EXPECT_EQ(split_lq_message("design_lq: mu = -1 must be >= 0 (degree of stability)").weight, "mu");
-  EXPECT_EQ(split_lq_message("design_lq: mu = -1 must be >= 0 (degree of stability)").text,
-            "mu = -1 must be >= 0 (degree of stability)");
-  EXPECT_EQ(split_lq_message("design_lq: R is not positive definite (smallest eigenvalue 0)").weight, "r");
-  EXPECT_EQ(split_lq_message("design_lq: Q is not positive semidefinite (smallest eigenvalue -1)").weight, "q");
-  EXPECT_EQ(split_lq_message("design_lq: (Q^{1/2}, A_bar + mu I) is not detectable: …").weight, "q");
-  EXPECT_EQ(split_lq_message("design_lq: Riccati solution is inaccurate: …").weight, "");
-  EXPECT_EQ(split_lq_message("something else").text, "something else");
+TEST(LqDesignError, NamesTheWeightAndKeepsTheTextWithoutTheFunctionName) {
+  using psmc::LqDesignError;
+  using psmc::LqWeight;
+  const Eigen::VectorXd K_t = Eigen::VectorXd::Constant(1, 100.0), D_t = Eigen::VectorXd::Constant(1, 1.0),
+                        B = Eigen::VectorXd::Constant(1, 0.1);
+  // the weight design_lq's failure is about, from its type, and the message after "design_lq: "
+  const auto failure = [&](const std::function<void()>& design) -> std::pair<LqWeight, std::string> {
+    try {
+      design();
+    } catch (const LqDesignError& e) {
+      EXPECT_EQ(std::string(e.what()), "design_lq: " + e.text);
+      return {e.weight, e.text};
+    }
+    ADD_FAILURE() << "no LqDesignError";
+    return {LqWeight::none, ""};
+  };
+  psmc::LqWeights w;
+  w.mu = -1;
+  EXPECT_EQ(failure([&] { psmc::design_lq(K_t, D_t, B, w); }),
+            std::pair(LqWeight::mu, std::string("mu = -1 must be >= 0 (degree of stability)")));
+  w = {};
+  w.r = 0;
+  EXPECT_EQ(failure([&] { psmc::design_lq(K_t, D_t, B, w); }).first, LqWeight::r);
+  EXPECT_EQ(failure([&] { psmc::design_lq(K_t, D_t, B, w); }).second.rfind("R is not positive definite", 0), 0u);
+  w = {};
+  w.q_phi = -1;
+  EXPECT_EQ(failure([&] { psmc::design_lq(K_t, D_t, B, w); }).first, LqWeight::q);
+  EXPECT_EQ(failure([&] { psmc::design_lq(K_t, D_t, B, w); }).second.rfind("Q is not positive semidefinite", 0), 0u);
+  // not about a weight: the actuators
+  EXPECT_EQ(failure([&] { psmc::design_lq(K_t, D_t, Eigen::VectorXd::Zero(1)); }).first, LqWeight::none);
+  // an asymmetric Q or R of the general design
+  Eigen::MatrixXd Q = Eigen::MatrixXd::Identity(3, 3), R = Eigen::MatrixXd::Identity(1, 1);
+  Q(0, 1) = 1.0;
+  EXPECT_EQ(failure([&] { psmc::design_lq(K_t, D_t, B, Q, R, 1.0); }).first, LqWeight::q);
 }
 
 // ---- --set values named in messages (library) -------------------------------------------------

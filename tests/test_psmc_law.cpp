@@ -261,7 +261,7 @@ TEST(PsmcLaw, PropertyIII_DiscreteConvergesToContinuous) {
   g.K_D = (VectorXd(k) << 10, 20, 2).finished();
   g.Gamma = (VectorXd(k) << 5, 20, 1).finished();
   g.lambda = (VectorXd(k) << 0.1, 0.05, 0.2).finished();
-  psmc::validate_continuous(g);
+  psmc::validate_gains(g, psmc::PsmcLaw::continuous);
   const VectorXd A = (VectorXd(k) << 0.2, 0.1, 0.3).finished();
   const VectorXd f = (VectorXd(k) << 1.0, 1.5, 0.7).finished();
   auto sigma_at = [&](double t, VectorXd& s) {
@@ -312,7 +312,7 @@ TEST(PsmcLaw, PropertyIII_DiscreteConvergesToContinuous) {
   std::vector<double> err_a, err_tau;
   for (int steps = 100; steps <= 1600; steps *= 2) {
     const double T = 1.0 / steps;
-    psmc::validate_discrete(g, T);
+    psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
     psmc::DiscretePsmcState st;
     st.reset(k);
     psmc::DiscretePsmcOutput out;
@@ -354,7 +354,7 @@ TEST(PsmcLaw, PropertyIV_InfiniteGammaIsADiscretePid) {
       psmc::PsmcGains g = random_gains(r, kJoints);
       g.Gamma.setConstant(big);
       const double T = r.log_uniform(1e-4, 1e-2);
-      psmc::validate_discrete(g, T);
+      psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
       psmc::DiscretePsmcState st;
       st.reset(kJoints);
       psmc::DiscretePsmcOutput out;
@@ -402,8 +402,8 @@ TEST(PsmcLaw, PropertyIV_ZeroLambdaIsASaturatedPid) {
       const double K_A = g.K_D[j] + g.K_P[j] * T + g.K_I[j] * T * T;
       g.Gamma[j] = r.log_uniform(0.01, 0.5) * K_A * 10.0 / T;
     }
-    psmc::validate_discrete(g, T);
-    psmc::validate_saturated_pid(g, T);
+    psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
+    psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, T);
     psmc::PsmcGains g_small = g;
     g_small.lambda.setConstant(1e-12);
     psmc::DiscretePsmcState st, st_small;
@@ -465,7 +465,7 @@ TEST(PsmcLaw, PropertyV_ProxyIsAFirstOrderLagOfTheTarget) {
     g.K_D = VectorXd::Constant(1, K_D);
     g.Gamma = VectorXd::Constant(1, Gamma);
     g.lambda = VectorXd::Constant(1, lambda);
-    psmc::validate_discrete(g, T);
+    psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
     psmc::DiscretePsmcState st;
     st.reset(1);
     psmc::DiscretePsmcOutput out;
@@ -502,7 +502,7 @@ TEST(PsmcLaw, ContinuousFormSolvesEq16) {
   int saturated = 0, free_ = 0;
   for (int i = 0; i < kCases; ++i) {
     psmc::PsmcGains g = random_gains(r, kJoints, true);
-    psmc::validate_continuous(g);
+    psmc::validate_gains(g, psmc::PsmcLaw::continuous);
     for (int j = 0; j < kJoints; ++j) {
       sigma[j] = r.signed_log(1e-6, 1.0);
       a[j] = r.uniform(-1.0, 1.0);
@@ -542,7 +542,7 @@ TEST(PsmcLaw, ContinuousInfiniteGamma) {
   g.K_D = VectorXd::Constant(2, 2.0);
   g.Gamma = VectorXd::Constant(2, inf);
   g.lambda = VectorXd::Constant(2, 0.05);
-  psmc::validate_continuous(g);
+  psmc::validate_gains(g, psmc::PsmcLaw::continuous);
   const VectorXd sigma = (VectorXd(2) << 3.0, -0.4).finished();
   const VectorXd a = (VectorXd(2) << 0.1, 0.2).finished(), da = (VectorXd(2) << 0.5, -0.1).finished();
   VectorXd tau(2), dda(2);
@@ -561,7 +561,7 @@ TEST(PsmcLaw, SaturatedPidByHand) {
   g.K_D = (VectorXd(2) << 5.0, 1.0).finished();
   g.Gamma = (VectorXd(2) << 20.0, inf).finished();
   const double T = 0.01;
-  psmc::validate_saturated_pid(g, T);
+  psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, T);
   psmc::PdState st;
   st.reset(2);
   VectorXd tau(2);
@@ -603,25 +603,25 @@ void expect_input_error(const std::function<void()>& fn, const std::string& key)
 
 TEST(PsmcLawValidation, AcceptsValidAndLimitCases) {
   psmc::PsmcGains g = valid_gains();
-  EXPECT_NO_THROW(psmc::validate_discrete(g, 1e-3));
-  EXPECT_NO_THROW(psmc::validate_continuous(g));
-  EXPECT_NO_THROW(psmc::validate_saturated_pid(g, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::discrete, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::continuous));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, 1e-3));
   g.Gamma[1] = inf;  // property (iv)
-  EXPECT_NO_THROW(psmc::validate_discrete(g, 1e-3));
-  EXPECT_NO_THROW(psmc::validate_continuous(g));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::discrete, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::continuous));
   g.lambda[0] = 0.0;  // λ = 0 is fine for the discrete form
   g.K_D[2] = 0.0;     // so is K_D = 0 while K_A > 0
-  EXPECT_NO_THROW(psmc::validate_discrete(g, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::discrete, 1e-3));
   g.lambda.resize(0);  // the PID does not use λ
-  EXPECT_NO_THROW(psmc::validate_saturated_pid(g, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, 1e-3));
 }
 
 TEST(PsmcLawValidation, RejectsBadGains) {
   const double T = 1e-3;
   const double nan = std::nan("");
-  auto discrete = [T](psmc::PsmcGains g) { return [g, T] { psmc::validate_discrete(g, T); }; };
-  auto continuous = [](psmc::PsmcGains g) { return [g] { psmc::validate_continuous(g); }; };
-  auto pid = [T](psmc::PsmcGains g) { return [g, T] { psmc::validate_saturated_pid(g, T); }; };
+  auto discrete = [T](psmc::PsmcGains g) { return [g, T] { psmc::validate_gains(g, psmc::PsmcLaw::discrete, T); }; };
+  auto continuous = [](psmc::PsmcGains g) { return [g] { psmc::validate_gains(g, psmc::PsmcLaw::continuous); }; };
+  auto pid = [T](psmc::PsmcGains g) { return [g, T] { psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, T); }; };
   psmc::PsmcGains g;
   // K_A = 0: K_D = K_P = K_I = 0 on one joint.
   g = valid_gains(); g.K_P[1] = 0.0; g.K_I[1] = 0.0; g.K_D[1] = 0.0;
@@ -672,8 +672,8 @@ TEST(PsmcLawValidation, RejectsBadGains) {
 TEST(PsmcLawValidation, RejectsBadSampleTime) {
   const psmc::PsmcGains g = valid_gains();
   for (const double T : {0.0, -1e-3, std::nan(""), inf}) {
-    expect_input_error([&] { psmc::validate_discrete(g, T); }, "T");
-    expect_input_error([&] { psmc::validate_saturated_pid(g, T); }, "T");
+    expect_input_error([&] { psmc::validate_gains(g, psmc::PsmcLaw::discrete, T); }, "T");
+    expect_input_error([&] { psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, T); }, "T");
   }
 }
 
@@ -737,7 +737,7 @@ TEST(PsmcLawNoAlloc, PerSampleCallsDoNotAllocate) {
   Rng r(99);
   const psmc::PsmcGains g = random_gains(r, kJoints, true);
   const double T = 1e-3;
-  psmc::validate_discrete(g, T);
+  psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
   psmc::DiscretePsmcState st;
   st.reset(kJoints);
   psmc::DiscretePsmcOutput out;

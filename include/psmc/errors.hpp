@@ -14,10 +14,11 @@ struct Error : std::runtime_error {
 /// Malformed user input: a model, actuator, parameter or scenario file, or a CLI value.
 /// what() reads "FILE: KEY: MESSAGE" (parts that are empty are left out).
 struct InputError : Error {
-  InputError(const std::string& file_, const std::string& key_, const std::string& message)
-      : Error(compose(file_, key_, message)), file(file_), key(key_) {}
-  std::string file;  ///< path of the offending file ("" for a CLI value)
-  std::string key;   ///< element, key or field inside it
+  InputError(const std::string& file_, const std::string& key_, const std::string& message_)
+      : Error(compose(file_, key_, message_)), file(file_), key(key_), message(message_) {}
+  std::string file;     ///< path of the offending file ("" for a CLI value)
+  std::string key;      ///< element, key or field inside it
+  std::string message;  ///< what is wrong, without the file and the key
  private:
   static std::string compose(const std::string& f, const std::string& k, const std::string& m) {
     std::string s;

@@ -80,31 +80,20 @@ void validate_params(const Model& model, const ControllerParams& p) {
                         {&p.lambda, "lambda"}, {&p.D_a, "D_a"}})
     require_size(*v, k, key);
   require_finite_nonneg(p.D_a, "D_a");
-  if (!std::isfinite(p.T) || p.T <= 0.0) throw InputError("", "T", "sample period must be > 0 and finite");
-  if (!(p.qbar.tolerance > 0.0) || !(p.qbar.residual_tolerance > 0.0) || p.qbar.r_max < 1 || p.qbar.r_max > 100)
-    throw InputError("", "qbar", "tolerances must be > 0 and r_max in [1, 100]");
+  validate_sample_period(p.T);
+  validate_qbar_options(p.qbar);
   if (!(p.max_speed > 0.0)) throw InputError("", "max_speed", "must be > 0");
   if (!(p.range_margin >= 0.0)) throw InputError("", "range_margin", "must be >= 0");
   if (!(p.period_tolerance > 0.0 && p.period_tolerance < 1.0))
     throw InputError("", "period_tolerance", "must be in (0, 1), got " + std::to_string(p.period_tolerance));
-  if (!std::isfinite(p.oscillation.amplitude) || !(p.oscillation.amplitude > 0.0))
-    throw InputError("", "oscillation", "amplitude must be a finite fraction of the torque limit > 0, got " +
-                                            std::to_string(p.oscillation.amplitude));
-  if (p.oscillation.samples < 0 || p.oscillation.samples > 1000000)
-    throw InputError("", "oscillation", "samples must be in [0, 1000000] (0: detector off), got " +
-                                            std::to_string(p.oscillation.samples));
-  const PsmcGains g = law_gains(p);
+  validate_oscillation(p.oscillation);
+  const bool continuous = p.form == ControllerParams::Form::continuous;
   switch (p.kind) {
     case ControllerParams::Kind::psmc:
-      if (p.form == ControllerParams::Form::discrete)
-        validate_discrete(g, p.T);
-      else
-        validate_continuous(g);
+      validate_gains(law_gains(p), continuous ? PsmcLaw::continuous : PsmcLaw::discrete, p.T);
       break;
     case ControllerParams::Kind::pd:
-      validate_saturated_pid(g, p.T);
-      if (p.form == ControllerParams::Form::continuous) validate_continuous({p.K_P, p.K_I, p.K_D, p.Gamma,
-                                                                             Eigen::VectorXd::Ones(k)});
+      validate_gains(law_gains(p), continuous ? PsmcLaw::saturated_pid_continuous : PsmcLaw::saturated_pid, p.T);
       break;
     case ControllerParams::Kind::tomei:
       require_finite_nonneg(p.K_D, "K_D");
@@ -113,6 +102,12 @@ void validate_params(const Model& model, const ControllerParams& p) {
           throw InputError("", "K_P", "joint " + std::to_string(i + 1) + ": Tomei's motor PD needs K_P > 0");
       break;
   }
+  // Q, R, μ of the torque loop's design (eq. 29–30)
+  validate_lq_weights(p.lq);
+}
+
+void validate_sample_period(double T) {
+  if (!std::isfinite(T) || T <= 0.0) throw InputError("", "T", "sample period must be > 0 and finite");
 }
 
 namespace {

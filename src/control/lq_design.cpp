@@ -27,30 +27,51 @@ using Eigen::VectorXd;
 using detail::fmt;
 using detail::size_str;
 
+// The weight a failure of the Riccati stage is about: Q (its weights, or the detectability of
+// (Q^{1/2}, Ā + μI)), R, or none.
+LqWeight weight_of(CareFailure reason) {
+  switch (reason) {
+    case CareFailure::q_not_symmetric:
+    case CareFailure::q_not_psd:
+    case CareFailure::not_detectable: return LqWeight::q;
+    case CareFailure::r_not_symmetric:
+    case CareFailure::r_not_pd: return LqWeight::r;
+    default: return LqWeight::none;
+  }
+}
+
 }  // namespace
+
+void validate_lq_weights(const LqWeights& w) {
+  // Q = diag(q_phi, q_dphi, q_tauI) and R = r positive definite, μ ≥ 0 (eq. 29–30)
+  if (!(w.q_phi > 0 && w.q_dphi > 0 && w.q_tauI > 0 && w.r > 0 && w.mu >= 0 &&
+        std::isfinite(w.q_phi + w.q_dphi + w.q_tauI + w.r + w.mu)))
+    throw InputError("", "lq", "weights q_phi, q_dphi, q_tauI, r must be > 0 and mu >= 0, all finite");
+}
 
 LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, const MatrixXd& Q,
                    const MatrixXd& R, double mu) {
+  // the name the Riccati solver's messages start with (LqDesignError adds the same)
   const std::string where = "design_lq";
   const Index k = K_t.size();
   // Sizes: K_t, D_t, B [k], Q [3k×3k], R [k×k].
   if (k < 1 || D_t.size() != k || B.size() != k || Q.rows() != 3 * k || Q.cols() != 3 * k ||
       R.rows() != k || R.cols() != k)
-    throw DesignError(where + ": sizes mismatch: K_t " + std::to_string(K_t.size()) + ", D_t " +
+    throw LqDesignError(LqWeight::none, "sizes mismatch: K_t " + std::to_string(K_t.size()) + ", D_t " +
                       std::to_string(D_t.size()) + ", B " + std::to_string(B.size()) + ", Q " +
                       size_str(Q) + ", R " + size_str(R) + " (expected k, k, k, 3k×3k, k×k with k ≥ 1)");
   if (!K_t.allFinite() || !D_t.allFinite() || !B.allFinite() || !Q.allFinite() || !R.allFinite() ||
       !std::isfinite(mu))
-    throw DesignError(where + ": non-finite input (NaN or Inf in K_t, D_t, B, Q, R or mu)");
-  if (mu < 0.0) throw DesignError(where + ": mu = " + fmt(mu) + " must be >= 0 (degree of stability)");
+    throw LqDesignError(LqWeight::none, "non-finite input (NaN or Inf in K_t, D_t, B, Q, R or mu)");
+  if (mu < 0.0) throw LqDesignError(LqWeight::mu, "mu = " + fmt(mu) + " must be >= 0 (degree of stability)");
   for (Index j = 0; j < k; ++j) {
     // Motor inertia must be positive (Ǩ = B⁻¹K_t, Ď = B⁻¹D_t).
     if (!(B(j) > 0.0))
-      throw DesignError(where + ": joint " + std::to_string(j + 1) + ": B = " + fmt(B(j)) +
+      throw LqDesignError(LqWeight::none, "joint " + std::to_string(j + 1) + ": B = " + fmt(B(j)) +
                         " must be positive (motor inertia)");
     // Negative stiffness is unphysical; K_t = 0 is left to the stabilisability test below.
     if (K_t(j) < 0.0)
-      throw DesignError(where + ": joint " + std::to_string(j + 1) + ": K_t = " + fmt(K_t(j)) +
+      throw LqDesignError(LqWeight::none, "joint " + std::to_string(j + 1) + ": K_t = " + fmt(K_t(j)) +
                         " must be positive (transmission stiffness)");
   }
   // The actuator set, for the messages of the Riccati stage.
@@ -85,7 +106,7 @@ LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, 
       if (K_t(j) == 0.0)
         hint += " [joint " + std::to_string(j + 1) +
                 ": K_t = 0, no stiffness, so its integrated torque error cannot be steered]";
-    throw DesignError(std::string(e.what()) + hint + set);
+    throw LqDesignError(weight_of(e.reason), e.detail + hint + set);
   }
   d.P = sol.P;
   d.residual = sol.residual;
@@ -113,7 +134,7 @@ LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, 
   // Prescribed degree of stability: every Re λ < −μ (strict, no tolerance).
   for (Index i = 0; i < ev.size(); ++i)
     if (!(ev(i).real() < -mu))
-      throw DesignError(where + ": closed-loop eigenvalue " + fmt(ev(i)) +
+      throw LqDesignError(LqWeight::none, "closed-loop eigenvalue " + fmt(ev(i)) +
                         " violates the degree of stability (Re must be < -mu = " + fmt(-mu) + ")" + set);
   return d;
 }
@@ -129,17 +150,6 @@ LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, 
   Q.diagonal().segment(2 * k, k).setConstant(w.q_tauI);
   const MatrixXd R = w.r * MatrixXd::Identity(k, k);
   return design_lq(K_t, D_t, B, Q, R, w.mu);
-}
-
-LqMessage split_lq_message(const std::string& message) {
-  static const std::string prefix = "design_lq: ";
-  LqMessage m;
-  m.text = message.compare(0, prefix.size(), prefix) == 0 ? message.substr(prefix.size()) : message;
-  const auto starts = [&m](const char* s) { return m.text.rfind(s, 0) == 0; };
-  if (starts("mu = ")) m.weight = "mu";
-  else if (starts("R is not")) m.weight = "r";
-  else if (starts("Q is not") || starts("(Q^{1/2}")) m.weight = "q";
-  return m;
 }
 
 }  // namespace psmc

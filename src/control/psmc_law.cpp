@@ -63,35 +63,27 @@ void validate_T(double T) {
 
 }  // namespace
 
-void validate_discrete(const PsmcGains& gains, double T) {
-  validate_common(gains, true);
-  validate_T(T);
+void validate_gains(const PsmcGains& gains, PsmcLaw law, double T) {
+  const bool pid = law == PsmcLaw::saturated_pid || law == PsmcLaw::saturated_pid_continuous;
+  validate_common(gains, !pid);
+  if (law != PsmcLaw::continuous) validate_T(T);
   for (Eigen::Index j = 0; j < gains.K_P.size(); ++j) {
-    // K_A = K_D + K_P T + K_I T² is the divisor of the a_n update.
-    const double K_A = gains.K_D[j] + gains.K_P[j] * T + gains.K_I[j] * T * T;
-    if (!(K_A > 0.0) || !std::isfinite(K_A))
-      throw InputError("", "K_A",
-                       joint_message(j, "K_A = K_D + K_P T + K_I T^2", K_A,
-                                     "> 0 (K_D, K_P and K_I cannot all be 0)"));
-  }
-}
-
-void validate_continuous(const PsmcGains& gains) {
-  validate_common(gains, true);
-  for (Eigen::Index j = 0; j < gains.K_P.size(); ++j) {
-    // Eq. (18) divides by λ and by K_D.
-    if (!(gains.lambda[j] > 0.0))
+    if (law == PsmcLaw::discrete) {
+      // K_A = K_D + K_P T + K_I T² is the divisor of the a_n update.
+      const double K_A = gains.K_D[j] + gains.K_P[j] * T + gains.K_I[j] * T * T;
+      if (!(K_A > 0.0) || !std::isfinite(K_A))
+        throw InputError("", "K_A",
+                         joint_message(j, "K_A = K_D + K_P T + K_I T^2", K_A,
+                                       "> 0 (K_D, K_P and K_I cannot all be 0)"));
+    }
+    // Eq. (18) divides by λ (the PSMC) and by K_D.
+    if (law == PsmcLaw::continuous && !(gains.lambda[j] > 0.0))
       throw InputError("", "lambda",
                        joint_message(j, "lambda", gains.lambda[j], "> 0 for the continuous form"));
-    if (!(gains.K_D[j] > 0.0))
+    if ((law == PsmcLaw::continuous || law == PsmcLaw::saturated_pid_continuous) && !(gains.K_D[j] > 0.0))
       throw InputError("", "K_D",
                        joint_message(j, "K_D", gains.K_D[j], "> 0 for the continuous form"));
   }
-}
-
-void validate_saturated_pid(const PsmcGains& gains, double T) {
-  validate_common(gains, false);
-  validate_T(T);
 }
 
 bool discrete_psmc_step(const PsmcGains& gains, double T,

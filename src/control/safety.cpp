@@ -3,13 +3,24 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <Eigen/Cholesky>
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
+#include "psmc/errors.hpp"
 
 namespace psmc {
+
+void validate_oscillation(const OscillationOptions& o) {
+  if (!std::isfinite(o.amplitude) || !(o.amplitude > 0.0))
+    throw InputError("", "oscillation", "amplitude must be a finite fraction of the torque limit > 0, got " +
+                                            std::to_string(o.amplitude));
+  if (o.samples < 0 || o.samples > 1000000)
+    throw InputError("", "oscillation", "samples must be in [0, 1000000] (0: detector off), got " +
+                                            std::to_string(o.samples));
+}
 
 OscillationDetector::OscillationDetector(const Eigen::VectorXd& amplitude, int samples)
     : threshold_(2.0 * amplitude),

@@ -3,7 +3,14 @@
 
 #include <cmath>
 
+#include "psmc/errors.hpp"
+
 namespace psmc {
+
+void validate_qbar_options(const QbarOptions& o) {
+  if (!(o.tolerance > 0.0) || !(o.residual_tolerance > 0.0) || o.r_max < 1 || o.r_max > 100)
+    throw InputError("", "qbar", "tolerances must be > 0 and r_max in [1, 100]");
+}
 
 QbarData::QbarData(const Model& model)
     : dyn(model),

@@ -55,15 +55,13 @@ ControllerParams parse_controller_params(const YamlCursor& node, const Model& mo
     if (osc.has("amplitude")) p.oscillation.amplitude = osc["amplitude"].as_double();
     if (osc.has("samples")) p.oscillation.samples = osc["samples"].as_int();
   }
-  // validation errors name the key; add the file and the node's path
+  // the rules are validate_params' (control); its errors name the YAML key: add the file and the
+  // node's path (the mapping itself for a key it does not have, e.g. K_A)
   try {
     validate_params(model, p);
-    if (!(p.lq.q_phi > 0 && p.lq.q_dphi > 0 && p.lq.q_tauI > 0 && p.lq.r > 0 && p.lq.mu >= 0 &&
-          std::isfinite(p.lq.q_phi + p.lq.q_dphi + p.lq.q_tauI + p.lq.r + p.lq.mu)))
-      throw InputError("", "lq", "weights q_phi, q_dphi, q_tauI, r must be > 0 and mu >= 0, all finite");
   } catch (const InputError& e) {
     YamlCursor at = node.has(e.key) ? node[e.key] : node;
-    at.fail(std::string(e.what()).substr(e.key.size() + 2));
+    at.fail(e.message);
   }
   return p;
 }
@@ -72,7 +70,12 @@ double peek_sample_period(const YamlCursor* node) {
   if (node) node->require_map();
   if (!node || !node->has("T")) return ControllerParams{}.T;
   const double T = (*node)["T"].as_double();
-  if (!std::isfinite(T) || T <= 0.0) (*node)["T"].fail("sample period must be > 0 and finite");
+  // the rule of ControllerParams::T, named at the key
+  try {
+    validate_sample_period(T);
+  } catch (const InputError& e) {
+    (*node)["T"].fail(e.message);
+  }
   return T;
 }
 

@@ -79,11 +79,11 @@ constexpr int kMaxNewton = 8;
 using detail::fmt;
 using detail::size_str;
 
-/// Throws unless M is symmetric within kSymTol (relative); `what` names M in the message.
-void require_symmetric(const MatrixXd& M, const std::string& where, const std::string& what) {
+/// Throws `reason` unless M is symmetric within kSymTol (relative); `what` names M in the message.
+void require_symmetric(const MatrixXd& M, const std::string& where, const std::string& what, CareFailure reason) {
   const double asym = (M - M.transpose()).norm() / std::max(1.0, M.norm());
   if (asym > kSymTol)
-    throw CareError(CareFailure::not_symmetric, where + ": " + what + " is not symmetric (relative asymmetry " + fmt(asym) + ")");
+    throw CareError(reason, where, what + " is not symmetric (relative asymmetry " + fmt(asym) + ")");
 }
 
 /// Diagonal D (powers of 2, so that scaling by it is exact) of TB01ID's balancing of
@@ -240,10 +240,10 @@ MatrixXd sb02od(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, const M
       case 6: why = "the matrix to invert for X is singular"; break;
       default: why = info < 0 ? "illegal value of argument " + std::to_string(-info) : "unknown failure";
     }
-    throw CareError(CareFailure::solver_failure, where + ": Riccati solver failure: SB02OD INFO = " + std::to_string(info) + " (" +
+    throw CareError(CareFailure::solver_failure, where, "Riccati solver failure: SB02OD INFO = " + std::to_string(info) + " (" +
                       why + "); the problem is too close to one without a stabilising solution");
   }
-  if (!X.allFinite()) throw CareError(CareFailure::solver_failure, where + ": Riccati solver failure: non-finite solution");
+  if (!X.allFinite()) throw CareError(CareFailure::solver_failure, where, "Riccati solver failure: non-finite solution");
   // Back to the original coordinates (exact: D holds powers of 2), symmetrised.
   const MatrixXd P = d_inv.asDiagonal() * X * d_inv.asDiagonal();
   return 0.5 * (P + P.transpose());
@@ -259,34 +259,34 @@ CareSolution care(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, const
   // Sizes: A n×n, G n×m, Q n×n, R m×m, n ≥ 1, m ≥ 1.
   if (n < 1 || A.cols() != n || G.rows() != n || m < 1 || Q.rows() != n || Q.cols() != n ||
       R.rows() != m || R.cols() != m)
-    throw CareError(CareFailure::sizes, where + ": sizes mismatch: A " + size_str(A) + ", G " + size_str(G) + ", Q " +
+    throw CareError(CareFailure::sizes, where, "sizes mismatch: A " + size_str(A) + ", G " + size_str(G) + ", Q " +
                       size_str(Q) + ", R " + size_str(R) + " (expected n×n, n×m, n×n, m×m with n, m ≥ 1)");
   if (!A.allFinite() || !G.allFinite() || !Q.allFinite() || !R.allFinite())
-    throw CareError(CareFailure::non_finite, where + ": non-finite input (NaN or Inf in A, G, Q or R)");
+    throw CareError(CareFailure::non_finite, where, "non-finite input (NaN or Inf in A, G, Q or R)");
 
   // Q symmetric positive semidefinite.
-  require_symmetric(Q, where, "Q");
+  require_symmetric(Q, where, "Q", CareFailure::q_not_symmetric);
   const MatrixXd Qs = 0.5 * (Q + Q.transpose());
   const Eigen::SelfAdjointEigenSolver<MatrixXd> eq(Qs);
   const double q_min = eq.eigenvalues().minCoeff();
   if (q_min < -kSymTol * std::max(1.0, eq.eigenvalues().cwiseAbs().maxCoeff()))
-    throw CareError(CareFailure::q_not_psd, where + ": Q is not positive semidefinite (smallest eigenvalue " + fmt(q_min) + ")");
+    throw CareError(CareFailure::q_not_psd, where, "Q is not positive semidefinite (smallest eigenvalue " + fmt(q_min) + ")");
 
   // R symmetric positive definite (relative margin m·eps on the smallest eigenvalue).
-  require_symmetric(R, where, "R");
+  require_symmetric(R, where, "R", CareFailure::r_not_symmetric);
   const MatrixXd Rs = 0.5 * (R + R.transpose());
   const Eigen::SelfAdjointEigenSolver<MatrixXd> er(Rs);
   const double r_min = er.eigenvalues().minCoeff();
   const double r_max = er.eigenvalues().maxCoeff();
   if (!(r_max > 0.0) ||
       r_min <= static_cast<double>(m) * std::numeric_limits<double>::epsilon() * r_max)
-    throw CareError(CareFailure::r_not_pd, where + ": R is not positive definite (smallest eigenvalue " + fmt(r_min) + ")");
+    throw CareError(CareFailure::r_not_pd, where, "R is not positive definite (smallest eigenvalue " + fmt(r_min) + ")");
 
   // Stabilisability of (A, G): uncontrollable modes must be strictly stable.
   std::complex<double> lambda_bad;
   int n_bad = 0;
   if (unstable_uncontrollable_mode(A, G, lambda_bad, n_bad))
-    throw CareError(CareFailure::not_stabilisable, where + ": " + pair_name + " is not stabilisable: the mode at lambda = " +
+    throw CareError(CareFailure::not_stabilisable, where, pair_name + " is not stabilisable: the mode at lambda = " +
                       fmt(lambda_bad) + " (Re >= 0) is uncontrollable (" + std::to_string(n_bad) + " of " +
                       std::to_string(n) + " states cannot be reached from the input)");
 
@@ -295,7 +295,7 @@ CareSolution care(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, const
                           eq.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() *
                           eq.eigenvectors().transpose();
   if (unstable_uncontrollable_mode(A.transpose(), Q_half, lambda_bad, n_bad))
-    throw CareError(CareFailure::not_detectable, where + ": " + obs_name + " is not detectable: the mode at lambda = " +
+    throw CareError(CareFailure::not_detectable, where, obs_name + " is not detectable: the mode at lambda = " +
                       fmt(lambda_bad) + " (Re >= 0) is unobservable through Q (" + std::to_string(n_bad) +
                       " of " + std::to_string(n) + " states are invisible to the cost)");
 
@@ -326,14 +326,14 @@ CareSolution care(const MatrixXd& A, const MatrixXd& G, const MatrixXd& Q, const
   const VectorXcd ev = Eigen::EigenSolver<MatrixXd>(A_cl, false).eigenvalues();
   const double max_re = ev.real().maxCoeff();
   if (!(res.scaled <= kResidualTol))
-    throw CareError(CareFailure::inaccurate, where + ": Riccati solution is inaccurate: scaled residual " + fmt(res.scaled) +
+    throw CareError(CareFailure::inaccurate, where, "Riccati solution is inaccurate: scaled residual " + fmt(res.scaled) +
                       " > tolerance " + fmt(kResidualTol) + " after SB02OD and " +
                       std::to_string(sol.newton_steps) + " Newton steps (residual relative to ||Q|| " +
                       fmt(res.rel_q) + ", ||P||_F " + fmt(sol.P.norm()) + ", max Re of closed-loop eigenvalues " +
                       fmt(max_re) + "): the problem is too ill-conditioned for double precision (a nearly "
                       "uncontrollable or nearly unobservable mode); rescale the data or change the weights");
   if (!(max_re < 0.0))
-    throw CareError(CareFailure::not_stabilising, where + ": Riccati solver failure: solution is not stabilising (max Re of "
+    throw CareError(CareFailure::not_stabilising, where, "Riccati solver failure: solution is not stabilising (max Re of "
                       "closed-loop eigenvalues " + fmt(max_re) + ")");
   return sol;
 }

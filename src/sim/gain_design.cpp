@@ -402,7 +402,7 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
 }
 
 void check_inputs(const Model& model, double T, const GainDesignOptions& opt) {
-  if (!(T > 0.0) || !std::isfinite(T)) throw InputError("", "T", "sample period must be > 0 and finite");
+  validate_sample_period(T);
   if (model.k < 1) throw InputError("", "model", "the robot has no joints");
   if (opt.poses < 1) throw InputError("", "poses", "expected at least 1 pose");
   if (!(opt.margin >= 1.0) || !std::isfinite(opt.margin)) throw InputError("", "margin", "expected a finite factor >= 1");

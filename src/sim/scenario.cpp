@@ -11,13 +11,14 @@
 namespace psmc {
 
 DesignError scenario_design_error(const Scenario& sc, const DesignError& e) {
-  const std::string what = e.what();
   const std::string file = sc.file.empty() ? std::string() : sc.file + ": ";
-  if (what.rfind("design_lq: ", 0) != 0) return DesignError(file + "controller: " + what);
+  const auto* lq = dynamic_cast<const LqDesignError*>(&e);
+  if (!lq) return DesignError(file + "controller: " + e.what());
   // the LQ design's messages name its weights' key, controller.lq
-  const LqMessage m = split_lq_message(what);
-  const std::string key = m.weight == "mu" || m.weight == "r" ? "controller.lq." + m.weight : std::string("controller.lq");
-  return DesignError(file + key + ": " + m.text);
+  const std::string key = lq->weight == LqWeight::mu  ? "controller.lq.mu"
+                          : lq->weight == LqWeight::r ? "controller.lq.r"
+                                                      : "controller.lq";
+  return DesignError(file + key + ": " + lq->text);
 }
 
 ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {

@@ -93,10 +93,17 @@ struct ControllerParams {
 /// robot come from the gain design (default_params in psmc/sim/gain_design.hpp, docs/gain_design.md).
 ControllerParams paper_params(const Model& model);
 
-/// Throws InputError (key named) if sizes, signs or finiteness are wrong for the chosen
-/// kind and form (docs/method.md §3: K_A > 0 discrete; λ > 0, K_D > 0 continuous; Γ > 0), or if the
-/// oscillation thresholds are out of range (amplitude finite and > 0, samples in [0, 10⁶]).
+/// The one validator of ControllerParams, called by make_controller, set_gains and the YAML
+/// reader (io::parse_controller_params). Throws InputError (key named, as written in YAML) if
+/// sizes, signs or finiteness are wrong for the chosen kind and form: D_a ≥ 0, T
+/// (validate_sample_period), qbar (validate_qbar_options), max_speed > 0, range_margin ≥ 0,
+/// period_tolerance in (0, 1), oscillation (validate_oscillation), the gains
+/// (validate_gains, docs/method.md §3: K_A > 0 discrete; λ > 0, K_D > 0 continuous; Γ > 0; Tomei:
+/// K_P > 0, K_D ≥ 0), then lq (validate_lq_weights), in that order.
 void validate_params(const Model& model, const ControllerParams& params);
+
+/// The rule of ControllerParams::T: finite and > 0 [s]; InputError("", "T", …) otherwise.
+void validate_sample_period(double T);
 
 /// Gains that may change while the controller runs (set_gains): the position loop's K_P, K_I, K_D,
 /// Γ and Λ (the PsmcGains the per-sample laws take) and the active damping D_a of eq. (31). All [k].

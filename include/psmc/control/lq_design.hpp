@@ -22,6 +22,10 @@ struct LqWeights {
   double mu = 1.0;      ///< degree of stability μ ≥ 0 [1/s]
 };
 
+/// Checks the weights of ControllerParams::lq (docs/method.md §5): q_phi, q_dphi, q_tauI and r
+/// > 0, mu >= 0, all finite. Throws InputError("", "lq", …) naming the rule.
+void validate_lq_weights(const LqWeights& w);
+
 /// Result of design_lq: every quantity of the design, so callers can inspect and report it.
 struct LqDesign {
   Eigen::MatrixXd A_bar;  ///< [3k×3k] Ā = [[A, 0], [−C, 0]], eq. (27)
@@ -49,7 +53,7 @@ struct LqDesign {
 /// on the full 3k-state system (solve_care: balancing, SB02OD, Newton refinement, scaled
 /// residual ≤ 1e-9) and checks every eigenvalue of Ā − F̄K has real part < −μ.
 /// K_t, D_t, B: [k] diagonals (K_t > 0, B > 0); Q: [3k×3k] symmetric PSD; R: [k×k]
-/// symmetric PD; mu ≥ 0. Throws DesignError (message names the reason) on bad sizes,
+/// symmetric PD; mu ≥ 0. Throws LqDesignError (message names the reason) on bad sizes,
 /// non-finite input, B ≤ 0 or K_t < 0, Q not PSD, R not PD, (Ā+μI, F̄) not stabilisable
 /// (e.g. a joint with K_t = 0), (Q^{1/2}, Ā+μI) not detectable, solver failure, an
 /// inaccurate or non-stabilising solution, or a closed-loop eigenvalue with real part ≥ −μ;
@@ -61,12 +65,16 @@ LqDesign design_lq(const Eigen::VectorXd& K_t, const Eigen::VectorXd& D_t, const
 LqDesign design_lq(const Eigen::VectorXd& K_t, const Eigen::VectorXd& D_t, const Eigen::VectorXd& B,
                    const LqWeights& w = {});
 
-/// A design_lq message split for the user (docs/errors.md, section 6): `weight` is the LQ weight
-/// it is about ("mu", "r", "q" for the Q weights, "" for none in particular), `text` the message
-/// without its "design_lq: " prefix (the whole message if it has none).
-struct LqMessage {
-  std::string weight, text;
+/// The LQ weight a design_lq failure is about (docs/errors.md, section 6), so that a caller can
+/// name the key or option the user wrote: q (Q, its weights q_phi, q_dphi, q_tauI), r (R), mu.
+enum class LqWeight { none, q, r, mu };
+
+/// What design_lq throws: what() is "design_lq: " + text; `weight` is the weight it is about.
+struct LqDesignError : DesignError {
+  LqDesignError(LqWeight weight_, const std::string& text_)
+      : DesignError("design_lq: " + text_), weight(weight_), text(text_) {}
+  LqWeight weight;   ///< the weight the failure is about (none: the actuators, the solver, ...)
+  std::string text;  ///< the message without "design_lq: "
 };
-LqMessage split_lq_message(const std::string& message);
 
 }  // namespace psmc

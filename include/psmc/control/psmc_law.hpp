@@ -68,7 +68,7 @@ struct DiscretePsmcOutput {
 /// rewritten in the rate), ä_n = (ȧ_n − ȧ_{n−1})/T, p_n = q̄_n + ȧ_n. Then the state advances
 /// (a_{n−1} ← a_n, ȧ_{n−1} ← ȧ_n).
 /// sigma, qbar [k]; state and out must already have size k (reset/resize), gains validated by
-/// validate_discrete(gains, T). Returns false (and changes nothing) on a size mismatch.
+/// validate_gains(gains, PsmcLaw::discrete, T). Returns false (and changes nothing) on a size mismatch.
 /// noexcept, no allocation.
 bool discrete_psmc_step(const PsmcGains& gains, double T,
                         const Eigen::Ref<const Eigen::VectorXd>& sigma,
@@ -79,7 +79,8 @@ bool discrete_psmc_step(const PsmcGains& gains, double T,
 ///   ψ   = σ − ȧ
 ///   τ_c = Γ sat(Γ^{-1}(K_D λ^{-1} ψ + K_P ȧ + K_I a))        (eq. 19 minus g(q̄))
 ///   ä   = K_D^{-1}(τ_c − K_P ȧ − K_I a)                      (eq. 18)
-/// sigma, a, da, tau_c, dda [k]; gains validated by validate_continuous (λ > 0, K_D > 0).
+/// sigma, a, da, tau_c, dda [k]; gains validated by validate_gains(gains, PsmcLaw::continuous)
+/// (λ > 0, K_D > 0).
 /// Returns false (and changes nothing) on a size mismatch. noexcept, no allocation.
 bool continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::VectorXd>& sigma,
                      const Eigen::Ref<const Eigen::VectorXd>& a,
@@ -96,25 +97,30 @@ struct PdState {
 ///   I_n = I_{n−1} + T e_n   (backward Euler, the current sample included; no anti-windup)
 ///   τ   = Γ sat(Γ^{-1}(K_P e_n + K_D ė_n + K_I I_n))
 /// with e = q_d − q̄, ė = q̇_d − q̄̇ [k]. λ is not used. tau [k]; state sized by reset(k).
-/// Gains validated by validate_saturated_pid(gains, T). Returns false (and changes nothing) on
+/// Gains validated by validate_gains(gains, PsmcLaw::saturated_pid, T). Returns false (and changes nothing) on
 /// a size mismatch. noexcept, no allocation.
 bool saturated_pid_step(const PsmcGains& gains, double T,
                         const Eigen::Ref<const Eigen::VectorXd>& e,
                         const Eigen::Ref<const Eigen::VectorXd>& de, PdState& state,
                         Eigen::Ref<Eigen::VectorXd> tau) noexcept;
 
-/// Checks gains and sample time for the discrete PSMC; throws psmc::InputError("", key, msg)
-/// with key one of K_P, K_I, K_D, Gamma, lambda, K_A, T. Requires k ≥ 1 and equal sizes, finite
-/// K_P, K_I, K_D ≥ 0, λ ≥ 0, Γ > 0 (+∞ allowed, NaN not), T > 0 finite, and
-/// K_A = K_D + K_P T + K_I T² > 0 for every joint (so K_D = 0 or λ = 0 are fine).
-void validate_discrete(const PsmcGains& gains, double T);
+/// The law a PsmcGains is validated for (validate_gains).
+enum class PsmcLaw {
+  discrete,                  ///< discrete_psmc_step (docs/method.md §3, eq. 17)
+  continuous,                ///< continuous_psmc (eq. 18–19)
+  saturated_pid,             ///< saturated_pid_step (docs/method.md §4)
+  saturated_pid_continuous,  ///< the saturated PID in the simulator's continuous form
+};
 
-/// Checks gains for the continuous PSMC: as validate_discrete (without T and K_A) and in
-/// addition λ > 0 and K_D > 0 (eq. 18 divides by both).
-void validate_continuous(const PsmcGains& gains);
-
-/// Checks gains and sample time for saturated_pid_step: K_P, K_I, K_D, Gamma of equal size
-/// k ≥ 1, finite K_P, K_I, K_D ≥ 0, Γ > 0 (+∞ allowed), T > 0 finite. λ is ignored.
-void validate_saturated_pid(const PsmcGains& gains, double T);
+/// Checks gains (and the sample time T where the law uses it) for `law`; throws
+/// psmc::InputError("", key, msg) with key one of K_P, K_I, K_D, Gamma, lambda, K_A, T. Every law:
+/// k ≥ 1 and equal sizes, finite K_P, K_I, K_D ≥ 0, Γ > 0 (+∞ allowed, NaN not); λ of size k,
+/// finite and ≥ 0 (not for the saturated PID, which ignores λ). Then:
+///   discrete: T > 0 finite and K_A = K_D + K_P T + K_I T² > 0 for every joint (so K_D = 0 or
+///     λ = 0 are fine);
+///   continuous: λ > 0 and K_D > 0 (eq. 18 divides by both); T is not used;
+///   saturated_pid: T > 0 finite;
+///   saturated_pid_continuous: T > 0 finite and K_D > 0.
+void validate_gains(const PsmcGains& gains, PsmcLaw law, double T = 0.0);
 
 }  // namespace psmc

@@ -19,6 +19,10 @@ struct OscillationOptions {
   int samples = 30;
 };
 
+/// Checks OscillationOptions (ControllerParams::oscillation, YAML `oscillation:`): amplitude finite
+/// and > 0, samples in [0, 10⁶]. Throws InputError("", "oscillation", …).
+void validate_oscillation(const OscillationOptions& options);
+
 /// Detects a near-Nyquist oscillation of a [k] signal (the motor torque τ_m): per joint, with
 /// d_n = τ(n) − τ(n−1), a sample n alternates when d_n d_{n−1} < 0 and |d_n|, |d_{n−1}| ≥ 2 A_i
 /// (a period-2 oscillation of amplitude ≥ A_i). It fires when some joint has alternated at

@@ -8,11 +8,16 @@
 
 namespace psmc {
 
+/// Stop rule of the Newton–Raphson iteration of eq. (7) (docs/method.md §2).
 struct QbarOptions {
   double tolerance = 1e-12;           ///< stop after a Newton step with ‖δ‖∞ below this [rad]
   double residual_tolerance = 1e-12;  ///< or before a step when ‖g(q̄) − K_t(θ − q̄)‖∞ is below this [N m]
   int r_max = 5;                      ///< maximum number of Newton iterations
 };
+
+/// Checks QbarOptions (ControllerParams::qbar, YAML `qbar:`): both tolerances > 0, r_max in
+/// [1, 100]. Throws InputError("", "qbar", …).
+void validate_qbar_options(const QbarOptions& options);
 
 /// Workspace and result of the q̄ solver.
 struct QbarData {

@@ -12,8 +12,9 @@ namespace psmc {
 enum class CareFailure {
   sizes,             ///< A, G, Q, R not n×n, n×m, n×n, m×m with n, m ≥ 1
   non_finite,        ///< NaN or Inf in the data
-  not_symmetric,     ///< Q or R not symmetric
+  q_not_symmetric,   ///< Q not symmetric
   q_not_psd,         ///< Q not positive semidefinite
+  r_not_symmetric,   ///< R not symmetric
   r_not_pd,          ///< R not positive definite
   not_stabilisable,  ///< (A, G) has an uncontrollable mode with Re λ ≥ 0
   not_detectable,    ///< (Q^{1/2}, A) has an unobservable mode with Re λ ≥ 0
@@ -22,10 +23,13 @@ enum class CareFailure {
   not_stabilising,   ///< the solution does not make A − G R⁻¹GᵀP Hurwitz
 };
 
-/// A DesignError of the Riccati solver, with its reason (the message says the rest).
+/// A DesignError of the Riccati solver, with its reason (the message says the rest):
+/// what() is "WHERE: DETAIL", WHERE the caller's name (CareNames::where).
 struct CareError : DesignError {
   CareFailure reason;
-  CareError(CareFailure r, const std::string& message) : DesignError(message), reason(r) {}
+  std::string detail;  ///< the message without "WHERE: "
+  CareError(CareFailure r, const std::string& where, const std::string& detail_)
+      : DesignError(where + ": " + detail_), reason(r), detail(detail_) {}
 };
 
 /// Names used in the messages: the caller ("solve_care"), the pair (A, G), the pair (Q^{1/2}, A).

@@ -37,8 +37,9 @@ struct ScenarioResult {
 };
 
 /// A DesignError raised while building the scenario's controller, named by its key: "FILE:
-/// controller.lq: …" (or controller.lq.mu, controller.lq.r) for the LQ design instead of the
-/// function name "design_lq: …", "FILE: controller: …" otherwise (docs/errors.md, section 6).
+/// controller.lq: …" (or controller.lq.mu, controller.lq.r, by LqDesignError::weight) for the LQ
+/// design instead of the function name "design_lq: …", "FILE: controller: …" otherwise
+/// (docs/errors.md, section 6).
 DesignError scenario_design_error(const Scenario& sc, const DesignError& e);
 
 /// Builds the controller (make_controller), simulates and computes the metrics.
