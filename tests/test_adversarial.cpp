@@ -41,10 +41,6 @@ namespace {
 
 using Lim = std::numeric_limits<double>;
 
-/// Tolerances of this file (kept local: they only make sense for these checks).
-constexpr double kQbarResidual = 1e-9;  ///< ‖g(q̄) − K_t(θ − q̄)‖∞ of an accepted q̄ [N m] (solver: 1e-12 + round-off of |g| ~ 30)
-constexpr double kTorqueRel = 1e-12;    ///< relative agreement of τ_m with the formula recomputed here
-
 /// Samples per controller: six controllers share the 10⁶ samples of the issue.
 constexpr long kSamplesPerController = 350000;
 
@@ -389,7 +385,7 @@ TEST_P(AdversarialController, OutputsFiniteBoundedAndFaultsExactlyAsDocumented) 
         const bool overflow = !tau.allFinite();
         if (overflow != ((out.faults & kFaultOutputNonFinite) != 0)) t.fail("Tomei bit 16 disagrees with the law", n);
         if (!overflow && out.faults == 0 &&
-            (out.tau_m - tau).cwiseAbs().maxCoeff() > kTorqueRel * (1.0 + tau.cwiseAbs().maxCoeff()))
+            (out.tau_m - tau).cwiseAbs().maxCoeff() > psmc::tol::torque_formula_rel * (1.0 + tau.cwiseAbs().maxCoeff()))
           t.fail("Tomei torque differs from the documented law", n);
       }
       latched = out.faults;
@@ -406,7 +402,7 @@ TEST_P(AdversarialController, OutputsFiniteBoundedAndFaultsExactlyAsDocumented) 
       if (cascade) {
         const Eigen::VectorXd& g = gravity(m, d, out.qbar);
         const double res = (g.array() - m.K_t.array() * (s.theta - out.qbar).array()).abs().maxCoeff();
-        if (!(res <= kQbarResidual)) t.fail("accepted q-bar has residual " + std::to_string(res), n);
+        if (!(res <= psmc::tol::qbar_residual_accepted)) t.fail("accepted q-bar has residual " + std::to_string(res), n);
         g_safe = g;
         g_safe_known = true;
       }
@@ -418,7 +414,7 @@ TEST_P(AdversarialController, OutputsFiniteBoundedAndFaultsExactlyAsDocumented) 
         Eigen::VectorXd expect = g_safe;
         if (s.dtheta.allFinite() && s.dtheta.cwiseAbs().maxCoeff() <= p.max_speed)
           expect.array() -= c->safe_damping().array() * s.dtheta.array();
-        if ((out.tau_m - expect).cwiseAbs().maxCoeff() > kTorqueRel * (1.0 + expect.cwiseAbs().maxCoeff()))
+        if ((out.tau_m - expect).cwiseAbs().maxCoeff() > psmc::tol::torque_formula_rel * (1.0 + expect.cwiseAbs().maxCoeff()))
           t.fail("safe torque is not g(qbar_last) - D_a dtheta", n);
       }
       ++since_fault;
@@ -649,8 +645,8 @@ TEST(AdversarialFindings, DesignIsAccurateOrThrows) {
   double scaled = 0, rel_q = 0;
   lq_residuals(a, d, scaled, rel_q);
   EXPECT_LE(scaled, tol::riccati_scaled);
-  EXPECT_LT(rel_q, 1e-6);
-  EXPECT_LT(d.residual, 1e-6);
+  EXPECT_LT(rel_q, psmc::tol::riccati_rel_ill_conditioned);
+  EXPECT_LT(d.residual, psmc::tol::riccati_rel_ill_conditioned);
   const double max_re = Eigen::EigenSolver<Eigen::MatrixXd>(d.A_bar - d.F_bar * d.K).eigenvalues().real().maxCoeff();
   EXPECT_LT(max_re, -a.w.mu);
   std::printf("[adversarial] soft damped set: residual relative to ||Q|| %.3g, scaled %.3g, %d Newton steps, "

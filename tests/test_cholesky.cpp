@@ -44,13 +44,13 @@ TEST(Dynamics, SmallCholeskyMatchesEigenLlt) {
       ASSERT_TRUE(chol.compute(A));
       // the factor reproduces A, and solves agree with Eigen's LLT
       const Eigen::MatrixXd L = chol.L().triangularView<Eigen::Lower>();
-      EXPECT_LE((L * L.transpose() - A).norm() / A.norm(), 1e-14) << n;
+      EXPECT_LE((L * L.transpose() - A).norm() / A.norm(), psmc::tol::cholesky_backward) << n;
       const Eigen::VectorXd b = rand_vec(rng, n, 1.0);
       Eigen::VectorXd x = b;
       chol.solve_in_place(x);
       const Eigen::VectorXd x_ref = A.llt().solve(b);
-      EXPECT_LE((x - x_ref).norm() / x_ref.norm(), 1e-9) << n;  // cond ≤ 1e6 → ≤ ~1e-10 forward error
-      EXPECT_LE((A * x - b).norm() / (A.norm() * x.norm()), 1e-14) << n;
+      EXPECT_LE((x - x_ref).norm() / x_ref.norm(), psmc::tol::cholesky_forward) << n;  // cond ≤ 1e6 → ≤ ~1e-10 forward error
+      EXPECT_LE((A * x - b).norm() / (A.norm() * x.norm()), psmc::tol::cholesky_backward) << n;
     }
   }
 }

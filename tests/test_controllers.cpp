@@ -173,7 +173,7 @@ TEST(Controllers, SafeStateOnBadSensorValues) {
         reset_qbar(qd, good.theta);
         solve_qbar(robot(), qd, good.theta, good.dtheta);
         const Eigen::VectorXd expected_tau = qd.g - (default_params(robot()).D_a.array() * good.dtheta.array()).matrix();
-        EXPECT_LT((out.tau_m - expected_tau).lpNorm<Eigen::Infinity>(), 1e-6) << c->name();
+        EXPECT_LT((out.tau_m - expected_tau).lpNorm<Eigen::Infinity>(), psmc::tol::safe_state_recomputed) << c->name();
         // recovers on reset
         c->reset(good);
         sample(*c, 3e-3, good, r, z, dz, out);
@@ -259,7 +259,7 @@ TEST(Controllers, FeedbackLinearisationGivesEq22) {
     for (int i = 0; i < m.k; ++i) r.q_d[i] = s.q[i] + 0.05 * u(rng);
     Command out(m.k);
     c->update(0.0, c->period(), s, r, out);
-    ASSERT_LT((out.qbar - s.q).lpNorm<Eigen::Infinity>(), 1e-12);
+    ASSERT_LT((out.qbar - s.q).lpNorm<Eigen::Infinity>(), psmc::tol::qbar_at_equilibrium);
     const Eigen::VectorXd zero = Eigen::VectorXd::Zero(m.k);
     flexible_joint_accelerations(m, d, s.q, s.theta, s.dq, s.dtheta, out.tau_m, zero);
     const Eigen::ArrayXd phi = (s.theta - s.q).array(), dphi = (s.dtheta - s.dq).array();
@@ -269,7 +269,7 @@ TEST(Controllers, FeedbackLinearisationGivesEq22) {
     const Eigen::ArrayXd lhs = ddphi + m.K_t.array() / m.B.array() * phi + m.D_t.array() / m.B.array() * dphi;
     worst = std::max(worst, ((lhs - v).abs() / (1.0 + v.abs())).maxCoeff());
   }
-  EXPECT_LT(worst, 1e-9);
+  EXPECT_LT(worst, psmc::tol::feedback_linearisation);
 }
 
 TEST(Controllers, TorqueLoopTracksReference) {
@@ -309,9 +309,9 @@ TEST(Controllers, TorqueLoopTracksReference) {
   }
   // settled: the transmission torque equals the reference to a small fraction of it
   EXPECT_GT(out.tau_r.norm(), 1.0);
-  EXPECT_LT(worst_late, 1e-3 * out.tau_r.norm());
+  EXPECT_LT(worst_late, psmc::tol::torque_loop_settled * out.tau_r.norm());
   // and the link reached the PD's target (K_I = 0: q̄ → q_d up to the saturated PD's static error)
-  EXPECT_LT((x.segment(0, k) - r.q_d).lpNorm<Eigen::Infinity>(), 1e-3);
+  EXPECT_LT((x.segment(0, k) - r.q_d).lpNorm<Eigen::Infinity>(), psmc::tol::pd_static_error);
 }
 
 TEST(ControllerParams, YamlOverridesAndErrors) {
@@ -368,7 +368,7 @@ TEST(Controllers, DiscreteStateRoundTrip) {
   // one update to converge b's q̄ warm start does not change the result (q̄ is unique)
   a->update(0.05, a->period(), next, r, oa);
   b->update(0.05, b->period(), next, r, ob);
-  EXPECT_LT((oa.tau_m - ob.tau_m).lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_LT((oa.tau_m - ob.tau_m).lpNorm<Eigen::Infinity>(), psmc::tol::state_transfer);
 }
 
 TEST(ControllersRealTime, StagedGainsAreTakenAtTheNextSampleAndMatchAControllerConfiguredWithThem) {
@@ -405,7 +405,7 @@ TEST(ControllersRealTime, StagedGainsAreTakenAtTheNextSampleAndMatchAControllerC
     b->update(0.05, 1e-3, next, r, ob);
     EXPECT_EQ(a->gains().K_P, p2.K_P);
     EXPECT_EQ(a->safe_damping(), b->safe_damping());
-    EXPECT_LT((oa.tau_m - ob.tau_m).lpNorm<Eigen::Infinity>(), 1e-9) << a->name();
+    EXPECT_LT((oa.tau_m - ob.tau_m).lpNorm<Eigen::Infinity>(), psmc::tol::state_transfer) << a->name();
     // taken: the slot is free again
     EXPECT_TRUE(a->set_gains(gains_of(p)));
   }

@@ -72,13 +72,13 @@ TEST(EquivalentPosition, ColdStartConvergesQuadratically) {
     }
     // quadratic while above round-off: e_{j+1} ≤ C e_j², C of the order of ‖∂²g‖/(2 λ_min(J_U))
     for (size_t j = 0; j + 1 < e.size(); ++j) {
-      if (e[j] < 1e-7 || e[j + 1] < 1e-14) break;
+      if (e[j] < psmc::tol::qbar_quadratic_floor || e[j + 1] < psmc::tol::qbar_converged) break;
       const double C = e[j + 1] / (e[j] * e[j]);
       worst_C = std::max(worst_C, C);
       EXPECT_LE(C, 1.0) << "sample " << s << " iteration " << j << ": e_j = " << e[j] << ", e_j+1 = " << e[j + 1];
     }
     // and it reaches round-off in a few steps
-    EXPECT_LE(e[4], 1e-14) << "sample " << s;
+    EXPECT_LE(e[4], psmc::tol::qbar_converged) << "sample " << s;
     if (s == 0) {
       std::printf("%s cold start errors e_j:", model.name.c_str());
       for (double v : e) std::printf(" %.2e", v);

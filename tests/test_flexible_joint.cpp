@@ -45,22 +45,22 @@ TEST(Dynamics, FlexibleJointEquationsResiduals) {
       // eq. (5) written out here
       const Eigen::VectorXd tau_t = (model.K_t.array() * (x.theta - x.q).array() +
                                      model.D_t.array() * (x.dtheta - x.dq).array()).matrix();
-      EXPECT_LE(rel_err(data.tau_t, tau_t, 1.0), 1e-15);
+      EXPECT_LE(rel_err(data.tau_t, tau_t, 1.0), psmc::tol::few_ulps);
       // eq. (3): M q̈ + c + g − τ_t − τ_ext = 0
       const Eigen::VectorXd r3 = psmc::rnea(model, ref, x.q, x.dq, data.ddq, true) - tau_t - tau_ext;
-      EXPECT_LE(r3.cwiseAbs().maxCoeff(), 1e-11 * std::max(1.0, tau_t.cwiseAbs().maxCoeff())) << model.name;
+      EXPECT_LE(r3.cwiseAbs().maxCoeff(), psmc::tol::link_equation_residual * std::max(1.0, tau_t.cwiseAbs().maxCoeff())) << model.name;
       // eq. (4): B θ̈ + D_m θ̇ + τ_t − τ_m = 0
       const Eigen::VectorXd r4 = (model.B.array() * data.ddtheta.array() + model.D_m.array() * x.dtheta.array() +
                                   tau_t.array() - tau_m.array()).matrix();
-      EXPECT_LE(r4.cwiseAbs().maxCoeff(), 1e-12 * std::max(1.0, tau_m.cwiseAbs().maxCoeff())) << model.name;
+      EXPECT_LE(r4.cwiseAbs().maxCoeff(), psmc::tol::motor_equation_residual * std::max(1.0, tau_m.cwiseAbs().maxCoeff())) << model.name;
       // the stacked derivative [q̇; θ̇; q̈; θ̈]
       Eigen::VectorXd xv(4 * k), dx(4 * k);
       xv << x.q, x.theta, x.dq, x.dtheta;
       psmc::flexible_joint_derivative(model, ref, xv, tau_m, tau_ext, dx);
       EXPECT_EQ((dx.segment(0, k) - x.dq).cwiseAbs().maxCoeff(), 0.0);
       EXPECT_EQ((dx.segment(k, k) - x.dtheta).cwiseAbs().maxCoeff(), 0.0);
-      EXPECT_LE(rel_err(dx.segment(2 * k, k), data.ddq, 1.0), 1e-13);
-      EXPECT_LE(rel_err(dx.segment(3 * k, k), data.ddtheta, 1.0), 1e-13);
+      EXPECT_LE(rel_err(dx.segment(2 * k, k), data.ddq, 1.0), psmc::tol::flexible_joint_consistency);
+      EXPECT_LE(rel_err(dx.segment(3 * k, k), data.ddtheta, 1.0), psmc::tol::flexible_joint_consistency);
     }
   }
 }

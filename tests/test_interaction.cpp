@@ -15,6 +15,7 @@
 #include "psmc/sim/interaction.hpp"
 #include "psmc/sim/scenario_file.hpp"
 #include "psmc/sim/sim_output.hpp"
+#include "tolerances.hpp"
 
 namespace {
 
@@ -70,7 +71,7 @@ TEST(Interaction, PointJacobianMatchesFiniteDifferencesAndTauIsJTransposeF) {
         forward_kinematics(m, d, qm);
         J_fd.col(i) = (pp - point_position(d, pt)) / (2 * h);
       }
-      EXPECT_LT((J - J_fd).cwiseAbs().maxCoeff(), 1e-8) << "body " << b << " trial " << trial;
+      EXPECT_LT((J - J_fd).cwiseAbs().maxCoeff(), psmc::tol::point_jacobian_fd) << "body " << b << " trial " << trial;
       // columns past the body are zero: a joint further out does not move the point
       for (int i = b + 1; i < m.k; ++i) EXPECT_EQ(J.col(i).norm(), 0.0);
       // τ = Jᵀ F without forming J, and v = J q̇
@@ -78,10 +79,10 @@ TEST(Interaction, PointJacobianMatchesFiniteDifferencesAndTauIsJTransposeF) {
       const Eigen::Vector3d F(u(rng) * 10, u(rng) * 10, u(rng) * 10);
       Eigen::VectorXd tau = Eigen::VectorXd::Zero(m.k);
       add_point_force(d, pt, p, F, tau);
-      EXPECT_LT((tau - J.transpose() * F).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LT((tau - J.transpose() * F).cwiseAbs().maxCoeff(), psmc::tol::point_jacobian_identity);
       Eigen::VectorXd dq(m.k);
       for (int i = 0; i < m.k; ++i) dq[i] = u(rng);
-      EXPECT_LT((point_velocity(d, pt, p, dq) - J * dq).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LT((point_velocity(d, pt, p, dq) - J * dq).cwiseAbs().maxCoeff(), psmc::tol::point_jacobian_identity);
     }
   }
 }
@@ -100,7 +101,7 @@ TEST(Interaction, WallForceIsZeroOutsideTheWindowAndWhenNotPenetrating) {
   const Eigen::Vector3d p = im.position(0, q);
   ASSERT_LT(p.x(), -0.35);
   const Eigen::Vector3d F = im.force(0, 1.0, q, zero);
-  EXPECT_NEAR(F.x(), 2e4 * (-0.35 - p.x()), 1e-9);
+  EXPECT_NEAR(F.x(), 2e4 * (-0.35 - p.x()), psmc::tol::contact_force);
   EXPECT_EQ(F.y(), 0.0);
   EXPECT_EQ(F.z(), 0.0);
   // the same penetration outside [0.5, 2.0): no force (before, at the end, after)
@@ -116,7 +117,7 @@ TEST(Interaction, WallForceIsZeroOutsideTheWindowAndWhenNotPenetrating) {
   forward_kinematics(m, d, q);
   Eigen::MatrixXd J(3, m.k);
   point_jacobian(m, d, spec.items[0].point, J);
-  EXPECT_LT((tau - J.transpose() * F).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((tau - J.transpose() * F).cwiseAbs().maxCoeff(), psmc::tol::contact_force);
   im.evaluate(2.5, state(q, zero), tau);
   EXPECT_EQ(tau.norm(), 0.0);
   // a spherical obstacle: the force points out of the ball
@@ -128,8 +129,8 @@ TEST(Interaction, WallForceIsZeroOutsideTheWindowAndWhenNotPenetrating) {
   ss.items.push_back(s);
   InteractionModel is(m, ss, 1e-3, 0);
   const Eigen::Vector3d Fs = is.force(0, 1.0, q, zero);
-  EXPECT_NEAR(Fs.x(), -2e4 * 0.05, 1e-9);
-  EXPECT_NEAR(Fs.tail<2>().norm(), 0.0, 1e-12);
+  EXPECT_NEAR(Fs.x(), -2e4 * 0.05, psmc::tol::contact_force);
+  EXPECT_NEAR(Fs.tail<2>().norm(), 0.0, psmc::tol::contact_off_axis);
 }
 
 TEST(Interaction, PushAndClampFollowTheirWindowsAndTheClampHoldsItsAnchor) {
@@ -152,8 +153,8 @@ TEST(Interaction, PushAndClampFollowTheirWindowsAndTheClampHoldsItsAnchor) {
   spec.items.push_back(clamp);
   InteractionModel im(m, spec, 1e-3, 1001);
   EXPECT_EQ(im.force(0, 0.99, zero, zero).norm(), 0.0);
-  EXPECT_NEAR(im.force(0, 1.1, zero, zero).y(), 60.0, 1e-9);  // the crest of the half sine
-  EXPECT_NEAR(im.force(0, 1.05, zero, zero).y(), 60.0 * std::sin(M_PI / 4), 1e-9);
+  EXPECT_NEAR(im.force(0, 1.1, zero, zero).y(), 60.0, psmc::tol::contact_force);  // the crest of the half sine
+  EXPECT_NEAR(im.force(0, 1.05, zero, zero).y(), 60.0 * std::sin(M_PI / 4), psmc::tol::contact_force);
   EXPECT_EQ(im.force(0, 1.2, zero, zero).norm(), 0.0);
   // the clamp latches where the point is at its first evaluation in the window
   Eigen::VectorXd tau(m.k);
@@ -163,20 +164,20 @@ TEST(Interaction, PushAndClampFollowTheirWindowsAndTheClampHoldsItsAnchor) {
   q0[0] = 0.2;
   im.evaluate(0.5, state(q0, zero), tau);
   ASSERT_TRUE(im.anchor(1).has_value());
-  EXPECT_LT((*im.anchor(1) - im.position(1, q0)).norm(), 1e-15);
+  EXPECT_LT((*im.anchor(1) - im.position(1, q0)).norm(), psmc::tol::few_ulps);
   EXPECT_EQ(tau.norm(), 0.0);  // at the anchor, at rest: no force
   // displaced: a restoring spring force; after the window: released
   Eigen::VectorXd q1 = q0;
   q1[0] = 0.25;
   const Eigen::Vector3d F = im.force(1, 0.6, q1, zero);
-  EXPECT_LT((F + 1e4 * (im.position(1, q1) - im.position(1, q0))).norm(), 1e-9);
+  EXPECT_LT((F + 1e4 * (im.position(1, q1) - im.position(1, q0))).norm(), psmc::tol::contact_force);
   EXPECT_EQ(im.force(1, 0.8, q1, zero).norm(), 0.0);
   // the transmission energy is recorded at sample times only
   Eigen::VectorXd x = state(q0, zero);
   x[m.k] += 0.1;  // φ_1 = 0.1 rad
   im.evaluate(0.7, x, tau);
   im.evaluate(0.7005, state(q0, zero), tau);
-  EXPECT_NEAR(im.energy_record()[700], 0.5 * m.K_t[0] * 0.01, 1e-12);
+  EXPECT_NEAR(im.energy_record()[700], 0.5 * m.K_t[0] * 0.01, psmc::tol::metrics_exact);
 }
 
 TEST(Interaction, TheHookDoesNotAllocate) {

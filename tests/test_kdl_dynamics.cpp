@@ -66,8 +66,8 @@ void compare_with_kdl(double& max_rel, const psmc::Model& model, int states, std
       ASSERT_GE(fk.JntToCart(kq, F, i + offset + 1), 0);
       const Eigen::Vector3d p_next = i + 1 < k ? Eigen::Vector3d(model.links[i + 1].p0) : Eigen::Vector3d::Zero();
       const Eigen::Vector3d p_tip = data.p_w[i] + data.R_w[i] * p_next;
-      EXPECT_LT((from_kdl(F.M) - data.R_w[i]).cwiseAbs().maxCoeff(), 1e-13) << "link " << i;
-      EXPECT_LT((from_kdl(F.p) - p_tip).cwiseAbs().maxCoeff(), 1e-13) << "link " << i;
+      EXPECT_LT((from_kdl(F.M) - data.R_w[i]).cwiseAbs().maxCoeff(), psmc::tol::kdl_frames) << "link " << i;
+      EXPECT_LT((from_kdl(F.p) - p_tip).cwiseAbs().maxCoeff(), psmc::tol::kdl_frames) << "link " << i;
     }
 
     // Inertia matrix.

@@ -164,7 +164,7 @@ TEST_P(LqDegreeOfStability, EveryClosedLoopEigenvalueBeyondMinusMu) {
   }
   std::sort(a.begin(), a.end());
   std::sort(b.begin(), b.end());
-  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-8 * std::abs(a[i]) + 1e-9);
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], psmc::tol::lq_spectrum_rel * std::abs(a[i]) + psmc::tol::lq_spectrum_abs);
 }
 
 TEST_P(LqDegreeOfStability, GainsMatchHamiltonianEigenvectors) {
@@ -191,14 +191,14 @@ INSTANTIATE_TEST_SUITE_P(Mu, LqDegreeOfStability, ::testing::Values(0.0, 1.0, 5.
 
 TEST(LqDesign, GainBlocksAreDiagonalForDecoupledJoints) {
   const psmc::LqDesign d = psmc::design_lq(Kt4(), Dt4(), B4());
-  EXPECT_LE(d.max_off_diagonal, 1e-9 * d.K.norm());
+  EXPECT_LE(d.max_off_diagonal, psmc::tol::lq_decoupling * d.K.norm());
   // Recomputed here: zero the three block diagonals, the rest must vanish.
   MatrixXd off = d.K;
   for (int j = 0; j < 4; ++j) off(j, j) = off(j, 4 + j) = off(j, 8 + j) = 0.0;
-  EXPECT_LE(off.cwiseAbs().maxCoeff(), 1e-9 * d.K.norm());
-  EXPECT_NEAR(d.max_off_diagonal, off.cwiseAbs().maxCoeff(), 1e-15 * d.K.norm());
+  EXPECT_LE(off.cwiseAbs().maxCoeff(), psmc::tol::lq_decoupling * d.K.norm());
+  EXPECT_NEAR(d.max_off_diagonal, off.cwiseAbs().maxCoeff(), psmc::tol::few_ulps * d.K.norm());
   // The joints with equal actuators get equal gains, different actuators different gains.
-  EXPECT_NEAR(d.K_phi(0), d.K_phi(1), 1e-9 * std::abs(d.K_phi(0)));
+  EXPECT_NEAR(d.K_phi(0), d.K_phi(1), psmc::tol::lq_decoupling * std::abs(d.K_phi(0)));
   EXPECT_GT(std::abs(d.K_phi(0) - d.K_phi(2)), 1e-3 * std::abs(d.K_phi(0)));
 }
 
@@ -243,7 +243,7 @@ TEST(SolveCare, ScalarClosedForm) {
     const psmc::CareSolution s = psmc::solve_care(MatrixXd::Constant(1, 1, c.a), MatrixXd::Constant(1, 1, c.g),
                                                   MatrixXd::Constant(1, 1, c.q), MatrixXd::Constant(1, 1, c.r));
     const double p = (c.a + std::sqrt(c.a * c.a + c.g * c.g * c.q / c.r)) * c.r / (c.g * c.g);
-    EXPECT_NEAR(s.P(0, 0), p, 1e-12 * std::max(1.0, p)) << c.a;
+    EXPECT_NEAR(s.P(0, 0), p, psmc::tol::riccati_scalar * std::max(1.0, p)) << c.a;
     EXPECT_LE(s.residual, psmc::tol::riccati_rel);
   }
 }
@@ -304,7 +304,7 @@ TEST(LqDesign, SingleJointGridMatchesRefinedHamiltonianReference) {
           const double scaled = scaled_residual(A, G, Q, R, d.P);
           EXPECT_LE(scaled, psmc::tol::riccati_scaled) << set;
           // (near the round-off floor both values are noise of a few ulps: absolute slack 1e-14)
-          EXPECT_NEAR(d.scaled_residual, scaled, 1e-3 * scaled + 1e-14) << set;
+          EXPECT_NEAR(d.scaled_residual, scaled, psmc::tol::scaled_residual_recomputed * scaled + psmc::tol::scaled_residual_floor) << set;
           worst_scaled = std::max(worst_scaled, scaled);
           // degree of stability: Re λ(Ā − F̄K) < −μ
           const double max_re =
@@ -332,7 +332,7 @@ TEST(LqDesign, ReportsScaledResidualAndRefinement) {
   const MatrixXd A = A_bar_by_hand(Kt4(), Dt4(), B4()) + MatrixXd::Identity(12, 12);
   const double scaled = scaled_residual(A, G, default_Q(4), MatrixXd::Identity(4, 4), d.P);
   EXPECT_LE(scaled, psmc::tol::riccati_scaled);
-  EXPECT_NEAR(d.scaled_residual, scaled, 1e-3 * scaled + 1e-14);
+  EXPECT_NEAR(d.scaled_residual, scaled, psmc::tol::scaled_residual_recomputed * scaled + psmc::tol::scaled_residual_floor);
   EXPECT_GE(d.newton_steps, 0);
   EXPECT_LE(d.newton_steps, 8);
 }
@@ -365,7 +365,7 @@ TEST(SolveCare, NearlyUncontrollablePairIsAccurateOrThrows) {
       EXPECT_TRUE(what.find("inaccurate") != std::string::npos || what.find("Riccati solver failure") != std::string::npos ||
                   what.find("not stabilisable") != std::string::npos)
           << delta << ": " << what;
-      EXPECT_LT(delta, 1e-4) << "well-posed case rejected: " << what;
+      EXPECT_LT(delta, psmc::tol::riccati_refusal_delta) << "well-posed case rejected: " << what;
     }
   }
   EXPECT_GE(solved, 2);

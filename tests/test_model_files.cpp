@@ -16,6 +16,7 @@
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "test_files.hpp"
+#include "tolerances.hpp"
 
 using namespace psmc;
 using testing::AllOf;
@@ -66,7 +67,7 @@ TEST(ModelFiles, Compact4LoadsWithSpecValues) {
   // docs/method.md §7: link inertia about the upper-arm axis at q = 0 is about 0.0055 kg m²
   Data d(m);
   crba(m, d, Eigen::VectorXd::Zero(4));
-  EXPECT_NEAR(d.M(2, 2), 0.0055, 1e-12);
+  EXPECT_NEAR(d.M(2, 2), 0.0055, psmc::tol::closed_form);
   // the uniqueness condition holds with margin (max ‖∂g/∂q‖ ≈ 9.7 vs λ_min(K_t) = 103)
   const UniquenessReport u = check_uniqueness(m);
   EXPECT_GT(u.margin(), 80.0);
@@ -111,13 +112,13 @@ TEST(ModelFiles, FixedJointsAreLumpedIntoTheParent) {
       "<inertia ixx=\"0.0004\" ixy=\"0\" ixz=\"0\" iyy=\"0.0004\" iyz=\"0\" izz=\"0.0002\"/></inertial></link>\n</robot>";
   Model m = io::parse_urdf_chain(edit(kUrdf, "</robot>", hand), "hand.urdf");
   ASSERT_EQ(m.k, 4);
-  EXPECT_NEAR(m.links[3].mass, 1.9, 1e-15);
+  EXPECT_NEAR(m.links[3].mass, 1.9, psmc::tol::few_ulps);
   // combined centre of mass: (1.5·(−0.16) + 0.4·(−0.37)) / 1.9
-  EXPECT_NEAR(m.links[3].com.z(), (1.5 * -0.16 + 0.4 * -0.37) / 1.9, 1e-15);
+  EXPECT_NEAR(m.links[3].com.z(), (1.5 * -0.16 + 0.4 * -0.37) / 1.9, psmc::tol::few_ulps);
   // parallel-axis theorem about the new CoM for Ixx
   const double c = m.links[3].com.z();
   const double Ixx = 0.012 + 1.5 * (c + 0.16) * (c + 0.16) + 0.0004 + 0.4 * (c + 0.37) * (c + 0.37);
-  EXPECT_NEAR(m.links[3].inertia(0, 0), Ixx, 1e-15);
+  EXPECT_NEAR(m.links[3].inertia(0, 0), Ixx, psmc::tol::few_ulps);
 }
 
 TEST(ModelFiles, RejectsBranchingTree) {
@@ -188,7 +189,7 @@ TEST(ModelFiles, RejectsViolatedUniquenessConditionAndSaysByHowMuch) {
   const UniquenessReport r = check_uniqueness(m, 256);
   EXPECT_FALSE(r.ok());
   EXPECT_GT(r.max_dgdq_norm, 9.0);
-  EXPECT_NEAR(-r.margin(), r.max_dgdq_norm - 5.0, 1e-12);
+  EXPECT_NEAR(-r.margin(), r.max_dgdq_norm - 5.0, psmc::tol::closed_form);
 }
 
 TEST(ModelFiles, CliDynamicsPrintsJsonAndRejectsBadInput) {
@@ -264,10 +265,10 @@ TEST(ModelFiles, PointMassOnAFixedLinkIsMergedByTheParallelAxisTheorem) {
   const Model m = load_ok(edit(kUrdf, "</robot>", fixed_link("forearm", "tip", "0 0 -0.32", point_mass("0.5", "0 0 0")) + "</robot>"));
   // combined CoM and Ixx about it, by hand: 1.5 kg at z = −0.16 (Ixx 0.012), 0.5 kg at z = −0.32
   const double c = (1.5 * -0.16 + 0.5 * -0.32) / 2.0;
-  EXPECT_NEAR(m.links[3].mass, 2.0, 1e-15);
-  EXPECT_NEAR(m.links[3].com.z(), c, 1e-15);
-  EXPECT_NEAR(m.links[3].inertia(0, 0), 0.012 + 1.5 * (c + 0.16) * (c + 0.16) + 0.5 * (c + 0.32) * (c + 0.32), 1e-15);
-  EXPECT_NEAR(m.links[3].inertia(2, 2), 0.0015, 1e-15);  // both on the z axis: no parallel-axis term
+  EXPECT_NEAR(m.links[3].mass, 2.0, psmc::tol::few_ulps);
+  EXPECT_NEAR(m.links[3].com.z(), c, psmc::tol::few_ulps);
+  EXPECT_NEAR(m.links[3].inertia(0, 0), 0.012 + 1.5 * (c + 0.16) * (c + 0.16) + 0.5 * (c + 0.32) * (c + 0.32), psmc::tol::few_ulps);
+  EXPECT_NEAR(m.links[3].inertia(2, 2), 0.0015, psmc::tol::few_ulps);  // both on the z axis: no parallel-axis term
 }
 
 TEST(ModelFiles, PointMassOnAMovingLinkOffItsAxisIsAccepted) {
@@ -277,7 +278,7 @@ TEST(ModelFiles, PointMassOnAMovingLinkOffItsAxisIsAccepted) {
   Data d(m);
   for (const double q4 : {0.0, 1.0, -2.5}) {
     crba(m, d, Eigen::Vector4d(0.3, -0.2, 0.7, q4));
-    EXPECT_NEAR(d.M(3, 3), 1.5 * 0.16 * 0.16, 1e-15);
+    EXPECT_NEAR(d.M(3, 3), 1.5 * 0.16 * 0.16, psmc::tol::few_ulps);
   }
 }
 
@@ -286,10 +287,10 @@ TEST(ModelFiles, MasslessMovingLinkCarryingAFixedMassIsAccepted) {
   const std::string hand = "<inertial><origin xyz=\"0 0 -0.05\"/><mass value=\"0.4\"/>"
                            "<inertia ixx=\"0.0004\" ixy=\"0\" ixz=\"0\" iyy=\"0.0004\" iyz=\"0\" izz=\"0.0002\"/></inertial>";
   const Model m = load_ok(forearm_as(kZeroInertial, fixed_link("forearm", "hand", "0 0 -0.32", hand)));
-  EXPECT_NEAR(m.links[3].mass, 0.4, 1e-15);
-  EXPECT_NEAR(m.links[3].com.z(), -0.37, 1e-15);
+  EXPECT_NEAR(m.links[3].mass, 0.4, psmc::tol::few_ulps);
+  EXPECT_NEAR(m.links[3].com.z(), -0.37, psmc::tol::few_ulps);
   // and so is a link with no <inertial> at all followed by the same hand
-  EXPECT_NEAR(load_ok(forearm_as("", fixed_link("forearm", "hand", "0 0 -0.32", hand))).links[3].mass, 0.4, 1e-15);
+  EXPECT_NEAR(load_ok(forearm_as("", fixed_link("forearm", "hand", "0 0 -0.32", hand))).links[3].mass, 0.4, psmc::tol::few_ulps);
 }
 
 TEST(ModelFiles, MovingJointWithoutMassOrInertiaIsRejectedNamingTheJoint) {

@@ -94,7 +94,7 @@ void expect_within(const MaxErrors& e, const std::string& what) {
   EXPECT_LE(e.M, tol::mujoco_rel) << what;
   EXPECT_LE(e.bias, tol::mujoco_rel) << what;
   EXPECT_LE(e.acc, tol::mujoco_rel) << what;
-  EXPECT_LE(e.rotor_bias, 1e-12) << what;  // rotors of 1e-12 kg spinning about a principal axis through the CoM
+  EXPECT_LE(e.rotor_bias, psmc::tol::mujoco_rotor_bias) << what;  // rotors of 1e-12 kg spinning about a principal axis through the CoM
 }
 
 TEST(MujocoModel, Compact4LoadsWithTheSeaStructure) {
@@ -173,7 +173,7 @@ TEST(MujocoDynamics, Compact4AtRestHangingIsAnEquilibrium) {
   mj_forward(h.model, h.data);
   Eigen::VectorXd acc(2 * model.k);
   h.get_accelerations(acc);
-  EXPECT_LE(acc.cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE(acc.cwiseAbs().maxCoeff(), psmc::tol::equilibrium_acceleration);
 }
 
 TEST(MujocoDynamics, RandomChainsMatchMujoco) {

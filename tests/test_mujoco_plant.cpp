@@ -151,7 +151,7 @@ TEST(MujocoPlant, AdvanceDoesNotAllocate) {
   for (int n = 0; n < 10; ++n) plant.advance(n * 1e-3, 1e-3, tau_m, x);
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_TRUE(x.allFinite());
-  EXPECT_NEAR(plant.handle().model->opt.timestep, 5e-4, 1e-18);
+  EXPECT_NEAR(plant.handle().model->opt.timestep, 5e-4, psmc::tol::mujoco_timestep);
 }
 
 TEST(MujocoPlant, ABlownUpStateIsNaNNotASilentReset) {
@@ -201,10 +201,10 @@ TEST(MujocoPlant, HookSeesTheRk4StageTimesAndStates) {
   ASSERT_EQ(t_own.size(), 8u);
   const double expected[8] = {0.5, 0.50025, 0.50025, 0.5005, 0.5005, 0.50075, 0.50075, 0.501};
   for (int i = 0; i < 8; ++i) {
-    EXPECT_NEAR(t_mj[i], expected[i], 1e-15) << i;
-    EXPECT_NEAR(t_own[i], expected[i], 1e-15) << i;
+    EXPECT_NEAR(t_mj[i], expected[i], psmc::tol::few_ulps) << i;
+    EXPECT_NEAR(t_own[i], expected[i], psmc::tol::few_ulps) << i;
   }
-  EXPECT_LE((x1 - x2).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE((x1 - x2).cwiseAbs().maxCoeff(), psmc::tol::hook_run_agreement);
 }
 
 TEST(MujocoPlant, RejectsWhatItDoesNotSupport) {

@@ -15,6 +15,7 @@
 
 #include "psmc/sim/paper.hpp"
 #include "test_files.hpp"
+#include "tolerances.hpp"
 
 namespace fs = std::filesystem;
 
@@ -207,8 +208,8 @@ TEST(PaperExtras, CountsErrorCrossingsAndTorqueVariation) {
   // e = 0.5, −0.2, 0.1, −0.1 outside the 0.02 band: three sign changes
   ASSERT_TRUE(ex[0].error_crossings.has_value());
   EXPECT_EQ(*ex[0].error_crossings, 3);
-  EXPECT_NEAR(ex[0].tau_m_variation_after_event, 2.0 + 3.0 + 1.5 + 0.5, 1e-12);
-  EXPECT_NEAR(ex[0].rms_error_before_event, 0.0, 1e-15);
+  EXPECT_NEAR(ex[0].tau_m_variation_after_event, 2.0 + 3.0 + 1.5 + 0.5, psmc::tol::metrics_exact);
+  EXPECT_NEAR(ex[0].rms_error_before_event, 0.0, psmc::tol::few_ulps);
   // no jump: no crossings
   spec.jump(0) = 0.0;
   EXPECT_FALSE(psmc::paper_extras(tr, spec)[0].error_crossings.has_value());

@@ -109,7 +109,7 @@ TEST(PsmcLaw, SatIsFootnote4) {
   Rng r(11);
   for (int i = 0; i < kCases; ++i) {
     const double x = r.signed_log(1e-3, 1e3), G = r.log_uniform(1e-2, 1e2);
-    EXPECT_NEAR(psmc::saturate(x, G), G * psmc::sat(x / G), 4e-16 * G);
+    EXPECT_NEAR(psmc::saturate(x, G), G * psmc::sat(x / G), psmc::tol::saturate_rounding * G);
     EXPECT_NEAR(psmc::sat(x), x / std::max(1.0, std::abs(x)), 0.0);
   }
 }
@@ -192,8 +192,8 @@ TEST(PsmcLaw, PropertyI_TorqueIsTheBackwardEulerPidCoupling) {
       (std::abs(out.tau_c[j]) == c.g.Gamma[j] ? saturated : free_)++;
       // Backward differences from a_n, a_{n−1} and ȧ_{n−1}.
       const double da = out.da[j], dda = (da - da1[j]) / T;
-      ASSERT_NEAR(out.dda[j], dda, 1e-15 * std::abs(dda));
-      ASSERT_NEAR(da, (out.a[j] - a1[j]) / T, 1e-14 * (std::abs(out.a[j]) + std::abs(a1[j])) / T);
+      ASSERT_NEAR(out.dda[j], dda, psmc::tol::few_ulps * std::abs(dda));
+      ASSERT_NEAR(da, (out.a[j] - a1[j]) / T, psmc::tol::rate_from_integrals * (std::abs(out.a[j]) + std::abs(a1[j])) / T);
       const double tau_pid = K_D * dda + K_P * da + K_I * out.a[j];
       const double scale = std::abs(out.tau_c[j]) + K_D * (std::abs(da) + std::abs(da1[j])) / T +
                            K_P * std::abs(da) + K_I * std::abs(out.a[j]);
@@ -336,13 +336,13 @@ TEST(PsmcLaw, PropertyIII_DiscreteConvergesToContinuous) {
   for (std::size_t i = 0; i + 1 < err_a.size(); ++i) {
     // Halving T roughly halves the error (first-order convergence).
     const double ra = err_a[i] / err_a[i + 1], rt = err_tau[i] / err_tau[i + 1];
-    EXPECT_GT(ra, 1.6) << "a error " << err_a[i] << " -> " << err_a[i + 1];
-    EXPECT_LT(ra, 2.5) << "a error " << err_a[i] << " -> " << err_a[i + 1];
-    EXPECT_GT(rt, 1.6) << "tau error " << err_tau[i] << " -> " << err_tau[i + 1];
-    EXPECT_LT(rt, 2.5) << "tau error " << err_tau[i] << " -> " << err_tau[i + 1];
+    EXPECT_GT(ra, psmc::tol::euler_order_ratio_min) << "a error " << err_a[i] << " -> " << err_a[i + 1];
+    EXPECT_LT(ra, psmc::tol::euler_order_ratio_max) << "a error " << err_a[i] << " -> " << err_a[i + 1];
+    EXPECT_GT(rt, psmc::tol::euler_order_ratio_min) << "tau error " << err_tau[i] << " -> " << err_tau[i + 1];
+    EXPECT_LT(rt, psmc::tol::euler_order_ratio_max) << "tau error " << err_tau[i] << " -> " << err_tau[i + 1];
   }
-  EXPECT_LT(err_a.back(), 5e-3);
-  EXPECT_LT(err_tau.back(), 1e-2);
+  EXPECT_LT(err_a.back(), psmc::tol::discrete_to_continuous_a);
+  EXPECT_LT(err_tau.back(), psmc::tol::discrete_to_continuous_tau);
 }
 
 // Property (iv), Γ → ∞: a discrete PID on the proxy error u = p − q̄, where the proxy obeys
@@ -438,10 +438,10 @@ TEST(PsmcLaw, PropertyIV_ZeroLambdaIsASaturatedPid) {
             K_P * e[j] + K_D * (e[j] - da1[j]) / T + K_I * (a1[j] + T * e[j]), g.Gamma[j]);
         ASSERT_NEAR(out.tau_c[j], tau_mem, tol);
         // λ → 0 is continuous.
-        ASSERT_NEAR(out_small.tau_c[j], out.tau_c[j], 1e-6 * scale);
+        ASSERT_NEAR(out_small.tau_c[j], out.tau_c[j], psmc::tol::lambda_continuity * scale);
         if (!ever_saturated[j]) {
           ASSERT_NEAR(out.tau_c[j], tau_pid[j], tol) << "trial " << trial << " n " << n;
-        } else if (std::abs(out.tau_c[j] - tau_pid[j]) > 1e-6 * g.Gamma[j]) {
+        } else if (std::abs(out.tau_c[j] - tau_pid[j]) > psmc::tol::memory_visible * g.Gamma[j]) {
           ++differed;
         }
         if (std::abs(out.tau_c[j]) >= g.Gamma[j]) ever_saturated[j] = true;
@@ -477,19 +477,19 @@ TEST(PsmcLaw, PropertyV_ProxyIsAFirstOrderLagOfTheTarget) {
       ASSERT_LT(std::abs(out.tau_c[0]), Gamma);  // the whole run is below saturation
       if (n == 0) {
         // The push at the jump: K_D Δ/λ up to O(T/λ) and the K_P share.
-        EXPECT_NEAR(out.tau_c[0], K_D * Delta / lambda, 0.02 * K_D * Delta / lambda);
+        EXPECT_NEAR(out.tau_c[0], K_D * Delta / lambda, psmc::tol::jump_push * K_D * Delta / lambda);
       }
       // Exactly the backward-Euler lag …
       ASSERT_NEAR(out.p[0], Delta * (1.0 - std::pow(rr, n + 1)), psmc::tol::psmc_identity * Delta);
       // … and the continuous lag Δ(1 − e^{−t/λ}) up to O(T/λ).
       const double t = n * T;
       if (n == 50 || n == 100 || n == 200 || n == 300) {
-        EXPECT_NEAR(out.p[0], Delta * (1.0 - std::exp(-t / lambda)), 1.0 * Delta * T / lambda)
+        EXPECT_NEAR(out.p[0], Delta * (1.0 - std::exp(-t / lambda)), psmc::tol::proxy_lag * Delta * T / lambda)
             << "t = " << t;
       }
     }
     // Settled: τ_c → K_P Δ (the PID holds the proxy error at Δ since q̄ does not move).
-    EXPECT_NEAR(out.tau_c[0], K_P * Delta, 0.05 * K_P * Delta);
+    EXPECT_NEAR(out.tau_c[0], K_P * Delta, psmc::tol::pid_settled * K_P * Delta);
   }
 }
 
@@ -548,7 +548,7 @@ TEST(PsmcLaw, ContinuousInfiniteGamma) {
   VectorXd tau(2), dda(2);
   psmc::continuous_psmc(g, sigma, a, da, tau, dda);
   for (int j = 0; j < 2; ++j) {
-    EXPECT_NEAR(dda[j], (sigma[j] - da[j]) / g.lambda[j], 1e-12);
+    EXPECT_NEAR(dda[j], (sigma[j] - da[j]) / g.lambda[j], psmc::tol::continuous_unsaturated);
     EXPECT_TRUE(std::isfinite(tau[j]));
   }
 }

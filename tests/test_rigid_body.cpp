@@ -121,11 +121,11 @@ TEST(Dynamics, RneaIsMqddPlusNonlinearEffects) {
       const Eigen::VectorXd tau = psmc::rnea(model, data, q, dq, ddq, true);
       const Eigen::MatrixXd M = psmc::crba(model, data, q);
       const Eigen::VectorXd nle = psmc::nonlinear_effects(model, data, q, dq);
-      EXPECT_LE(rel_err(M * ddq + nle, tau), 1e-12) << model.name;
+      EXPECT_LE(rel_err(M * ddq + nle, tau), psmc::tol::crba_vs_rnea) << model.name;
       // without velocity and acceleration, RNEA is gravity
       const Eigen::VectorXd zero = Eigen::VectorXd::Zero(k);
       const Eigen::VectorXd g_rnea = psmc::rnea(model, data, q, zero, zero, true);
-      EXPECT_LE(rel_err(psmc::gravity(model, data, q), g_rnea), 1e-12) << model.name;
+      EXPECT_LE(rel_err(psmc::gravity(model, data, q), g_rnea), psmc::tol::gravity_vs_rnea) << model.name;
     }
   }
 }
@@ -218,7 +218,7 @@ TEST(Dynamics, ForwardDynamicsInvertsRnea) {
       const Eigen::VectorXd ddq = psmc::forward_dynamics(model, data, q, dq, tau);
       // M q̈ + c + g = τ, evaluated by an independent RNEA call
       const Eigen::VectorXd tau_back = psmc::rnea(model, ref, q, dq, ddq, true);
-      EXPECT_LE(rel_err(tau_back, tau, 1.0), 1e-11) << model.name;
+      EXPECT_LE(rel_err(tau_back, tau, 1.0), psmc::tol::forward_inverse_roundtrip) << model.name;
     }
   }
 }
@@ -257,7 +257,7 @@ TEST(Dynamics, KineticEnergyIsHalfQdotMQdot) {
     const double dT = (psmc::kinetic_energy(model, data, q + h * dq, dq) - psmc::kinetic_energy(model, data, q - h * dq, dq)) / (2 * h);
     const Eigen::VectorXd c = psmc::nonlinear_effects(model, data, q, dq) - psmc::gravity(model, data, q);
     // with q̈ = 0: q̇ᵀ c = q̇ᵀ(C q̇) and skew-symmetry of Ṁ − 2C gives q̇ᵀ c = ½ q̇ᵀ Ṁ q̇ = dT/dt
-    EXPECT_NEAR(dq.dot(c), dT, 1e-7 * std::max(1.0, std::abs(dT)));
+    EXPECT_NEAR(dq.dot(c), dT, psmc::tol::coriolis_power_fd * std::max(1.0, std::abs(dT)));
   }
 }
 

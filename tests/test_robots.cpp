@@ -131,13 +131,13 @@ TEST(Robots, ShippedArmsLoadWithTheirToolFramesMerged) {
   ASSERT_EQ(s6.k, 6);
   ASSERT_EQ(s7.k, 7);
   // sea6: wrist 3 (0.1879 kg) carries the 0.2 kg flange; the massless tool0 adds nothing
-  EXPECT_NEAR(s6.links[5].mass, 0.1879 + 0.2, 1e-15);
+  EXPECT_NEAR(s6.links[5].mass, 0.1879 + 0.2, psmc::tol::few_ulps);
   EXPECT_EQ(s6.links[5].body_name, "wrist_3_link");
   // sea7: link 7 carries panda_link8 (no inertial) and tool0 (zero): its own mass only
-  EXPECT_NEAR(s7.links[6].mass, 0.735522, 1e-15);
+  EXPECT_NEAR(s7.links[6].mass, 0.735522, psmc::tol::few_ulps);
   // the first joint's origin is composed from the URDF (UR5 d1, Panda d1)
-  EXPECT_NEAR(s6.links[0].p0.z(), 0.089159, 1e-15);
-  EXPECT_NEAR(s7.links[0].p0.z(), 0.333, 1e-15);
+  EXPECT_NEAR(s6.links[0].p0.z(), 0.089159, psmc::tol::few_ulps);
+  EXPECT_NEAR(s7.links[0].p0.z(), 0.333, psmc::tol::few_ulps);
   // actuators: heavier at the base, lighter at the wrist, within the ranges
   for (const Model* m : {&s6, &s7}) {
     EXPECT_GE(m->K_t.minCoeff(), 400.0);
@@ -281,8 +281,8 @@ TEST(Robots, DefaultSubstepsFollowTheFastestMode) {
   one.q_max = Eigen::VectorXd::Constant(1, 3.0);
   require_valid_model(one, 64);
   const FastestMode f1 = find_fastest_mode(one);
-  EXPECT_NEAR(f1.frequency, std::sqrt(400.0 * (1 / 0.01 + 1 / 0.012)), 1e-9);
-  EXPECT_NEAR(f1.rate, f1.frequency, 1e-9);
+  EXPECT_NEAR(f1.frequency, std::sqrt(400.0 * (1 / 0.01 + 1 / 0.012)), psmc::tol::fastest_mode_closed_form);
+  EXPECT_NEAR(f1.rate, f1.frequency, psmc::tol::fastest_mode_closed_form);
   // the plant finds the mode itself
   EXPECT_EQ(Plant(one).substeps(1e-3), auto_substeps(one, 1e-3));
 }

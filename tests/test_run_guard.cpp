@@ -48,7 +48,7 @@ TEST(RunGuard, PaperGainsOnCompact4AreStableEverywhereTheStepGoes) {
     EXPECT_LT(p.spectral_radius, 1.0);
     EXPECT_GT(p.spectral_radius, 0.9);  // the slow position-loop modes are near z = 1
   }
-  EXPECT_NEAR(g.points[1].q[0], 0.5, 1e-15);
+  EXPECT_NEAR(g.points[1].q[0], 0.5, psmc::tol::few_ulps);
   // each point agrees with the full analysis at that operating point
   const StabilityReport a = analyze_scenario(sc);
   EXPECT_EQ(g.points[0].spectral_radius, a.sampled.spectral_radius);
@@ -67,7 +67,7 @@ TEST(RunGuard, RefusesTheUnstableB03LoopNamingJointModeAndFixes) {
   EXPECT_LT(w.spectral_radius, 1.001);
   EXPECT_EQ(w.joint, joint_of_state(w.worst.dominant_state, 4));
   EXPECT_TRUE(w.joint == 3 || w.joint == 4) << w.worst.dominant_state;
-  EXPECT_NEAR(w.worst.natural_frequency, 130.0, 5.0);
+  EXPECT_NEAR(w.worst.natural_frequency, 130.0, psmc::tol::guard_natural_frequency);
   EXPECT_EQ(w.worst.magnitude, w.spectral_radius);
   const std::string msg = g.message();
   for (const char* part : {"stability_B0.3_T1ms.yaml", "spectral radius", "joint ", "rad/s", "Hz", "|z| = ",
@@ -99,7 +99,7 @@ TEST(RunGuard, FindsALoopUnstableOnlyAtAPoseTheReferenceVisitsLater) {
   EXPECT_EQ(g.points[0].where, "rest at the initial pose");
   const LoopGuardPoint& w = g.points[static_cast<std::size_t>(g.worst)];
   EXPECT_GE(w.t, 1.0);
-  EXPECT_NEAR(w.q.norm(), 0.0, 1e-15);
+  EXPECT_NEAR(w.q.norm(), 0.0, psmc::tol::few_ulps);
   EXPECT_TRUE(has(g.message(), "rest at the reference at t = ")) << g.message();
   // the worst point is the analysis of rest at q = 0 with the reference held at 0
   Scenario at_zero = sc;
@@ -204,7 +204,7 @@ TEST(RunStatus, DivergedRunHasNullMetricsFromTheDivergenceOn) {
   const RunHealth& h = r.sim.health();
   ASSERT_EQ(h.status, RunStatus::diverged);
   ASSERT_TRUE(h.divergence_sample && h.divergence_time_s);
-  EXPECT_NEAR(*h.divergence_time_s, static_cast<double>(*h.divergence_sample) * 0.01, 1e-12);
+  EXPECT_NEAR(*h.divergence_time_s, static_cast<double>(*h.divergence_sample) * 0.01, psmc::tol::sample_time);
   EXPECT_FALSE(h.divergence.empty());
   // independently: the first sample of the trace whose q or q̇ is beyond the limits; θ, θ̇ (not in
   // the trace) may leave first, never later
@@ -246,7 +246,7 @@ TEST(RunStatus, FirstFaultSampleIsTheFirstSampleBeyondMaxSpeed) {
     for (int j = 0; j < 4; ++j)
       if (std::abs(log.at(n, SimLog::column(j, 2))) > 0.1 || std::abs(log.at(n, SimLog::column(j, 4))) > 0.1) first = n;
   EXPECT_EQ(*h.fault_sample, first);
-  EXPECT_NEAR(*h.fault_time_s, static_cast<double>(first) * 1e-3, 1e-12);
+  EXPECT_NEAR(*h.fault_time_s, static_cast<double>(first) * 1e-3, psmc::tol::sample_time);
   EXPECT_EQ(h.divergence_sample, h.fault_sample);
   EXPECT_EQ(h.status, RunStatus::diverged);
   EXPECT_TRUE(has(h.divergence, "beyond max_speed 0.1")) << h.divergence;

@@ -310,9 +310,9 @@ TEST(SafeStateDamping, DeadbeatValueZeroesTheSampledMotorVelocity) {
         const double D = deadbeat_damping(B, D_m, T);
         const double e = std::exp(-D_m * T / B);
         const double rho = D_m > 0 ? e - D / D_m * (1.0 - e) : 1.0 - D * T / B;
-        EXPECT_NEAR(rho, 0.0, 1e-9) << B << " " << D_m << " " << T;
+        EXPECT_NEAR(rho, 0.0, psmc::tol::deadbeat_pole) << B << " " << D_m << " " << T;
         EXPECT_GT(D, 0.0);
-        EXPECT_LE(D, B / T * (1.0 + 1e-12));
+        EXPECT_LE(D, B / T * (1.0 + psmc::tol::bound_slack));
       }
 }
 
@@ -325,7 +325,7 @@ TEST(SafeStateDamping, CapsOnlyWhatTheSampleRateCannotCarry) {
   // D_m): capped on joints 3, 4 to no more than the deadbeat value
   const Eigen::VectorXd D = safe_state_damping(m, p.D_a, 1e-2);
   for (int i = 0; i < 4; ++i) {
-    EXPECT_LE(D[i], deadbeat_damping(m.B[i], m.D_m[i], 1e-2) * (1.0 + 1e-12));
+    EXPECT_LE(D[i], deadbeat_damping(m.B[i], m.D_m[i], 1e-2) * (1.0 + psmc::tol::bound_slack));
     EXPECT_LE(D[i], p.D_a[i]);
   }
   EXPECT_LT(D[2], p.D_a[2]);
@@ -525,7 +525,7 @@ TEST(SafeStateDamping, Compact4AtTenMillisecondsFaultsAndDecays) {
         Data dd(m);
         const double e_prev = (c.tau_r - gravity(m, dd, qbar_last)).norm(), e_now = (c.tau_r - gravity(m, dd, c.qbar)).norm();
         E = std::make_unique<HeldEnergy>(m, e_prev <= e_now ? qbar_last : Eigen::VectorXd(c.qbar));
-        ASSERT_LE((c.tau_r - E->g_s).norm(), 1e-9 * (1.0 + E->g_s.norm())) << kind << " " << fault_names(c.faults).front();
+        ASSERT_LE((c.tau_r - E->g_s).norm(), psmc::tol::safe_state_torque * (1.0 + E->g_s.norm())) << kind << " " << fault_names(c.faults).front();
       }
       if (!c.faults) qbar_last = c.qbar;
       if (E) V.push_back((*E)(x));

@@ -105,7 +105,7 @@ TEST(SimPlant, ExternalTorqueEntersTheLinkEquation) {
   plant.set_external_torque([](double t, const VecRef&, Eigen::Ref<Eigen::VectorXd> te) { te[0] = 2.0 + t; });
   plant.derivative(1.0, x, tau, dx);
   // M q̈ = τ_ext = 3 at rest
-  EXPECT_NEAR(dx[2], 3.0 / 0.05, 1e-12);
+  EXPECT_NEAR(dx[2], 3.0 / 0.05, psmc::tol::closed_form);
   EXPECT_EQ(dx[3], 0.0);
 }
 

@@ -64,7 +64,7 @@ TEST(SimReference, SampledScheduleAgreesWithTheTerms) {
       ref.at_sample(n, T, a);
       sampled.at_sample(n, T, b);
       // the same steps are active: equal up to the order of the additions
-      ASSERT_NEAR(a.q_d[0], b.q_d[0], 1e-12) << "T = " << T << ", n = " << n;
+      ASSERT_NEAR(a.q_d[0], b.q_d[0], psmc::tol::summation_order) << "T = " << T << ", n = " << n;
       ASSERT_EQ(a.dq_d[0], b.dq_d[0]);
     }
     // at another period the schedule is not used: the terms decide
@@ -162,14 +162,14 @@ TEST(SimReference, SineAndItsDerivative) {
     ref.at_sample(n, 1e-3, r);
     const double qd = t >= 0.2 ? A * std::sin(w * (t - 0.2) + 0.3) : A * std::sin(0.3);
     const double dqd = t >= 0.2 ? A * w * std::cos(w * (t - 0.2) + 0.3) : 0.0;
-    EXPECT_NEAR(r.q_d[0], qd + 0.1, 1e-15);
-    EXPECT_NEAR(r.dq_d[0], dqd, 1e-14);
+    EXPECT_NEAR(r.q_d[0], qd + 0.1, psmc::tol::few_ulps);
+    EXPECT_NEAR(r.dq_d[0], dqd, psmc::tol::reference_rate);
     // q̇_d is the derivative of q_d (central difference)
     if (t > 0.21) {
       Reference a(1), b(1);
       ref.evaluate(n, t + 1e-6, 1e-3, a);
       ref.evaluate(n, t - 1e-6, 1e-3, b);
-      EXPECT_NEAR((a.q_d[0] - b.q_d[0]) / 2e-6, r.dq_d[0], 1e-8);
+      EXPECT_NEAR((a.q_d[0] - b.q_d[0]) / 2e-6, r.dq_d[0], psmc::tol::reference_fd);
     }
   }
 }
@@ -181,10 +181,10 @@ TEST(SimReference, RampStartsAndEnds) {
   EXPECT_EQ(r.q_d[0], 0.0);
   EXPECT_EQ(r.dq_d[0], 0.0);
   ref.at_sample(2000, 1e-3, r);
-  EXPECT_NEAR(r.q_d[0], 0.2, 1e-15);
+  EXPECT_NEAR(r.q_d[0], 0.2, psmc::tol::few_ulps);
   EXPECT_EQ(r.dq_d[0], 0.2);
   ref.at_sample(4000, 1e-3, r);
-  EXPECT_NEAR(r.q_d[0], 0.4, 1e-15);
+  EXPECT_NEAR(r.q_d[0], 0.4, psmc::tol::few_ulps);
   EXPECT_EQ(r.dq_d[0], 0.0);
 }
 
@@ -197,21 +197,21 @@ TEST(SimReference, CsvTableInterpolatesLinearlyWithTheSlopeAsVelocity) {
   const auto ref = ReferenceTrajectory::from_table(io::load_reference_csv(path, 2));
   Reference r(2);
   ref.evaluate(0, 0.25, 1e-3, r);
-  EXPECT_NEAR(r.q_d[0], 0.5, 1e-15);
-  EXPECT_NEAR(r.dq_d[0], 2.0, 1e-15);
-  EXPECT_NEAR(r.q_d[1], 1.0, 1e-15);
+  EXPECT_NEAR(r.q_d[0], 0.5, psmc::tol::few_ulps);
+  EXPECT_NEAR(r.dq_d[0], 2.0, psmc::tol::few_ulps);
+  EXPECT_NEAR(r.q_d[1], 1.0, psmc::tol::few_ulps);
   ref.evaluate(0, 2.0, 1e-3, r);
-  EXPECT_NEAR(r.q_d[0], 0.0, 1e-15);
-  EXPECT_NEAR(r.dq_d[0], -2.0, 1e-15);
-  EXPECT_NEAR(r.q_d[1], 0.5, 1e-15);
-  EXPECT_NEAR(r.dq_d[1], -0.5, 1e-15);
+  EXPECT_NEAR(r.q_d[0], 0.0, psmc::tol::few_ulps);
+  EXPECT_NEAR(r.dq_d[0], -2.0, psmc::tol::few_ulps);
+  EXPECT_NEAR(r.q_d[1], 0.5, psmc::tol::few_ulps);
+  EXPECT_NEAR(r.dq_d[1], -0.5, psmc::tol::few_ulps);
   ref.evaluate(0, 5.0, 1e-3, r);  // after the end: held, q̇_d = 0
   EXPECT_EQ(r.q_d[0], -2.0);
   EXPECT_EQ(r.dq_d[0], 0.0);
   // by column name, in another order
   const auto swapped = ReferenceTrajectory::from_table(io::load_reference_csv(path, 2, {"b", "a"}));
   swapped.evaluate(0, 0.25, 1e-3, r);
-  EXPECT_NEAR(r.q_d[1], 0.5, 1e-15);
+  EXPECT_NEAR(r.q_d[1], 0.5, psmc::tol::few_ulps);
   // malformed tables name the file and the line
   {
     std::ofstream f(path);
@@ -231,8 +231,8 @@ TEST(SimReference, CsvTableInterpolatesLinearlyWithTheSlopeAsVelocity) {
 TEST(SimSensors, QuantisationNoiseAndDelay) {
   EXPECT_EQ(quantise(0.123, 0.0), 0.123);
   const double d = 2 * std::numbers::pi / 4096;
-  EXPECT_NEAR(quantise(10.4 * d, 4096), 10 * d, 1e-15);
-  EXPECT_NEAR(quantise(-10.6 * d, 4096), -11 * d, 1e-15);
+  EXPECT_NEAR(quantise(10.4 * d, 4096), 10 * d, psmc::tol::few_ulps);
+  EXPECT_NEAR(quantise(-10.6 * d, 4096), -11 * d, psmc::tol::few_ulps);
 
   SensorParams p;
   p.motor_counts_per_rev = 4096;
@@ -243,7 +243,7 @@ TEST(SimSensors, QuantisationNoiseAndDelay) {
   x << 0.1, 10.4 * d, 0.3, 0.4;
   sm.reset();
   sm.measure(x, s);  // sample 0: no previous sample, reads itself
-  EXPECT_NEAR(s.theta[0], 10 * d, 1e-15);
+  EXPECT_NEAR(s.theta[0], 10 * d, psmc::tol::few_ulps);
   EXPECT_EQ(s.q[0], 0.1);
   Eigen::VectorXd x1 = x;
   x1[0] = 0.2;
@@ -269,7 +269,7 @@ TEST(SimSensors, QuantisationNoiseAndDelay) {
     EXPECT_EQ(sa.dq[0], 0.3);
     sum2 += (sa.dtheta[0] - 0.4) * (sa.dtheta[0] - 0.4);
   }
-  EXPECT_NEAR(std::sqrt(sum2 / n), 0.01, 0.0003);
+  EXPECT_NEAR(std::sqrt(sum2 / n), 0.01, psmc::tol::noise_rms);
 }
 
 // A synthetic trace with hand-computed metrics (T = 0.1 s, one joint, J = 1 at t_e = 0.2 s).

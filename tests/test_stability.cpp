@@ -13,15 +13,11 @@
 #include "psmc/sim/scenario_file.hpp"
 #include "psmc/sim/stability.hpp"
 #include "test_models.hpp"
+#include "tolerances.hpp"
 
 namespace {
 
 using namespace psmc;
-
-// Local tolerances (the reasons are next to them).
-constexpr double kJacobianAbs = 1e-7;   // FD (O(h²) ≈ 1e-12) + RK4 with 50 sub-steps vs exp (≈ 1e-12) + round-off/h
-constexpr double kEigenAbs = 1e-7;      // eigenvalues of two matrices that agree to kJacobianAbs (simple eigenvalues)
-
 
 ControllerParams pid_params(const Model& m) {
   ControllerParams p;
@@ -131,20 +127,20 @@ TEST(Stability, SampledJacobianMatchesTheHandDerivedLinearLoop) {
   const StabilityReport rep = analyze_stability(m, p, ReferenceTrajectory::zero(1), sim, Eigen::VectorXd::Zero(4));
   const Eigen::MatrixXd Phi = closed_form_sampled(m, p);
   ASSERT_EQ(rep.sampled.jacobian.rows(), 8);
-  EXPECT_LT((rep.sampled.jacobian - Phi).cwiseAbs().maxCoeff(), kJacobianAbs) << rep.sampled.jacobian << "\n\n" << Phi;
+  EXPECT_LT((rep.sampled.jacobian - Phi).cwiseAbs().maxCoeff(), psmc::tol::sampled_jacobian_fd) << rep.sampled.jacobian << "\n\n" << Phi;
   // a and ȧ (unused by PD) split off with eigenvalue 1; ∫e is kept (K_I > 0)
   ASSERT_EQ(rep.sampled.decoupled.size(), 2u);
-  for (const DecoupledState& d : rep.sampled.decoupled) EXPECT_NEAR(d.eigenvalue, 1.0, 1e-12) << d.name;
+  for (const DecoupledState& d : rep.sampled.decoupled) EXPECT_NEAR(d.eigenvalue, 1.0, psmc::tol::decoupled_eigenvalue) << d.name;
   const auto want = spectrum(Phi, {0, 1, 2, 3, 6, 7});
   const auto got = expand(rep.sampled.modes);
   ASSERT_EQ(got.size(), want.size());
-  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_LT(std::abs(got[i] - want[i]), kEigenAbs) << i;
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_LT(std::abs(got[i] - want[i]), psmc::tol::sampled_eigenvalue_fd) << i;
   double rho = 0;
   for (auto z : want) rho = std::max(rho, std::abs(z));
-  EXPECT_NEAR(rep.sampled.spectral_radius, rho, kEigenAbs);
+  EXPECT_NEAR(rep.sampled.spectral_radius, rho, psmc::tol::sampled_eigenvalue_fd);
   // s = ln(z)/T of the slowest mode
   const Mode& slow = rep.sampled.modes.front();
-  EXPECT_LT(std::abs(slow.s - std::log(slow.z) / p.T), 1e-9);
+  EXPECT_LT(std::abs(slow.s - std::log(slow.z) / p.T), psmc::tol::mode_from_eigenvalue);
 }
 
 TEST(Stability, ContinuousJacobianMatchesTheHandDerivedLinearLoop) {
@@ -154,13 +150,13 @@ TEST(Stability, ContinuousJacobianMatchesTheHandDerivedLinearLoop) {
   ASSERT_TRUE(rep.continuous.available) << rep.continuous.unavailable_reason;
   const Eigen::MatrixXd Ac = closed_form_continuous(m, p);
   // the continuous field has no integrator error: only the FD error
-  EXPECT_LT((rep.continuous.jacobian - Ac).cwiseAbs().maxCoeff(), 1e-5 * Ac.cwiseAbs().maxCoeff());
+  EXPECT_LT((rep.continuous.jacobian - Ac).cwiseAbs().maxCoeff(), psmc::tol::continuous_jacobian_fd * Ac.cwiseAbs().maxCoeff());
   const auto want = spectrum(Ac, {0, 1, 2, 3, 6, 7});
   const auto got = expand(rep.continuous.modes);
   ASSERT_EQ(got.size(), want.size());
-  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_LT(std::abs(got[i] - want[i]), 1e-6 * std::abs(want[i]) + 1e-9) << i;
+  for (std::size_t i = 0; i < want.size(); ++i) EXPECT_LT(std::abs(got[i] - want[i]), psmc::tol::continuous_spectrum_rel * std::abs(want[i]) + psmc::tol::continuous_spectrum_abs) << i;
   // the sampled loop at a short period approaches the continuous one: z ≈ e^{sT}
-  EXPECT_LT(std::abs(rep.continuous.max_real_part - rep.sampled.modes.front().s.real()), 0.05 * std::abs(rep.continuous.max_real_part));
+  EXPECT_LT(std::abs(rep.continuous.max_real_part - rep.sampled.modes.front().s.real()), psmc::tol::sampled_vs_continuous_rate * std::abs(rep.continuous.max_real_part));
 }
 
 TEST(Stability, JacobianIsIndependentOfTheStep) {
@@ -169,8 +165,8 @@ TEST(Stability, JacobianIsIndependentOfTheStep) {
   a.step = 1e-5;
   b.step = 1e-7;
   const StabilityReport ra = analyze_scenario(sc, a), rb = analyze_scenario(sc, b);
-  EXPECT_LT((ra.sampled.jacobian - rb.sampled.jacobian).cwiseAbs().maxCoeff(), 1e-6 * ra.sampled.jacobian.cwiseAbs().maxCoeff());
-  EXPECT_NEAR(ra.sampled.spectral_radius, rb.sampled.spectral_radius, 1e-8);
+  EXPECT_LT((ra.sampled.jacobian - rb.sampled.jacobian).cwiseAbs().maxCoeff(), psmc::tol::jacobian_step_independence * ra.sampled.jacobian.cwiseAbs().maxCoeff());
+  EXPECT_NEAR(ra.sampled.spectral_radius, rb.sampled.spectral_radius, psmc::tol::spectral_radius_step_independence);
 }
 
 // Largest |q̇| over joints 3, 4 in the samples with t in [t0, t1).
@@ -191,7 +187,7 @@ TEST(Stability, DefaultArmAtOneMillisecondIsStable) {
   std::printf("compact4 (B3 = B4 = 0.1), T = 1 ms: rho = %.6f, slowest |z| mode s = %.4g%+.4gi (%s); continuous max Re s = %.4g\n",
               rep.sampled.spectral_radius, rep.sampled.modes.front().s.real(), rep.sampled.modes.front().s.imag(),
               rep.sampled.modes.front().dominant_state.c_str(), rep.continuous.max_real_part);
-  EXPECT_LT(rep.sampled.equilibrium_residual, 1e-12);
+  EXPECT_LT(rep.sampled.equilibrium_residual, psmc::tol::equilibrium_residual);
   EXPECT_LT(rep.sampled.spectral_radius, 1.0);
   EXPECT_TRUE(rep.sampled.stable);
   EXPECT_TRUE(rep.continuous.stable);
