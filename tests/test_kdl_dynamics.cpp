@@ -18,6 +18,7 @@
 
 #include "kdl_chain.hpp"
 #include "random_chain.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "tolerances.hpp"
@@ -65,8 +66,8 @@ void compare_with_kdl(double& max_rel, const psmc::Model& model, int states, std
       ASSERT_GE(fk.JntToCart(kq, F, i + offset + 1), 0);
       const Eigen::Vector3d p_next = i + 1 < k ? Eigen::Vector3d(model.links[i + 1].p0) : Eigen::Vector3d::Zero();
       const Eigen::Vector3d p_tip = data.p_w[i] + data.R_w[i] * p_next;
-      EXPECT_LT((from_kdl(F.M) - data.R_w[i]).cwiseAbs().maxCoeff(), 1e-13) << "link " << i;
-      EXPECT_LT((from_kdl(F.p) - p_tip).cwiseAbs().maxCoeff(), 1e-13) << "link " << i;
+      EXPECT_LT((from_kdl(F.M) - data.R_w[i]).cwiseAbs().maxCoeff(), psmc::tol::kdl_frames) << "link " << i;
+      EXPECT_LT((from_kdl(F.p) - p_tip).cwiseAbs().maxCoeff(), psmc::tol::kdl_frames) << "link " << i;
     }
 
     // Inertia matrix.
@@ -147,7 +148,7 @@ TEST(KdlDynamics, RandomChainsWithCoordinateAxes) {
       }
       // the new axes change ∂g/∂q: stiffen until the uniqueness bound holds again
       for (bool ok = false; !ok;) try {
-          psmc::validate_model(model, 64);
+          psmc::require_valid_model(model, 64);
           ok = true;
         } catch (const psmc::ModelError&) {
           model.K_t *= 2.0;

@@ -11,10 +11,12 @@
 #include <fstream>
 #include <regex>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "test_files.hpp"
+#include "tolerances.hpp"
 
 using namespace psmc;
 using testing::AllOf;
@@ -38,7 +40,7 @@ std::string load_error(const std::string& urdf, const std::string& yaml) {
   try {
     Model m = io::parse_urdf_chain(urdf, "arm.urdf");
     io::parse_actuators(m, yaml, "arm.yaml");
-    validate_model(m, 256);
+    require_valid_model(m, 256);
   } catch (const Error& e) {
     return e.what();
   }
@@ -65,10 +67,11 @@ TEST(ModelFiles, Compact4LoadsWithSpecValues) {
   // docs/method.md §7: link inertia about the upper-arm axis at q = 0 is about 0.0055 kg m²
   Data d(m);
   crba(m, d, Eigen::VectorXd::Zero(4));
-  EXPECT_NEAR(d.M(2, 2), 0.0055, 1e-12);
+  EXPECT_NEAR(d.M(2, 2), 0.0055, psmc::tol::closed_form);
   // the uniqueness condition holds with margin (max ‖∂g/∂q‖ ≈ 9.7 vs λ_min(K_t) = 103)
-  EXPECT_GT(m.J_U_min, 80.0);
-  EXPECT_LT(m.max_dgdq_norm, 20.0);
+  const UniquenessReport u = check_uniqueness(m);
+  EXPECT_GT(u.margin(), 80.0);
+  EXPECT_LT(u.max_dgdq_norm, 20.0);
 }
 
 TEST(ModelFiles, DefaultRobotIsCachedButReadAgainWhenItsFilesChange) {
@@ -109,13 +112,13 @@ TEST(ModelFiles, FixedJointsAreLumpedIntoTheParent) {
       "<inertia ixx=\"0.0004\" ixy=\"0\" ixz=\"0\" iyy=\"0.0004\" iyz=\"0\" izz=\"0.0002\"/></inertial></link>\n</robot>";
   Model m = io::parse_urdf_chain(edit(kUrdf, "</robot>", hand), "hand.urdf");
   ASSERT_EQ(m.k, 4);
-  EXPECT_NEAR(m.links[3].mass, 1.9, 1e-15);
+  EXPECT_NEAR(m.links[3].mass, 1.9, psmc::tol::few_ulps);
   // combined centre of mass: (1.5·(−0.16) + 0.4·(−0.37)) / 1.9
-  EXPECT_NEAR(m.links[3].com.z(), (1.5 * -0.16 + 0.4 * -0.37) / 1.9, 1e-15);
+  EXPECT_NEAR(m.links[3].com.z(), (1.5 * -0.16 + 0.4 * -0.37) / 1.9, psmc::tol::few_ulps);
   // parallel-axis theorem about the new CoM for Ixx
   const double c = m.links[3].com.z();
   const double Ixx = 0.012 + 1.5 * (c + 0.16) * (c + 0.16) + 0.0004 + 0.4 * (c + 0.37) * (c + 0.37);
-  EXPECT_NEAR(m.links[3].inertia(0, 0), Ixx, 1e-15);
+  EXPECT_NEAR(m.links[3].inertia(0, 0), Ixx, psmc::tol::few_ulps);
 }
 
 TEST(ModelFiles, RejectsBranchingTree) {
@@ -186,7 +189,7 @@ TEST(ModelFiles, RejectsViolatedUniquenessConditionAndSaysByHowMuch) {
   const UniquenessReport r = check_uniqueness(m, 256);
   EXPECT_FALSE(r.ok());
   EXPECT_GT(r.max_dgdq_norm, 9.0);
-  EXPECT_NEAR(-r.margin(), r.max_dgdq_norm - 5.0, 1e-12);
+  EXPECT_NEAR(-r.margin(), r.max_dgdq_norm - 5.0, psmc::tol::closed_form);
 }
 
 TEST(ModelFiles, CliDynamicsPrintsJsonAndRejectsBadInput) {
@@ -240,7 +243,7 @@ std::string point_mass(const std::string& mass, const std::string& xyz) {
 Model load_ok(const std::string& urdf) {
   Model m = io::parse_urdf_chain(urdf, "arm.urdf");
   io::parse_actuators(m, kYaml, "arm.yaml");
-  validate_model(m, 256);
+  require_valid_model(m, 256);
   return m;
 }
 
@@ -262,10 +265,10 @@ TEST(ModelFiles, PointMassOnAFixedLinkIsMergedByTheParallelAxisTheorem) {
   const Model m = load_ok(edit(kUrdf, "</robot>", fixed_link("forearm", "tip", "0 0 -0.32", point_mass("0.5", "0 0 0")) + "</robot>"));
   // combined CoM and Ixx about it, by hand: 1.5 kg at z = −0.16 (Ixx 0.012), 0.5 kg at z = −0.32
   const double c = (1.5 * -0.16 + 0.5 * -0.32) / 2.0;
-  EXPECT_NEAR(m.links[3].mass, 2.0, 1e-15);
-  EXPECT_NEAR(m.links[3].com.z(), c, 1e-15);
-  EXPECT_NEAR(m.links[3].inertia(0, 0), 0.012 + 1.5 * (c + 0.16) * (c + 0.16) + 0.5 * (c + 0.32) * (c + 0.32), 1e-15);
-  EXPECT_NEAR(m.links[3].inertia(2, 2), 0.0015, 1e-15);  // both on the z axis: no parallel-axis term
+  EXPECT_NEAR(m.links[3].mass, 2.0, psmc::tol::few_ulps);
+  EXPECT_NEAR(m.links[3].com.z(), c, psmc::tol::few_ulps);
+  EXPECT_NEAR(m.links[3].inertia(0, 0), 0.012 + 1.5 * (c + 0.16) * (c + 0.16) + 0.5 * (c + 0.32) * (c + 0.32), psmc::tol::few_ulps);
+  EXPECT_NEAR(m.links[3].inertia(2, 2), 0.0015, psmc::tol::few_ulps);  // both on the z axis: no parallel-axis term
 }
 
 TEST(ModelFiles, PointMassOnAMovingLinkOffItsAxisIsAccepted) {
@@ -275,7 +278,7 @@ TEST(ModelFiles, PointMassOnAMovingLinkOffItsAxisIsAccepted) {
   Data d(m);
   for (const double q4 : {0.0, 1.0, -2.5}) {
     crba(m, d, Eigen::Vector4d(0.3, -0.2, 0.7, q4));
-    EXPECT_NEAR(d.M(3, 3), 1.5 * 0.16 * 0.16, 1e-15);
+    EXPECT_NEAR(d.M(3, 3), 1.5 * 0.16 * 0.16, psmc::tol::few_ulps);
   }
 }
 
@@ -284,10 +287,10 @@ TEST(ModelFiles, MasslessMovingLinkCarryingAFixedMassIsAccepted) {
   const std::string hand = "<inertial><origin xyz=\"0 0 -0.05\"/><mass value=\"0.4\"/>"
                            "<inertia ixx=\"0.0004\" ixy=\"0\" ixz=\"0\" iyy=\"0.0004\" iyz=\"0\" izz=\"0.0002\"/></inertial>";
   const Model m = load_ok(forearm_as(kZeroInertial, fixed_link("forearm", "hand", "0 0 -0.32", hand)));
-  EXPECT_NEAR(m.links[3].mass, 0.4, 1e-15);
-  EXPECT_NEAR(m.links[3].com.z(), -0.37, 1e-15);
+  EXPECT_NEAR(m.links[3].mass, 0.4, psmc::tol::few_ulps);
+  EXPECT_NEAR(m.links[3].com.z(), -0.37, psmc::tol::few_ulps);
   // and so is a link with no <inertial> at all followed by the same hand
-  EXPECT_NEAR(load_ok(forearm_as("", fixed_link("forearm", "hand", "0 0 -0.32", hand))).links[3].mass, 0.4, 1e-15);
+  EXPECT_NEAR(load_ok(forearm_as("", fixed_link("forearm", "hand", "0 0 -0.32", hand))).links[3].mass, 0.4, psmc::tol::few_ulps);
 }
 
 TEST(ModelFiles, MovingJointWithoutMassOrInertiaIsRejectedNamingTheJoint) {
@@ -330,14 +333,60 @@ TEST(ModelFiles, EachLinkMustStillBePhysicallySane) {
                             "iyz=\"0\" izz=\"0.001\"/></inertial>";
   EXPECT_THAT(load_error(edit(kUrdf, "</robot>", fixed_link("forearm", "tool0", "0 0 -0.32", neg_I) + "</robot>"), kYaml),
               AllOf(HasSubstr("link 'tool0'"), HasSubstr("positive semi-definite")));
-  // validate_model on a model built in code: a massless, inertia-free body is named
+  // require_valid_model on a model built in code: a massless, inertia-free body is named
   Model m = io::load_default_robot();
   m.links[2].mass = 0.0;
   m.links[2].inertia.setZero();
   try {
-    validate_model(m, 64);
+    require_valid_model(m, 64);
     FAIL() << "accepted";
   } catch (const ModelError& e) {
     EXPECT_THAT(std::string(e.what()), AllOf(HasSubstr("body 'upper_arm'"), HasSubstr("no mass and no inertia")));
   }
+}
+
+TEST(ModelFiles, CheckModelReportsEveryProblemAndRequireValidModelThrowsTheFirst) {
+  // a valid model: no problem, and the reports are those of the separate checks
+  const Model good = io::load_default_robot();
+  const ModelReport ok = check_model(good, 256);
+  EXPECT_TRUE(ok.ok());
+  EXPECT_EQ(ok.uniqueness.max_dgdq_norm, check_uniqueness(good, 256).max_dgdq_norm);
+  EXPECT_EQ(ok.uniqueness.samples, 256);
+  EXPECT_EQ(ok.mass.ratio_min, check_mass_matrix(good, 256).ratio_min);
+  const FastestMode fm = find_fastest_mode(good);
+  EXPECT_EQ(ok.fastest.frequency, fm.frequency);
+  EXPECT_EQ(ok.fastest.rate, fm.rate);
+  EXPECT_EQ(ok.fastest.joint, fm.joint);
+  EXPECT_NO_THROW(require_valid_model(good, 256));
+  // three problems: every one is reported, in require_valid_model's order, and the dynamic
+  // checks are not run on invalid values
+  Model bad = good;
+  bad.links[2].mass = 0.0;
+  bad.links[2].inertia.setZero();
+  bad.B[1] = 0.0;
+  bad.q_min[3] = bad.q_max[3];
+  const ModelReport r = check_model(bad, 256);
+  ASSERT_EQ(r.problems.size(), 3u);
+  EXPECT_THAT(r.problems[0], HasSubstr("no mass and no inertia"));
+  EXPECT_THAT(r.problems[1], HasSubstr("joint 2 ('shoulder_abduction'): B must be > 0"));
+  EXPECT_THAT(r.problems[2], HasSubstr("range must be finite with lower < upper"));
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.mass.samples, 0);
+  EXPECT_EQ(r.uniqueness.samples, 0);
+  EXPECT_EQ(r.fastest.samples, 0);
+  try {
+    require_valid_model(bad, 256);
+    FAIL() << "accepted";
+  } catch (const ModelError& e) {
+    EXPECT_EQ(std::string(e.what()), r.problems[0]);
+  }
+  // the uniqueness condition fails alone: its report is there with the message
+  Model soft = good;
+  soft.K_t.setConstant(5.0);
+  const ModelReport u = check_model(soft, 256);
+  ASSERT_EQ(u.problems.size(), 1u);
+  EXPECT_THAT(u.problems[0], HasSubstr("not guaranteed unique"));
+  EXPECT_FALSE(u.uniqueness.ok());
+  EXPECT_TRUE(u.mass.ok());
+  EXPECT_GT(u.fastest.samples, 0);
 }

@@ -13,6 +13,7 @@
 
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/mujoco_model.hpp"
@@ -93,7 +94,7 @@ void expect_within(const MaxErrors& e, const std::string& what) {
   EXPECT_LE(e.M, tol::mujoco_rel) << what;
   EXPECT_LE(e.bias, tol::mujoco_rel) << what;
   EXPECT_LE(e.acc, tol::mujoco_rel) << what;
-  EXPECT_LE(e.rotor_bias, 1e-12) << what;  // rotors of 1e-12 kg spinning about a principal axis through the CoM
+  EXPECT_LE(e.rotor_bias, psmc::tol::mujoco_rotor_bias) << what;  // rotors of 1e-12 kg spinning about a principal axis through the CoM
 }
 
 TEST(MujocoModel, Compact4LoadsWithTheSeaStructure) {
@@ -172,7 +173,7 @@ TEST(MujocoDynamics, Compact4AtRestHangingIsAnEquilibrium) {
   mj_forward(h.model, h.data);
   Eigen::VectorXd acc(2 * model.k);
   h.get_accelerations(acc);
-  EXPECT_LE(acc.cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LE(acc.cwiseAbs().maxCoeff(), psmc::tol::equilibrium_acceleration);
 }
 
 TEST(MujocoDynamics, RandomChainsMatchMujoco) {
@@ -249,7 +250,7 @@ TEST(MujocoDynamics, CrossCheckDetectsAModelMismatch) {
 TEST(RandomChain, IsDeterministicAndValid) {
   const Model a = test::random_chain(5, 42), b = test::random_chain(5, 42), c = test::random_chain(5, 43);
   EXPECT_EQ(a.k, 5);
-  EXPECT_GT(a.J_U_min, 0.0);
+  EXPECT_GT(check_uniqueness(a).margin(), 0.0);
   EXPECT_EQ(a.links[3].inertia, b.links[3].inertia);
   EXPECT_EQ(a.K_t, b.K_t);
   EXPECT_NE(a.links[3].axis, c.links[3].axis);

@@ -109,7 +109,7 @@ TEST(PsmcLaw, SatIsFootnote4) {
   Rng r(11);
   for (int i = 0; i < kCases; ++i) {
     const double x = r.signed_log(1e-3, 1e3), G = r.log_uniform(1e-2, 1e2);
-    EXPECT_NEAR(psmc::saturate(x, G), G * psmc::sat(x / G), 4e-16 * G);
+    EXPECT_NEAR(psmc::saturate(x, G), G * psmc::sat(x / G), psmc::tol::saturate_rounding * G);
     EXPECT_NEAR(psmc::sat(x), x / std::max(1.0, std::abs(x)), 0.0);
   }
 }
@@ -192,8 +192,8 @@ TEST(PsmcLaw, PropertyI_TorqueIsTheBackwardEulerPidCoupling) {
       (std::abs(out.tau_c[j]) == c.g.Gamma[j] ? saturated : free_)++;
       // Backward differences from a_n, a_{n−1} and ȧ_{n−1}.
       const double da = out.da[j], dda = (da - da1[j]) / T;
-      ASSERT_NEAR(out.dda[j], dda, 1e-15 * std::abs(dda));
-      ASSERT_NEAR(da, (out.a[j] - a1[j]) / T, 1e-14 * (std::abs(out.a[j]) + std::abs(a1[j])) / T);
+      ASSERT_NEAR(out.dda[j], dda, psmc::tol::few_ulps * std::abs(dda));
+      ASSERT_NEAR(da, (out.a[j] - a1[j]) / T, psmc::tol::rate_from_integrals * (std::abs(out.a[j]) + std::abs(a1[j])) / T);
       const double tau_pid = K_D * dda + K_P * da + K_I * out.a[j];
       const double scale = std::abs(out.tau_c[j]) + K_D * (std::abs(da) + std::abs(da1[j])) / T +
                            K_P * std::abs(da) + K_I * std::abs(out.a[j]);
@@ -261,7 +261,7 @@ TEST(PsmcLaw, PropertyIII_DiscreteConvergesToContinuous) {
   g.K_D = (VectorXd(k) << 10, 20, 2).finished();
   g.Gamma = (VectorXd(k) << 5, 20, 1).finished();
   g.lambda = (VectorXd(k) << 0.1, 0.05, 0.2).finished();
-  psmc::validate_continuous(g);
+  psmc::validate_gains(g, psmc::PsmcLaw::continuous);
   const VectorXd A = (VectorXd(k) << 0.2, 0.1, 0.3).finished();
   const VectorXd f = (VectorXd(k) << 1.0, 1.5, 0.7).finished();
   auto sigma_at = [&](double t, VectorXd& s) {
@@ -312,7 +312,7 @@ TEST(PsmcLaw, PropertyIII_DiscreteConvergesToContinuous) {
   std::vector<double> err_a, err_tau;
   for (int steps = 100; steps <= 1600; steps *= 2) {
     const double T = 1.0 / steps;
-    psmc::validate_discrete(g, T);
+    psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
     psmc::DiscretePsmcState st;
     st.reset(k);
     psmc::DiscretePsmcOutput out;
@@ -336,13 +336,13 @@ TEST(PsmcLaw, PropertyIII_DiscreteConvergesToContinuous) {
   for (std::size_t i = 0; i + 1 < err_a.size(); ++i) {
     // Halving T roughly halves the error (first-order convergence).
     const double ra = err_a[i] / err_a[i + 1], rt = err_tau[i] / err_tau[i + 1];
-    EXPECT_GT(ra, 1.6) << "a error " << err_a[i] << " -> " << err_a[i + 1];
-    EXPECT_LT(ra, 2.5) << "a error " << err_a[i] << " -> " << err_a[i + 1];
-    EXPECT_GT(rt, 1.6) << "tau error " << err_tau[i] << " -> " << err_tau[i + 1];
-    EXPECT_LT(rt, 2.5) << "tau error " << err_tau[i] << " -> " << err_tau[i + 1];
+    EXPECT_GT(ra, psmc::tol::euler_order_ratio_min) << "a error " << err_a[i] << " -> " << err_a[i + 1];
+    EXPECT_LT(ra, psmc::tol::euler_order_ratio_max) << "a error " << err_a[i] << " -> " << err_a[i + 1];
+    EXPECT_GT(rt, psmc::tol::euler_order_ratio_min) << "tau error " << err_tau[i] << " -> " << err_tau[i + 1];
+    EXPECT_LT(rt, psmc::tol::euler_order_ratio_max) << "tau error " << err_tau[i] << " -> " << err_tau[i + 1];
   }
-  EXPECT_LT(err_a.back(), 5e-3);
-  EXPECT_LT(err_tau.back(), 1e-2);
+  EXPECT_LT(err_a.back(), psmc::tol::discrete_to_continuous_a);
+  EXPECT_LT(err_tau.back(), psmc::tol::discrete_to_continuous_tau);
 }
 
 // Property (iv), Γ → ∞: a discrete PID on the proxy error u = p − q̄, where the proxy obeys
@@ -354,7 +354,7 @@ TEST(PsmcLaw, PropertyIV_InfiniteGammaIsADiscretePid) {
       psmc::PsmcGains g = random_gains(r, kJoints);
       g.Gamma.setConstant(big);
       const double T = r.log_uniform(1e-4, 1e-2);
-      psmc::validate_discrete(g, T);
+      psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
       psmc::DiscretePsmcState st;
       st.reset(kJoints);
       psmc::DiscretePsmcOutput out;
@@ -402,8 +402,8 @@ TEST(PsmcLaw, PropertyIV_ZeroLambdaIsASaturatedPid) {
       const double K_A = g.K_D[j] + g.K_P[j] * T + g.K_I[j] * T * T;
       g.Gamma[j] = r.log_uniform(0.01, 0.5) * K_A * 10.0 / T;
     }
-    psmc::validate_discrete(g, T);
-    psmc::validate_saturated_pid(g, T);
+    psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
+    psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, T);
     psmc::PsmcGains g_small = g;
     g_small.lambda.setConstant(1e-12);
     psmc::DiscretePsmcState st, st_small;
@@ -438,10 +438,10 @@ TEST(PsmcLaw, PropertyIV_ZeroLambdaIsASaturatedPid) {
             K_P * e[j] + K_D * (e[j] - da1[j]) / T + K_I * (a1[j] + T * e[j]), g.Gamma[j]);
         ASSERT_NEAR(out.tau_c[j], tau_mem, tol);
         // λ → 0 is continuous.
-        ASSERT_NEAR(out_small.tau_c[j], out.tau_c[j], 1e-6 * scale);
+        ASSERT_NEAR(out_small.tau_c[j], out.tau_c[j], psmc::tol::lambda_continuity * scale);
         if (!ever_saturated[j]) {
           ASSERT_NEAR(out.tau_c[j], tau_pid[j], tol) << "trial " << trial << " n " << n;
-        } else if (std::abs(out.tau_c[j] - tau_pid[j]) > 1e-6 * g.Gamma[j]) {
+        } else if (std::abs(out.tau_c[j] - tau_pid[j]) > psmc::tol::memory_visible * g.Gamma[j]) {
           ++differed;
         }
         if (std::abs(out.tau_c[j]) >= g.Gamma[j]) ever_saturated[j] = true;
@@ -465,7 +465,7 @@ TEST(PsmcLaw, PropertyV_ProxyIsAFirstOrderLagOfTheTarget) {
     g.K_D = VectorXd::Constant(1, K_D);
     g.Gamma = VectorXd::Constant(1, Gamma);
     g.lambda = VectorXd::Constant(1, lambda);
-    psmc::validate_discrete(g, T);
+    psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
     psmc::DiscretePsmcState st;
     st.reset(1);
     psmc::DiscretePsmcOutput out;
@@ -477,19 +477,19 @@ TEST(PsmcLaw, PropertyV_ProxyIsAFirstOrderLagOfTheTarget) {
       ASSERT_LT(std::abs(out.tau_c[0]), Gamma);  // the whole run is below saturation
       if (n == 0) {
         // The push at the jump: K_D Δ/λ up to O(T/λ) and the K_P share.
-        EXPECT_NEAR(out.tau_c[0], K_D * Delta / lambda, 0.02 * K_D * Delta / lambda);
+        EXPECT_NEAR(out.tau_c[0], K_D * Delta / lambda, psmc::tol::jump_push * K_D * Delta / lambda);
       }
       // Exactly the backward-Euler lag …
       ASSERT_NEAR(out.p[0], Delta * (1.0 - std::pow(rr, n + 1)), psmc::tol::psmc_identity * Delta);
       // … and the continuous lag Δ(1 − e^{−t/λ}) up to O(T/λ).
       const double t = n * T;
       if (n == 50 || n == 100 || n == 200 || n == 300) {
-        EXPECT_NEAR(out.p[0], Delta * (1.0 - std::exp(-t / lambda)), 1.0 * Delta * T / lambda)
+        EXPECT_NEAR(out.p[0], Delta * (1.0 - std::exp(-t / lambda)), psmc::tol::proxy_lag * Delta * T / lambda)
             << "t = " << t;
       }
     }
     // Settled: τ_c → K_P Δ (the PID holds the proxy error at Δ since q̄ does not move).
-    EXPECT_NEAR(out.tau_c[0], K_P * Delta, 0.05 * K_P * Delta);
+    EXPECT_NEAR(out.tau_c[0], K_P * Delta, psmc::tol::pid_settled * K_P * Delta);
   }
 }
 
@@ -502,7 +502,7 @@ TEST(PsmcLaw, ContinuousFormSolvesEq16) {
   int saturated = 0, free_ = 0;
   for (int i = 0; i < kCases; ++i) {
     psmc::PsmcGains g = random_gains(r, kJoints, true);
-    psmc::validate_continuous(g);
+    psmc::validate_gains(g, psmc::PsmcLaw::continuous);
     for (int j = 0; j < kJoints; ++j) {
       sigma[j] = r.signed_log(1e-6, 1.0);
       a[j] = r.uniform(-1.0, 1.0);
@@ -542,13 +542,13 @@ TEST(PsmcLaw, ContinuousInfiniteGamma) {
   g.K_D = VectorXd::Constant(2, 2.0);
   g.Gamma = VectorXd::Constant(2, inf);
   g.lambda = VectorXd::Constant(2, 0.05);
-  psmc::validate_continuous(g);
+  psmc::validate_gains(g, psmc::PsmcLaw::continuous);
   const VectorXd sigma = (VectorXd(2) << 3.0, -0.4).finished();
   const VectorXd a = (VectorXd(2) << 0.1, 0.2).finished(), da = (VectorXd(2) << 0.5, -0.1).finished();
   VectorXd tau(2), dda(2);
   psmc::continuous_psmc(g, sigma, a, da, tau, dda);
   for (int j = 0; j < 2; ++j) {
-    EXPECT_NEAR(dda[j], (sigma[j] - da[j]) / g.lambda[j], 1e-12);
+    EXPECT_NEAR(dda[j], (sigma[j] - da[j]) / g.lambda[j], psmc::tol::continuous_unsaturated);
     EXPECT_TRUE(std::isfinite(tau[j]));
   }
 }
@@ -561,7 +561,7 @@ TEST(PsmcLaw, SaturatedPidByHand) {
   g.K_D = (VectorXd(2) << 5.0, 1.0).finished();
   g.Gamma = (VectorXd(2) << 20.0, inf).finished();
   const double T = 0.01;
-  psmc::validate_saturated_pid(g, T);
+  psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, T);
   psmc::PdState st;
   st.reset(2);
   VectorXd tau(2);
@@ -603,25 +603,25 @@ void expect_input_error(const std::function<void()>& fn, const std::string& key)
 
 TEST(PsmcLawValidation, AcceptsValidAndLimitCases) {
   psmc::PsmcGains g = valid_gains();
-  EXPECT_NO_THROW(psmc::validate_discrete(g, 1e-3));
-  EXPECT_NO_THROW(psmc::validate_continuous(g));
-  EXPECT_NO_THROW(psmc::validate_saturated_pid(g, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::discrete, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::continuous));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, 1e-3));
   g.Gamma[1] = inf;  // property (iv)
-  EXPECT_NO_THROW(psmc::validate_discrete(g, 1e-3));
-  EXPECT_NO_THROW(psmc::validate_continuous(g));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::discrete, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::continuous));
   g.lambda[0] = 0.0;  // λ = 0 is fine for the discrete form
   g.K_D[2] = 0.0;     // so is K_D = 0 while K_A > 0
-  EXPECT_NO_THROW(psmc::validate_discrete(g, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::discrete, 1e-3));
   g.lambda.resize(0);  // the PID does not use λ
-  EXPECT_NO_THROW(psmc::validate_saturated_pid(g, 1e-3));
+  EXPECT_NO_THROW(psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, 1e-3));
 }
 
 TEST(PsmcLawValidation, RejectsBadGains) {
   const double T = 1e-3;
   const double nan = std::nan("");
-  auto discrete = [T](psmc::PsmcGains g) { return [g, T] { psmc::validate_discrete(g, T); }; };
-  auto continuous = [](psmc::PsmcGains g) { return [g] { psmc::validate_continuous(g); }; };
-  auto pid = [T](psmc::PsmcGains g) { return [g, T] { psmc::validate_saturated_pid(g, T); }; };
+  auto discrete = [T](psmc::PsmcGains g) { return [g, T] { psmc::validate_gains(g, psmc::PsmcLaw::discrete, T); }; };
+  auto continuous = [](psmc::PsmcGains g) { return [g] { psmc::validate_gains(g, psmc::PsmcLaw::continuous); }; };
+  auto pid = [T](psmc::PsmcGains g) { return [g, T] { psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, T); }; };
   psmc::PsmcGains g;
   // K_A = 0: K_D = K_P = K_I = 0 on one joint.
   g = valid_gains(); g.K_P[1] = 0.0; g.K_I[1] = 0.0; g.K_D[1] = 0.0;
@@ -672,8 +672,8 @@ TEST(PsmcLawValidation, RejectsBadGains) {
 TEST(PsmcLawValidation, RejectsBadSampleTime) {
   const psmc::PsmcGains g = valid_gains();
   for (const double T : {0.0, -1e-3, std::nan(""), inf}) {
-    expect_input_error([&] { psmc::validate_discrete(g, T); }, "T");
-    expect_input_error([&] { psmc::validate_saturated_pid(g, T); }, "T");
+    expect_input_error([&] { psmc::validate_gains(g, psmc::PsmcLaw::discrete, T); }, "T");
+    expect_input_error([&] { psmc::validate_gains(g, psmc::PsmcLaw::saturated_pid, T); }, "T");
   }
 }
 
@@ -737,7 +737,7 @@ TEST(PsmcLawNoAlloc, PerSampleCallsDoNotAllocate) {
   Rng r(99);
   const psmc::PsmcGains g = random_gains(r, kJoints, true);
   const double T = 1e-3;
-  psmc::validate_discrete(g, T);
+  psmc::validate_gains(g, psmc::PsmcLaw::discrete, T);
   psmc::DiscretePsmcState st;
   st.reset(kJoints);
   psmc::DiscretePsmcOutput out;

@@ -17,6 +17,7 @@
 #include "psmc/control/controller.hpp"
 #include "psmc/control/safety.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/controller_params.hpp"
@@ -164,7 +165,7 @@ Model panda_class_arm(double wrist_K_t = 400, double wrist_B = 0.05) {
     m.q_min[i] = a.lo;
     m.q_max[i] = a.hi;
   }
-  validate_model(m);
+  require_valid_model(m);
   return m;
 }
 
@@ -308,9 +309,9 @@ TEST(SafeStateDamping, DeadbeatValueZeroesTheSampledMotorVelocity) {
         const double D = deadbeat_damping(B, D_m, T);
         const double e = std::exp(-D_m * T / B);
         const double rho = D_m > 0 ? e - D / D_m * (1.0 - e) : 1.0 - D * T / B;
-        EXPECT_NEAR(rho, 0.0, 1e-9) << B << " " << D_m << " " << T;
+        EXPECT_NEAR(rho, 0.0, psmc::tol::deadbeat_pole) << B << " " << D_m << " " << T;
         EXPECT_GT(D, 0.0);
-        EXPECT_LE(D, B / T * (1.0 + 1e-12));
+        EXPECT_LE(D, B / T * (1.0 + psmc::tol::bound_slack));
       }
 }
 
@@ -323,7 +324,7 @@ TEST(SafeStateDamping, CapsOnlyWhatTheSampleRateCannotCarry) {
   // D_m): capped on joints 3, 4 to no more than the deadbeat value
   const Eigen::VectorXd D = safe_state_damping(m, p.D_a, 1e-2);
   for (int i = 0; i < 4; ++i) {
-    EXPECT_LE(D[i], deadbeat_damping(m.B[i], m.D_m[i], 1e-2) * (1.0 + 1e-12));
+    EXPECT_LE(D[i], deadbeat_damping(m.B[i], m.D_m[i], 1e-2) * (1.0 + psmc::tol::bound_slack));
     EXPECT_LE(D[i], p.D_a[i]);
   }
   EXPECT_LT(D[2], p.D_a[2]);
@@ -405,7 +406,7 @@ Model wide_random_robot(int k, std::uint64_t seed) {
   }
   for (int attempt = 0;; ++attempt) {
     try {
-      validate_model(m);
+      require_valid_model(m);
       return m;
     } catch (const ModelError&) {
       if (attempt >= 30) throw;
@@ -523,7 +524,7 @@ TEST(SafeStateDamping, Compact4AtTenMillisecondsFaultsAndDecays) {
         Data dd(m);
         const double e_prev = (c.tau_r - gravity(m, dd, qbar_last)).norm(), e_now = (c.tau_r - gravity(m, dd, c.qbar)).norm();
         E = std::make_unique<HeldEnergy>(m, e_prev <= e_now ? qbar_last : Eigen::VectorXd(c.qbar));
-        ASSERT_LE((c.tau_r - E->g_s).norm(), 1e-9 * (1.0 + E->g_s.norm())) << kind << " " << fault_names(c.faults).front();
+        ASSERT_LE((c.tau_r - E->g_s).norm(), psmc::tol::safe_state_torque * (1.0 + E->g_s.norm())) << kind << " " << fault_names(c.faults).front();
       }
       if (!c.faults) qbar_last = c.qbar;
       if (E) V.push_back((*E)(x));

@@ -12,6 +12,7 @@
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/dynamics/data.hpp"
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/sim/reference.hpp"
@@ -256,7 +257,7 @@ Model single_joint(const Model& model, int i, double m) {
     *dst = Eigen::VectorXd::Constant(1, (*src)[i]);
   s.q_min = Eigen::VectorXd::Constant(1, -3.14159265358979323846);
   s.q_max = Eigen::VectorXd::Constant(1, 3.14159265358979323846);
-  validate_model(s, 8);
+  require_valid_model(s, 8);
   return s;
 }
 
@@ -399,7 +400,7 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
 }
 
 void check_inputs(const Model& model, double T, const GainDesignOptions& opt) {
-  if (!(T > 0.0) || !std::isfinite(T)) throw InputError("", "T", "sample period must be > 0 and finite");
+  validate_sample_period(T);
   if (model.k < 1) throw InputError("", "model", "the robot has no joints");
   if (opt.poses < 1) throw InputError("", "poses", "expected at least 1 pose");
   if (!(opt.margin >= 1.0) || !std::isfinite(opt.margin)) throw InputError("", "margin", "expected a finite factor >= 1");
