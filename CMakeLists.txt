@@ -52,9 +52,10 @@ if(PSMC_FUZZ)
   # on top of UBSan's checks made the sanitizer test suite ~2.5x slower. The harnesses add
   # the libFuzzer main at link time (fuzz/CMakeLists.txt).
   file(GLOB PSMC_FUZZ_COVERED CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
-  foreach(f scenario_file interaction_file interaction_report report sim_output reference)
-    list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/${f}.cpp)
+  foreach(f scenario_file interaction_file interaction_report report sim_output)
+    list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/experiments/${f}.cpp)
   endforeach()
+  list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/reference.cpp)
   list(APPEND PSMC_FUZZ_COVERED ${CMAKE_CURRENT_SOURCE_DIR}/src/control/lq_design.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/math/care.cpp)
   set_source_files_properties(${PSMC_FUZZ_COVERED} PROPERTIES COMPILE_OPTIONS -fsanitize=fuzzer-no-link)
 endif()
@@ -81,7 +82,10 @@ include(GNUInstallDirs)
 file(GLOB_RECURSE PSMC_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/model/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/math/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/src/dynamics/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/control/*.cpp)
 file(GLOB_RECURSE PSMC_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io/*.cpp)
-file(GLOB_RECURSE PSMC_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp)
+# the simulation target: the loop and the plants (sim/, sim/mujoco/), the analysis of runs and loops
+# (analysis/) and the experiments with their files and reports (experiments/)
+file(GLOB_RECURSE PSMC_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/analysis/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/experiments/*.cpp)
 # every source (the checked test library, tests/CMakeLists.txt)
 set(PSMC_SOURCES ${PSMC_CORE_SOURCES} ${PSMC_IO_SOURCES} ${PSMC_SIM_SOURCES})
 

@@ -8,8 +8,9 @@
 
 #include "commands.hpp"
 #include "psmc/io/json.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/stability.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/analysis/stability.hpp"
+#include "psmc/experiments/loop_guard.hpp"
 
 namespace psmc::cli {
 

@@ -5,8 +5,8 @@
 
 #include "commands.hpp"
 #include "psmc/errors.hpp"
-#include "psmc/sim/mujoco_model.hpp"
-#include "psmc/sim/scenario_file.hpp"
+#include "psmc/sim/mujoco/mujoco_model.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 
 namespace psmc::cli {
 

@@ -8,12 +8,13 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "psmc/sim/interaction_report.hpp"
-#include "psmc/sim/paper.hpp"
-#include "psmc/sim/report.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/sim_output.hpp"
-#include "psmc/sim/stability.hpp"
+#include "psmc/experiments/interaction_report.hpp"
+#include "psmc/experiments/paper.hpp"
+#include "psmc/experiments/report.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/experiments/sim_output.hpp"
+#include "psmc/analysis/stability.hpp"
+#include "psmc/experiments/loop_guard.hpp"
 
 namespace psmc::cli {
 

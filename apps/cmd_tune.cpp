@@ -9,9 +9,9 @@
 #include "commands.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/controller_params.hpp"
-#include "psmc/sim/gain_design.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/sim_output.hpp"
+#include "psmc/analysis/gain_design.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/experiments/sim_output.hpp"
 
 namespace psmc::cli {
 

@@ -13,7 +13,7 @@
 #include "psmc/control/controller.hpp"
 #include "psmc/control/controller_forms.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/gain_design.hpp"
+#include "psmc/analysis/gain_design.hpp"
 
 using namespace psmc;
 

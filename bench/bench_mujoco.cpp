@@ -8,7 +8,7 @@
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/mujoco_model.hpp"
+#include "psmc/sim/mujoco/mujoco_model.hpp"
 
 namespace {
 

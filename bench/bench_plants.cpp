@@ -11,10 +11,10 @@
 #include <chrono>
 
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/gain_design.hpp"
+#include "psmc/analysis/gain_design.hpp"
 #include "psmc/sim/flexible_joint_plant.hpp"
-#include "psmc/sim/mujoco_plant.hpp"
-#include "psmc/sim/scenario.hpp"
+#include "psmc/sim/mujoco/mujoco_plant.hpp"
+#include "psmc/experiments/scenario.hpp"
 #include "psmc/sim/simulation.hpp"
 
 namespace {

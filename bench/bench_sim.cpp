@@ -4,8 +4,8 @@
 #include <benchmark/benchmark.h>
 
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/gain_design.hpp"
-#include "psmc/sim/scenario.hpp"
+#include "psmc/analysis/gain_design.hpp"
+#include "psmc/experiments/scenario.hpp"
 #include "psmc/sim/flexible_joint_plant.hpp"
 #include "psmc/sim/simulation.hpp"
 

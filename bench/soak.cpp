@@ -14,8 +14,8 @@
 
 #include "psmc/errors.hpp"
 #include "psmc/io/paths.hpp"
-#include "psmc/sim/scenario.hpp"
-#include "psmc/sim/scenario_file.hpp"
+#include "psmc/experiments/scenario.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 
 int main(int argc, char** argv) {
   std::string path = std::string(PSMC_SOURCE_DIR) + "/scenarios/soak.yaml";

@@ -3,7 +3,7 @@
 // reference from rest; prints τ_m. What each target gives (examples/CMakeLists.txt):
 //   psmc::core  psmc/control/controller.hpp: Model, paper_params, make_controller, Sensors, Reference, Command
 //   psmc::io    psmc/io/robot_files.hpp: load_default_robot (<prefix>/share/psmc/models/compact4.*)
-// For another robot, default_params (psmc/sim/gain_design.hpp, psmc::sim) designs the gains.
+// For another robot, default_params (psmc/analysis/gain_design.hpp, psmc::sim) designs the gains.
 #include <cstdio>
 
 #include "psmc/control/controller.hpp"

@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "fuzz_common.hpp"
-#include "psmc/sim/scenario_file.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 
 PSMC_FUZZ_TARGET(fuzz_csv) {
   static const std::string path = "/tmp/psmc_fuzz_csv_" + std::to_string(getpid()) + ".csv";

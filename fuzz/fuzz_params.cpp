@@ -3,7 +3,7 @@
 #include "psmc/control/controller_forms.hpp"
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/gain_design.hpp"
+#include "psmc/analysis/gain_design.hpp"
 
 PSMC_FUZZ_TARGET(fuzz_params) {
   static const psmc::Model model = psmc::io::load_default_robot();

@@ -1,7 +1,7 @@
 // Scenario files: parse_scenario (model, controller, references, sensors, ...), no run.
 #include "fuzz_common.hpp"
 #include "psmc/io/paths.hpp"
-#include "psmc/sim/scenario_file.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 
 // the reader is fuzzed, not the gain design (seconds per robot that is not compact4)
 static const psmc::io::ScenarioReadOptions kScenarioRead{false};

@@ -4,7 +4,7 @@
 
 #include "fuzz_common.hpp"
 #include "psmc/io/paths.hpp"
-#include "psmc/sim/scenario_file.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 
 // the reader is fuzzed, not the gain design (seconds per robot that is not compact4)
 static const psmc::io::ScenarioReadOptions kSetRead{false};

@@ -30,7 +30,7 @@
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/gain_design.hpp"
+#include "psmc/analysis/gain_design.hpp"
 #include "tolerances.hpp"
 
 using namespace psmc;

@@ -17,7 +17,7 @@
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/io/suggest.hpp"
-#include "psmc/sim/scenario_file.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 #include "test_files.hpp"
 
 namespace {

@@ -13,7 +13,7 @@
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/gain_design.hpp"
+#include "psmc/analysis/gain_design.hpp"
 #include "tolerances.hpp"
 
 using namespace psmc;

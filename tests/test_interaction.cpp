@@ -13,8 +13,8 @@
 
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/interaction.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/sim_output.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/experiments/sim_output.hpp"
 #include "tolerances.hpp"
 
 namespace {

@@ -16,7 +16,7 @@
 #include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/mujoco_model.hpp"
+#include "psmc/sim/mujoco/mujoco_model.hpp"
 #include "random_chain.hpp"
 #include "tolerances.hpp"
 

@@ -15,11 +15,12 @@
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/flexible_joint_plant.hpp"
-#include "psmc/sim/gain_design.hpp"
-#include "psmc/sim/mujoco_plant.hpp"
-#include "psmc/sim/scenario.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/stability.hpp"
+#include "psmc/analysis/gain_design.hpp"
+#include "psmc/sim/mujoco/mujoco_plant.hpp"
+#include "psmc/experiments/scenario.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/analysis/stability.hpp"
+#include "psmc/experiments/loop_guard.hpp"
 #include "tolerances.hpp"
 
 namespace {

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "psmc/sim/paper.hpp"
+#include "psmc/experiments/paper.hpp"
 #include "test_files.hpp"
 #include "tolerances.hpp"
 

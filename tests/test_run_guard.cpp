@@ -8,10 +8,11 @@
 #include <string>
 
 #include "psmc/errors.hpp"
-#include "psmc/sim/metrics.hpp"
-#include "psmc/sim/scenario.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/stability.hpp"
+#include "psmc/analysis/metrics.hpp"
+#include "psmc/experiments/scenario.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/analysis/stability.hpp"
+#include "psmc/experiments/loop_guard.hpp"
 #include "tolerances.hpp"
 
 namespace {

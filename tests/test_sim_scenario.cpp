@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "psmc/sim/scenario.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/sim_output.hpp"
+#include "psmc/experiments/scenario.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/experiments/sim_output.hpp"
 #include "tolerances.hpp"
 
 namespace {

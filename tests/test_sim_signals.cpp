@@ -9,9 +9,9 @@
 #include <fstream>
 #include <numbers>
 
-#include "psmc/sim/metrics.hpp"
+#include "psmc/analysis/metrics.hpp"
 #include "psmc/sim/reference.hpp"
-#include "psmc/sim/scenario_file.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 #include "psmc/sim/sensors.hpp"
 #include "tolerances.hpp"
 

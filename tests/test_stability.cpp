@@ -10,8 +10,9 @@
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/stability.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/analysis/stability.hpp"
+#include "psmc/experiments/loop_guard.hpp"
 #include "test_models.hpp"
 #include "tolerances.hpp"
 

@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "psmc/sim/interaction_report.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/sim_output.hpp"
+#include "psmc/experiments/interaction_report.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/experiments/sim_output.hpp"
 #include "test_files.hpp"
 
 namespace {

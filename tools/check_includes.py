@@ -40,7 +40,12 @@ utility valarray variant vector version
 """.split())
 
 CORE_DIRS = ("model", "math", "dynamics", "control")
-ALLOWED = {"core": {"core"}, "io": {"core", "io"}, "sim": {"core", "io", "sim"}}
+# the layers above core, each a directory pair include/psmc/<dir>/ + src/<dir>/, in order
+UPPER_DIRS = ("io", "sim", "analysis", "experiments")
+ALLOWED = {"core": {"core"}, "io": {"core", "io"}, "sim": {"core", "io", "sim"},
+           "analysis": {"core", "io", "sim", "analysis"}, "experiments": {"core", "io", "sim", "analysis", "experiments"}}
+# the library target a layer's sources are built into (for the PRIVATE-dependency message)
+TARGET = {"io": "psmc_io", "sim": "psmc_sim", "analysis": "psmc_sim", "experiments": "psmc_sim"}
 
 
 def layer_of_file(rel):
@@ -49,13 +54,13 @@ def layer_of_file(rel):
     if parts[:2] == ("include", "psmc") and len(parts) >= 3:
         if parts[2] == "errors.hpp" or parts[2] in CORE_DIRS:
             return "core"
-        if parts[2] in ("io", "sim"):
+        if parts[2] in UPPER_DIRS:
             return parts[2]
         return None
     if parts[0] == "src" and len(parts) >= 2:
         if parts[1] in CORE_DIRS:
             return "core"
-        if parts[1] in ("io", "sim"):
+        if parts[1] in UPPER_DIRS:
             return parts[1]
         return None
     if parts[0] == "apps":
@@ -70,7 +75,7 @@ def layer_of_include(name):
         return None
     if parts[1] == "errors.hpp" or parts[1] in CORE_DIRS:
         return "core"
-    if parts[1] in ("io", "sim"):
+    if parts[1] in UPPER_DIRS:
         return parts[1]
     return "unknown"
 
@@ -130,7 +135,7 @@ def check_file(root, path):
                     out.append(f"{where}: core may include only core, Eigen and the standard library, not <{name}>")
             elif public and not (is_eigen(name) or is_yaml(name) or name in STD_HEADERS):
                 out.append(f"{where}: public {layer} header may include only psmc, Eigen, yaml-cpp and the "
-                           f"standard library, not <{name}> (a PRIVATE dependency of psmc_{layer})")
+                           f"standard library, not <{name}> (a PRIVATE dependency of {TARGET[layer]})")
     return out
 
 

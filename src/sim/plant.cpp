@@ -6,7 +6,7 @@
 
 #include "psmc/errors.hpp"
 #include "psmc/sim/flexible_joint_plant.hpp"
-#include "psmc/sim/mujoco_plant.hpp"
+#include "psmc/sim/mujoco/mujoco_plant.hpp"
 
 namespace psmc {
 

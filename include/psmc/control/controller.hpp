@@ -90,7 +90,7 @@ struct ControllerParams {
 /// The paper's parameters for its 4-joint arm (Kashiri et al. 2014 §4.2; compact4, docs/model.md):
 /// K_P = 200, 200, 100, 100, K_D = 50, 50, 20, 20, K_I = 0, D_a = 20, 20, 10, 10, Γ from the
 /// model, λ = 0.1, T = 1 ms. Throws InputError for a model with k ≠ 4: the gains of any other
-/// robot come from the gain design (default_params in psmc/sim/gain_design.hpp, docs/gain_design.md).
+/// robot come from the gain design (default_params in psmc/analysis/gain_design.hpp, docs/gain_design.md).
 ControllerParams paper_params(const Model& model);
 
 /// The one validator of ControllerParams, called by make_controller, set_gains and the YAML

@@ -22,7 +22,7 @@
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/model/model.hpp"
-#include "psmc/sim/metrics.hpp"
+#include "psmc/sim/recorder.hpp"
 #include "psmc/sim/plant.hpp"
 
 namespace psmc {

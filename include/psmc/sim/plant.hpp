@@ -3,7 +3,7 @@
 // (eq. 3–5) with state x = [q; θ; q̇; θ̇] (4k), advanced over one controller sample with τ_m held
 // (zero-order hold). Two implementations, chosen by make_plant: our own integration of eq. (3)–(5)
 // (FlexibleJointPlant, sim/flexible_joint_plant.hpp: fixed-step RK4 by default, error-controlled
-// Dormand–Prince as the reference) and MuJoCo's (MujocoPlant, sim/mujoco_plant.hpp), the
+// Dormand–Prince as the reference) and MuJoCo's (MujocoPlant, sim/mujoco/mujoco_plant.hpp), the
 // independent check. The simulator and the stability analysis see only this interface.
 #include <Eigen/Core>
 #include <functional>
@@ -13,7 +13,7 @@
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/dynamics/model_check.hpp"
 #include "psmc/model/model.hpp"
-#include "psmc/sim/mujoco_model.hpp"
+#include "psmc/sim/mujoco/mujoco_model.hpp"
 
 namespace psmc {
 

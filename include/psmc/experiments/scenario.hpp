@@ -1,6 +1,6 @@
 #pragma once
 // A scenario: everything one closed-loop run needs, already parsed and validated (the YAML
-// reader is sim/scenario_file.hpp; scenario.hpp and scenario.cpp never read files). run_scenario() is the entry
+// reader is experiments/scenario_file.hpp; scenario.hpp and scenario.cpp never read files). run_scenario() is the entry
 // point of `psmc run` and `psmc paper`.
 #include <Eigen/Core>
 #include <optional>
@@ -10,7 +10,7 @@
 #include "psmc/errors.hpp"
 #include "psmc/model/model.hpp"
 #include "psmc/sim/interaction.hpp"
-#include "psmc/sim/metrics.hpp"
+#include "psmc/analysis/metrics.hpp"
 #include "psmc/sim/reference.hpp"
 #include "psmc/sim/simulation.hpp"
 

@@ -1,5 +1,5 @@
 // Metrics of docs/method.md §9.
-#include "psmc/sim/metrics.hpp"
+#include "psmc/analysis/metrics.hpp"
 
 #include <algorithm>
 #include <cmath>

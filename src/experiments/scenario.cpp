@@ -1,12 +1,12 @@
 // Running a parsed scenario: controller + closed loop + metrics.
-#include "psmc/sim/scenario.hpp"
+#include "psmc/experiments/scenario.hpp"
 
 #include <cmath>
 #include <memory>
 
 #include "psmc/control/lq_design.hpp"
 #include "psmc/errors.hpp"
-#include "psmc/sim/gain_design.hpp"
+#include "psmc/analysis/gain_design.hpp"
 
 namespace psmc {
 

@@ -1,10 +1,10 @@
 // `interaction:` of a scenario file → InteractionSpec, with every check before a run; and the
 // "interaction" object of metrics.json.
-#include "psmc/sim/interaction_file.hpp"
+#include "psmc/experiments/interaction_file.hpp"
 
 #include <cmath>
 
-#include "psmc/sim/sim_output.hpp"
+#include "psmc/experiments/sim_output.hpp"
 
 namespace psmc::io {
 

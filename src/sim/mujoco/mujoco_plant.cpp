@@ -1,5 +1,5 @@
 // The plant of docs/method.md §1 integrated by MuJoCo (docs/mujoco.md, "The MuJoCo plant").
-#include "psmc/sim/mujoco_plant.hpp"
+#include "psmc/sim/mujoco/mujoco_plant.hpp"
 
 #include <mujoco/mujoco.h>
 

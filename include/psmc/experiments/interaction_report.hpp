@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "psmc/sim/scenario.hpp"
+#include "psmc/experiments/scenario.hpp"
 
 namespace psmc::io {
 

@@ -1,5 +1,5 @@
 // The file side of `psmc paper`: paths, the plotting tool, report.md and the summary table.
-#include "psmc/sim/report.hpp"
+#include "psmc/experiments/report.hpp"
 
 #include <sys/wait.h>
 
@@ -14,8 +14,8 @@
 #include "psmc/errors.hpp"
 #include "psmc/io/paths.hpp"
 #include "psmc/io/text_format.hpp"
-#include "psmc/sim/interaction_report.hpp"
-#include "psmc/sim/sim_output.hpp"
+#include "psmc/experiments/interaction_report.hpp"
+#include "psmc/experiments/sim_output.hpp"
 
 namespace psmc::io {
 
@@ -114,7 +114,7 @@ void figure(std::ostream& md, const ReportContext& ctx, const std::string& file,
 
 void claims_section(std::ostream& md, const std::vector<Claim>& claims) {
   md << "## 4. The paper's claims (§4.2) against our numbers\n\n"
-     << "Each verdict below is computed from the metrics by `psmc::assess_claims` (src/sim/paper.cpp); the rule is "
+     << "Each verdict below is computed from the metrics by `psmc::assess_claims` (src/experiments/paper.cpp); the rule is "
         "stated with it, so the text stays true when the numbers change.\n\n";
   md << "| # | claim | verdict |\n|---|---|---|\n";
   for (const Claim& c : claims) md << "| " << c.number << " | " << c.statement << " | **" << to_string(c.verdict) << "** |\n";

@@ -9,7 +9,7 @@
 
 #include "psmc/errors.hpp"
 #include "psmc/io/json.hpp"
-#include "psmc/sim/scenario.hpp"
+#include "psmc/experiments/scenario.hpp"
 
 namespace psmc::io {
 

@@ -10,8 +10,8 @@
 
 #include "psmc/control/controller.hpp"
 #include "psmc/io/yaml_util.hpp"
-#include "psmc/sim/gain_design.hpp"
-#include "psmc/sim/scenario.hpp"
+#include "psmc/analysis/gain_design.hpp"
+#include "psmc/experiments/scenario.hpp"
 
 namespace psmc::io {
 
@@ -58,7 +58,7 @@ std::shared_ptr<ReferenceTable> load_reference_csv(const std::string& path, int 
                                                    const std::vector<std::string>& columns = {});
 
 /// parse_controller_params (psmc/io/controller_params.hpp) on top of the robot's defaults at the mapping's T (default_params of
-/// psmc/sim/gain_design.hpp: the paper's for compact4, designed gains otherwise, with `design`'s
+/// psmc/analysis/gain_design.hpp: the paper's for compact4, designed gains otherwise, with `design`'s
 /// options, e.g. the scenario's poses). When the mapping gives K_P, K_D, D_a and lambda all
 /// explicitly no design runs. node may be null (no controller section: the defaults alone).
 /// A design that misses its targets is a DesignError naming the file.

@@ -1,5 +1,5 @@
 // Scenario files: YAML → Scenario (docs/scenarios.md), with every check done before a run.
-#include "psmc/sim/scenario_file.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,8 +12,8 @@
 #include "psmc/dynamics/model_check.hpp"
 #include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
-#include "psmc/sim/gain_design.hpp"
-#include "psmc/sim/interaction_file.hpp"
+#include "psmc/analysis/gain_design.hpp"
+#include "psmc/experiments/interaction_file.hpp"
 
 namespace psmc::io {
 

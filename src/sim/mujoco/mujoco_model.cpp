@@ -1,5 +1,5 @@
 // The SEA arm as MJCF for MuJoCo 2.2.2, and an RAII owner of the compiled model.
-#include "psmc/sim/mujoco_model.hpp"
+#include "psmc/sim/mujoco/mujoco_model.hpp"
 
 #include <mujoco/mujoco.h>
 

@@ -1,7 +1,7 @@
 // Gain design for any robot: reduced single-joint search, then verification and back-off on the
-// full sampled loop over a pose set (the method is in include/psmc/sim/gain_design.hpp and
+// full sampled loop over a pose set (the method is in include/psmc/analysis/gain_design.hpp and
 // docs/gain_design.md).
-#include "psmc/sim/gain_design.hpp"
+#include "psmc/analysis/gain_design.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -17,7 +17,7 @@
 #include "psmc/errors.hpp"
 #include "psmc/sim/reference.hpp"
 #include "psmc/sim/simulation.hpp"
-#include "psmc/sim/stability.hpp"
+#include "psmc/analysis/stability.hpp"
 
 namespace psmc {
 

@@ -7,7 +7,7 @@
 #include <exception>
 
 #include "psmc/model/model.hpp"
-#include "psmc/sim/mujoco_model.hpp"
+#include "psmc/sim/mujoco/mujoco_model.hpp"
 #include "psmc/sim/plant.hpp"
 
 namespace psmc {

@@ -39,7 +39,6 @@
 #include "psmc/model/model.hpp"
 #include "psmc/sim/closed_loop.hpp"
 #include "psmc/sim/reference.hpp"
-#include "psmc/sim/scenario.hpp"
 #include "psmc/sim/simulation.hpp"
 
 namespace psmc {
@@ -199,60 +198,24 @@ StabilityReport analyze_stability(const Model& model, const ControllerParams& pa
                                   const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0,
                                   const StabilityOptions& opt = {});
 
-/// analyze_stability of a scenario (its model, controller, reference, integrator and x0).
-StabilityReport analyze_scenario(const Scenario& sc, const StabilityOptions& opt = {});
-
 /// The sampled loop of analyze_stability alone (no continuous loop): modes, ρ(A_d) and the verdict
 /// about x0 with `ref` held at its t = 0 value. Throws Error if the controller faults there.
 SampledLoopReport analyze_sampled_loop(const Model& model, const ControllerParams& params,
                                        const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0,
                                        const StabilityOptions& opt = {});
 
-// ---- the guard run before a simulation (docs/stability.md, "The guard before a run") -------
-//
-// A scenario's loop is linearised at a set of equilibria: the plant at rest at a pose q
-// (x = equilibrium_state(q), θ holding the link against gravity) with the reference held constant
-// at q_d = q, q̇_d = 0, for q = the initial pose q0 and q = q_d(t_i) at m + 1 times
-// t_i = i · duration / m spread over the run. Identical operating points are linearised once. A discrete controller is judged by the sampled loop (ρ(A_d) < 1),
-// a continuous-form one by the continuous loop (max Re s < 0). Interactions (contacts, forces)
-// and the sensor models other than the delay are not part of the linearisation.
+/// The linearisation of analyze_sampled_loop without its fault check: the controller fault bits
+/// latched while Φ was evaluated go to `faults` (the report is meaningless when they are not 0);
+/// the controller's name to *controller_name when given.
+SampledLoopReport linearise_sampled_loop(const Model& model, const ControllerParams& params,
+                                         const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0,
+                                         const StabilityOptions& opt, std::uint32_t& faults,
+                                         std::string* controller_name = nullptr);
 
-struct LoopGuardOptions {
-  int reference_times = 8;       ///< m: the reference is held at t_i = i · duration / m, i = 0..m
-  StabilityOptions stability;    ///< finite-difference step and equilibration of each linearisation
-};
-
-/// One operating point of the guard.
-struct LoopGuardPoint {
-  std::string where;             ///< "rest at the initial pose" or "rest at the reference at t = 1.5 s"
-  double t = 0.0;                ///< time of the reference held [s]
-  Eigen::VectorXd q;             ///< [k] link pose of the operating point [rad]
-  bool sampled = true;           ///< sampled loop (false: continuous-form controller, continuous loop)
-  double spectral_radius = 0.0;  ///< ρ(A_d) (sampled) or max Re s [1/s] (continuous)
-  Mode worst;                    ///< the mode with the largest |z| (largest Re s)
-  int joint = 0;                 ///< joint (1-based) of the worst mode's dominant state; 0 if none
-  bool stable = true;
-  std::string skipped;           ///< non-empty: not linearised here, and why (the controller faulted)
-};
-
-struct LoopGuardReport {
-  std::string scenario;          ///< the scenario's file, or its name when built in code
-  double T = 0.0;                ///< sample period [s]
-  std::vector<LoopGuardPoint> points;
-  int worst = -1;                ///< index of the least stable point linearised (−1: none)
-  bool stable = true;            ///< every linearised point stable
-  double wall_time_s = 0.0;      ///< wall-clock time the guard took [s]
-  double cpu_time_s = 0.0;       ///< processor time it took [s] (std::clock; the same on an idle machine)
-  /// The refusal: the point, the joint, the mode (frequency, |z|), the fixes. Empty if stable.
-  std::string message() const;
-};
-
-/// Linearises the scenario's loop at its operating points (see above). Throws InputError /
-/// DesignError like make_controller; a point where the controller faults is skipped (`skipped`).
-LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt = {});
-
-/// check_loop_guard; throws UnstableLoopError(report.message()) if the loop is unstable.
-LoopGuardReport require_stable_loop(const Scenario& sc, const LoopGuardOptions& opt = {});
+/// The continuous loop of `field` linearised about its initial(): modes, max Re s and the verdict
+/// into rep; the controller fault bits latched on the way to `faults`.
+void linearise_continuous_loop(const Model& model, ContinuousLoopField& field, const StabilityOptions& opt,
+                               std::uint32_t& faults, ContinuousLoopReport& rep);
 
 /// Joint (1-based) of a state name of the linearisation ("theta3", "dq3_prev", "tauI3"); 0 if
 /// the name carries no joint number ("c5" of a controller state of another layout).

@@ -1,5 +1,5 @@
 // The interaction runs of `psmc paper`, their files, the figure tool and the report section.
-#include "psmc/sim/interaction_report.hpp"
+#include "psmc/experiments/interaction_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,10 +8,11 @@
 
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/text_format.hpp"
-#include "psmc/sim/report.hpp"
-#include "psmc/sim/scenario_file.hpp"
-#include "psmc/sim/sim_output.hpp"
-#include "psmc/sim/stability.hpp"
+#include "psmc/experiments/report.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/experiments/sim_output.hpp"
+#include "psmc/analysis/stability.hpp"
+#include "psmc/experiments/loop_guard.hpp"
 
 namespace psmc::io {
 

@@ -1,5 +1,5 @@
 // CSV log and metrics JSON of simulation runs.
-#include "psmc/sim/sim_output.hpp"
+#include "psmc/experiments/sim_output.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>

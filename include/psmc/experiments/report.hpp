@@ -1,13 +1,13 @@
 #pragma once
 // The file side of `psmc paper`: where the shipped scenarios and the plotting tool live, running
 // the plotting tool, the Markdown report (DIR/report.md) and the summary table on stdout. The
-// experiments and the claim verdicts themselves are sim/paper.hpp. docs/paper.md describes
+// experiments and the claim verdicts themselves are experiments/paper.hpp. docs/paper.md describes
 // the outputs.
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "psmc/sim/paper.hpp"
+#include "psmc/experiments/paper.hpp"
 
 namespace psmc::io {
 
@@ -30,7 +30,7 @@ int run_plot_tool(const std::string& python, const std::string& dir, const std::
 /// The figures `psmc paper` draws, without extension (.png and .svg exist for each).
 const std::vector<std::string>& paper_figure_names();
 
-struct InteractionOutcome;  // sim/interaction_report.hpp
+struct InteractionOutcome;  // experiments/interaction_report.hpp
 
 /// What the report says about the circumstances of the run.
 struct ReportContext {

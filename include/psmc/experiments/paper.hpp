@@ -2,14 +2,14 @@
 // The paper's experiments (docs/method.md §8) as data, and the numbers the report of `psmc paper`
 // derives from them: extra per-joint measures that are not in metrics.json, and the verdict on
 // each claim of the paper's §4.2, computed from the metrics so that it stays true when the
-// numbers change. No files are read or written here (the report writer is sim/report.hpp).
+// numbers change. No files are read or written here (the report writer is experiments/report.hpp).
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "psmc/control/controller.hpp"
-#include "psmc/sim/metrics.hpp"
-#include "psmc/sim/scenario.hpp"
+#include "psmc/analysis/metrics.hpp"
+#include "psmc/experiments/scenario.hpp"
 
 namespace psmc {
 

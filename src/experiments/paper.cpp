@@ -1,5 +1,5 @@
 // The paper's experiments (docs/method.md §8), the report's extra measures and the claim verdicts.
-#include "psmc/sim/paper.hpp"
+#include "psmc/experiments/paper.hpp"
 
 #include <algorithm>
 #include <cmath>
