@@ -52,7 +52,7 @@ def layer_of_file(rel):
     """The layer of a file at rel (a path relative to ROOT), or None when it is not checked."""
     parts = rel.parts
     if parts[:2] == ("include", "psmc") and len(parts) >= 3:
-        if parts[2] == "errors.hpp" or parts[2] in CORE_DIRS:
+        if parts[2] in ("errors.hpp", "fwd.hpp") or parts[2] in CORE_DIRS:
             return "core"
         if parts[2] in UPPER_DIRS:
             return parts[2]
@@ -73,7 +73,7 @@ def layer_of_include(name):
     parts = name.split("/")
     if parts[0] != "psmc" or len(parts) < 2:
         return None
-    if parts[1] == "errors.hpp" or parts[1] in CORE_DIRS:
+    if parts[1] in ("errors.hpp", "fwd.hpp") or parts[1] in CORE_DIRS:
         return "core"
     if parts[1] in UPPER_DIRS:
         return parts[1]
@@ -89,7 +89,7 @@ def is_model_file(rel):
 def model_may_include(name):
     """True for the psmc headers a file of model/ may include: model/ and errors.hpp."""
     parts = name.split("/")
-    return parts[1] == "errors.hpp" or parts[1] == "model"
+    return parts[1] in ("errors.hpp", "fwd.hpp", "model")
 
 
 def is_eigen(name):

@@ -18,9 +18,9 @@ MetricsAccumulator::MetricsAccumulator(const MetricsSpec& spec, double T, int k)
   for (Joint& m : joints_) m.d_abs.assign(static_cast<std::size_t>(std::max(1, spec.chatter_samples + 1)), 0.0);
 }
 
-void MetricsAccumulator::add(const Eigen::Ref<const Eigen::VectorXd>& q_d, const Eigen::Ref<const Eigen::VectorXd>& q,
-                             const Eigen::Ref<const Eigen::VectorXd>& dq,
-                             const Eigen::Ref<const Eigen::VectorXd>& tau_m, int nr_iterations) {
+void MetricsAccumulator::add(const VecRef& q_d, const VecRef& q,
+                             const VecRef& dq,
+                             const VecRef& tau_m, int nr_iterations) {
   // a non-finite sample is the divergence; from n_d on samples are only counted
   if (n_d_ < 0 && !(q_d.allFinite() && q.allFinite() && dq.allFinite() && tau_m.allFinite())) n_d_ = n_;
   if (n_d_ >= 0) {

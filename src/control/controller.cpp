@@ -329,7 +329,7 @@ class CascadeController : public ControllerBase, public DiscreteState {
 
   // discrete state [a_{n−1}; ȧ_{n−1}; τ̃_I; ∫e] (4k)
   int discrete_state_size() const noexcept override { return 4 * model_.k; }
-  void get_discrete_state(Eigen::Ref<Eigen::VectorXd> st) const noexcept override {
+  void get_discrete_state(VecMut st) const noexcept override {
     const int k = model_.k;
     if (st.size() != 4 * k) return;
     st.segment(0, k) = psmc_state_.a1;
@@ -337,7 +337,7 @@ class CascadeController : public ControllerBase, public DiscreteState {
     st.segment(2 * k, k) = tau_I_;
     st.segment(3 * k, k) = pd_state_.integral;
   }
-  void set_discrete_state(const Eigen::Ref<const Eigen::VectorXd>& st) noexcept override {
+  void set_discrete_state(const VecRef& st) noexcept override {
     const int k = model_.k;
     if (st.size() != 4 * k) return;
     psmc_state_.a1 = st.segment(0, k);
@@ -373,8 +373,8 @@ class CascadeController : public ControllerBase, public DiscreteState {
  protected:
   // The continuous form (ContinuousForm through WithContinuousForm): z = [a; ȧ; τ̃_I; ∫e] (4k).
   int continuous_state_size() const noexcept { return 4 * model_.k; }
-  void evaluate_continuous(const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
-                           Eigen::Ref<Eigen::VectorXd> dz, Command& out) noexcept {
+  void evaluate_continuous(const Sensors& s, const Reference& r, const VecRef& z,
+                           VecMut dz, Command& out) noexcept {
     const int k = model_.k;
     if (!check_sizes(s, r, out)) return;
     if (z.size() != 4 * k || dz.size() != 4 * k) {
@@ -488,8 +488,8 @@ class TomeiController : public ControllerBase {
  protected:
   // The continuous form: a static law, no state.
   int continuous_state_size() const noexcept { return 0; }
-  void evaluate_continuous(const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>&,
-                           Eigen::Ref<Eigen::VectorXd>, Command& out) noexcept {
+  void evaluate_continuous(const Sensors& s, const Reference& r, const VecRef&,
+                           VecMut, Command& out) noexcept {
     if (check_sizes(s, r, out)) law(s, r, out);
   }
 
@@ -525,8 +525,8 @@ class WithContinuousForm final : public C, public ContinuousForm {
  public:
   using C::C;
   int state_size() const noexcept override { return C::continuous_state_size(); }
-  void evaluate(double, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
-                Eigen::Ref<Eigen::VectorXd> dz, Command& out) noexcept override {
+  void evaluate(double, const Sensors& s, const Reference& r, const VecRef& z,
+                VecMut dz, Command& out) noexcept override {
     C::evaluate_continuous(s, r, z, dz, out);
   }
 };

@@ -87,8 +87,8 @@ void validate_gains(const PsmcGains& gains, PsmcLaw law, double T) {
 }
 
 bool discrete_psmc_step(const PsmcGains& gains, double T,
-                        const Eigen::Ref<const Eigen::VectorXd>& sigma,
-                        const Eigen::Ref<const Eigen::VectorXd>& qbar, DiscretePsmcState& state,
+                        const VecRef& sigma,
+                        const VecRef& qbar, DiscretePsmcState& state,
                         DiscretePsmcOutput& out) noexcept {
   const Eigen::Index k = gains.K_P.size();
   if (!all_sized(k, {gains.K_I.size(), gains.K_D.size(), gains.Gamma.size(), gains.lambda.size(), sigma.size(),
@@ -122,10 +122,10 @@ bool discrete_psmc_step(const PsmcGains& gains, double T,
   return true;
 }
 
-bool continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::VectorXd>& sigma,
-                     const Eigen::Ref<const Eigen::VectorXd>& a,
-                     const Eigen::Ref<const Eigen::VectorXd>& da, Eigen::Ref<Eigen::VectorXd> tau_c,
-                     Eigen::Ref<Eigen::VectorXd> dda) noexcept {
+bool continuous_psmc(const PsmcGains& gains, const VecRef& sigma,
+                     const VecRef& a,
+                     const VecRef& da, VecMut tau_c,
+                     VecMut dda) noexcept {
   const Eigen::Index k = gains.K_P.size();
   if (!all_sized(k, {gains.K_I.size(), gains.K_D.size(), gains.Gamma.size(), gains.lambda.size(), sigma.size(),
                      a.size(), da.size(), tau_c.size(), dda.size()}))
@@ -146,9 +146,9 @@ bool continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::Vecto
 }
 
 bool saturated_pid_step(const PsmcGains& gains, double T,
-                        const Eigen::Ref<const Eigen::VectorXd>& e,
-                        const Eigen::Ref<const Eigen::VectorXd>& de, PdState& state,
-                        Eigen::Ref<Eigen::VectorXd> tau) noexcept {
+                        const VecRef& e,
+                        const VecRef& de, PdState& state,
+                        VecMut tau) noexcept {
   const Eigen::Index k = gains.K_P.size();
   if (!all_sized(k, {gains.K_I.size(), gains.K_D.size(), gains.Gamma.size(), e.size(), de.size(),
                      state.integral.size(), tau.size()}))

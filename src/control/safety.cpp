@@ -38,12 +38,12 @@ void OscillationDetector::reset() noexcept {
   longest_ = 0;
 }
 
-void OscillationDetector::set_amplitude(const Eigen::Ref<const Eigen::VectorXd>& amplitude) noexcept {
+void OscillationDetector::set_amplitude(const VecRef& amplitude) noexcept {
   // threshold = 2 A, as at construction; a size mismatch keeps the old thresholds
   if (amplitude.size() == threshold_.size()) threshold_ = 2.0 * amplitude;
 }
 
-bool OscillationDetector::update(const Eigen::Ref<const Eigen::VectorXd>& tau) noexcept {
+bool OscillationDetector::update(const VecRef& tau) noexcept {
   if (samples_ <= 0) return false;
   for (Eigen::Index i = 0; i < tau.size(); ++i) {
     // d_n = τ(n) − τ(n−1); an alternation reverses a counted change with a counted change

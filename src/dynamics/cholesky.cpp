@@ -34,7 +34,7 @@ bool factor(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::MatrixXd& L) {
 
 // b ← (L Lᵀ)⁻¹ b [n] by forward and back substitution; N as in factor().
 template <int N>
-void substitute(const Eigen::MatrixXd& L, Eigen::Ref<Eigen::VectorXd> b) {
+void substitute(const Eigen::MatrixXd& L, VecMut b) {
   const Eigen::Index n = N > 0 ? N : b.size();
   // L y = b
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -66,7 +66,7 @@ bool SmallCholesky::compute(const Eigen::Ref<const Eigen::MatrixXd>& A) {
   return ok_;
 }
 
-void SmallCholesky::solve_in_place(Eigen::Ref<Eigen::VectorXd> b) const {
+void SmallCholesky::solve_in_place(VecMut b) const {
   if (!ok_) {
     b.setConstant(std::numeric_limits<double>::quiet_NaN());
     return;

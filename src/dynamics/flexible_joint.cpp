@@ -4,13 +4,13 @@
 namespace psmc {
 
 void transmission_torque(const Model& model, const VecRef& q, const VecRef& theta, const VecRef& dq,
-                         const VecRef& dtheta, Eigen::Ref<Eigen::VectorXd> out) {
+                         const VecRef& dtheta, VecMut out) {
   // τ_t = K_t φ + D_t φ̇   (eq. 5), joint by joint
   for (int i = 0; i < model.k; ++i) out[i] = transmission_torque(model, i, q[i], theta[i], dq[i], dtheta[i]);
 }
 
 const Eigen::VectorXd& static_motor_position(const Model& model, Data& data, const VecRef& q,
-                                             Eigen::Ref<Eigen::VectorXd> theta) {
+                                             VecMut theta) {
   // θ = q + K_t⁻¹ g(q)
   const Eigen::VectorXd& g = gravity(model, data, q);
   theta.array() = q.array() + g.array() / model.K_t.array();
@@ -35,7 +35,7 @@ void flexible_joint_accelerations(const Model& model, Data& data, const VecRef& 
 }
 
 void flexible_joint_derivative(const Model& model, Data& data, const VecRef& x, const VecRef& tau_m,
-                               const VecRef& tau_ext, Eigen::Ref<Eigen::VectorXd> dx) {
+                               const VecRef& tau_ext, VecMut dx) {
   const int k = model.k;
   flexible_joint_accelerations(model, data, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k),
                                x.segment(3 * k, k), tau_m, tau_ext);

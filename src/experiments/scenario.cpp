@@ -46,7 +46,7 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
     inter = std::make_shared<InteractionModel>(sc.model, sc.interaction, T, std::lround(opt.duration / T) + 1);
     if (tau_ext)
       sim.set_external_torque([inter, tau_ext, extra = Eigen::VectorXd(Eigen::VectorXd::Zero(sc.model.k))](
-                                  double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau) mutable {
+                                  double t, const VecRef& x, VecMut tau) mutable {
         inter->evaluate(t, x, tau);
         tau_ext(t, x, extra);
         tau += extra;

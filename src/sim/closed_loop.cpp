@@ -5,7 +5,7 @@
 
 namespace psmc {
 
-void continuous_output(ContinuousForm& form, double t, const VecRef& y, LoopSignals& io, Eigen::Ref<Eigen::VectorXd> dz) {
+void continuous_output(ContinuousForm& form, double t, const VecRef& y, LoopSignals& io, VecMut dz) {
   const int k = static_cast<int>(io.s.q.size());
   // ideal sensors of x, then the controller at (t, s, r, z)
   SensorModel::ideal(y.head(4 * k), io.s);
@@ -13,7 +13,7 @@ void continuous_output(ContinuousForm& form, double t, const VecRef& y, LoopSign
 }
 
 void loop_field(ContinuousForm& form, Plant& plant, double t, const VecRef& y, LoopSignals& io,
-                Eigen::Ref<Eigen::VectorXd> dy) {
+                VecMut dy) {
   const int k = plant.k();
   continuous_output(form, t, y, io, dy.tail(y.size() - 4 * k));
   plant.derivative(t, y.head(4 * k), io.cmd.tau_m, dy.head(4 * k));

@@ -13,7 +13,7 @@ FlexibleJointPlant::FlexibleJointPlant(const Model& model, const IntegratorOptio
   dopri5_.rel_tol = opt.rel_tol;
 }
 
-void FlexibleJointPlant::derivative(double t, const VecRef& x, const VecRef& tau_m, Eigen::Ref<Eigen::VectorXd> dx) {
+void FlexibleJointPlant::derivative(double t, const VecRef& x, const VecRef& tau_m, VecMut dx) {
   // τ_ext(t, x), 0 without a hook
   external_torque(t, x, tau_ext_);
   flexible_joint_derivative(model(), data_, x, tau_m, tau_ext_, dx);

@@ -24,7 +24,7 @@ void point_jacobian(const Model& model, const Data& data, const BodyPoint& pt, E
 }
 
 void add_point_force(const Data& data, const BodyPoint& pt, const Eigen::Vector3d& p, const Eigen::Vector3d& F,
-                     Eigen::Ref<Eigen::VectorXd> tau) {
+                     VecMut tau) {
   // τ_i += (z_i × (p − p_i))ᵀ F
   for (int i = 0; i <= pt.link; ++i) tau[i] += data.z_w[i].cross(p - data.p_w[i]).dot(F);
 }
@@ -94,7 +94,7 @@ Eigen::Vector3d InteractionModel::force_at(std::size_t i, double t, const Eigen:
   return Eigen::Vector3d::Zero();
 }
 
-void InteractionModel::evaluate(double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau) {
+void InteractionModel::evaluate(double t, const VecRef& x, VecMut tau) {
   const Model& m = *model_;
   const int k = m.k;
   tau.setZero();
@@ -149,7 +149,7 @@ std::optional<Eigen::Vector3d> InteractionModel::anchor(std::size_t i) const {
 }
 
 ExternalTorque make_external_torque(std::shared_ptr<InteractionModel> model) {
-  return [m = std::move(model)](double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau) { m->evaluate(t, x, tau); };
+  return [m = std::move(model)](double t, const VecRef& x, VecMut tau) { m->evaluate(t, x, tau); };
 }
 
 bool InteractionMetrics::finite() const {

@@ -44,7 +44,7 @@ int Plant::substeps(double T) const {
   return opt_.substeps > 0 ? opt_.substeps : substeps_for(fastest_, T);
 }
 
-void Plant::transmission(const VecRef& x, Eigen::Ref<Eigen::VectorXd> out) const {
+void Plant::transmission(const VecRef& x, VecMut out) const {
   const int k = model_->k;
   transmission_torque(*model_, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k), x.segment(3 * k, k), out);
 }

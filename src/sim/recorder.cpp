@@ -13,7 +13,7 @@ std::vector<std::string> log_columns(int k) {
   return cols;
 }
 
-void log_row(const Model& model, const SampleRecord& s, Eigen::Ref<Eigen::VectorXd> tau_t, double* row) {
+void log_row(const Model& model, const SampleRecord& s, VecMut tau_t, double* row) {
   const int k = model.k;
   const Eigen::VectorXd& x = s.x;
   const Command& c = s.command;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "psmc/fwd.hpp"
 #include "psmc/sim/recorder.hpp"
 #include "psmc/sim/simulation.hpp"
 
@@ -65,8 +66,8 @@ class MetricsAccumulator {
   /// For k joints sampled at period T [s]; spec.jump may be empty (no jump on any joint).
   MetricsAccumulator(const MetricsSpec& spec, double T, int k);
   /// Sample n = samples(): q_d, q, q̇, τ_m [k] each, and its Newton–Raphson step count.
-  void add(const Eigen::Ref<const Eigen::VectorXd>& q_d, const Eigen::Ref<const Eigen::VectorXd>& q,
-           const Eigen::Ref<const Eigen::VectorXd>& dq, const Eigen::Ref<const Eigen::VectorXd>& tau_m,
+  void add(const VecRef& q_d, const VecRef& q,
+           const VecRef& dq, const VecRef& tau_m,
            int nr_iterations);
   long samples() const { return n_; }
   /// Declares the next sample (index samples()) the divergence sample, unless one is already set.

@@ -5,6 +5,7 @@
 // discrete form (for linearising one sample, docs/stability.md). A robot loop uses neither.
 #include <Eigen/Core>
 
+#include "psmc/fwd.hpp"
 #include "psmc/control/controller.hpp"
 
 namespace psmc {
@@ -16,11 +17,11 @@ class ContinuousForm {
   /// Size of z (0 for a law without states, e.g. Tomei's).
   virtual int state_size() const noexcept = 0;
   /// z at reset: zeros. z [state_size()].
-  virtual void initial_state(Eigen::Ref<Eigen::VectorXd> z) const noexcept { z.setZero(); }
+  virtual void initial_state(VecMut z) const noexcept { z.setZero(); }
   /// τ_m (and the logged internals) into out, ż into dz at (t, s, r, z); z, dz [state_size()].
   /// noexcept, no allocation; faults latch as in update().
-  virtual void evaluate(double t, const Sensors& s, const Reference& r, const Eigen::Ref<const Eigen::VectorXd>& z,
-                        Eigen::Ref<Eigen::VectorXd> dz, Command& out) noexcept = 0;
+  virtual void evaluate(double t, const Sensors& s, const Reference& r, const VecRef& z,
+                        VecMut dz, Command& out) noexcept = 0;
 
  protected:
   ~ContinuousForm() = default;
@@ -33,9 +34,9 @@ class DiscreteState {
   /// Size of the state (4k for the cascade controllers: [a_{n−1}; ȧ_{n−1}; τ̃_I; ∫e]).
   virtual int discrete_state_size() const noexcept = 0;
   /// Reads the state into c [discrete_state_size()] (another size: nothing is written).
-  virtual void get_discrete_state(Eigen::Ref<Eigen::VectorXd> c) const noexcept = 0;
+  virtual void get_discrete_state(VecMut c) const noexcept = 0;
   /// Writes the state from c [discrete_state_size()] (another size: nothing changes).
-  virtual void set_discrete_state(const Eigen::Ref<const Eigen::VectorXd>& c) noexcept = 0;
+  virtual void set_discrete_state(const VecRef& c) noexcept = 0;
 
  protected:
   ~DiscreteState() = default;

@@ -6,6 +6,8 @@
 // caller-provided vectors or a preallocated state/output struct. docs/psmc.md has the maths.
 #include <Eigen/Core>
 
+#include "psmc/fwd.hpp"
+
 namespace psmc {
 
 /// Saturation (footnote 4): sat(x) = max(−1, min(1, x)) = x / max(1, |x|). NaN stays NaN.
@@ -71,8 +73,8 @@ struct DiscretePsmcOutput {
 /// validate_gains(gains, PsmcLaw::discrete, T). Returns false (and changes nothing) on a size mismatch.
 /// noexcept, no allocation.
 bool discrete_psmc_step(const PsmcGains& gains, double T,
-                        const Eigen::Ref<const Eigen::VectorXd>& sigma,
-                        const Eigen::Ref<const Eigen::VectorXd>& qbar, DiscretePsmcState& state,
+                        const VecRef& sigma,
+                        const VecRef& qbar, DiscretePsmcState& state,
                         DiscretePsmcOutput& out) noexcept;
 
 /// Continuous PSMC (eq. 18–19 without g): for the states a, ȧ and the error σ, per joint
@@ -82,10 +84,10 @@ bool discrete_psmc_step(const PsmcGains& gains, double T,
 /// sigma, a, da, tau_c, dda [k]; gains validated by validate_gains(gains, PsmcLaw::continuous)
 /// (λ > 0, K_D > 0).
 /// Returns false (and changes nothing) on a size mismatch. noexcept, no allocation.
-bool continuous_psmc(const PsmcGains& gains, const Eigen::Ref<const Eigen::VectorXd>& sigma,
-                     const Eigen::Ref<const Eigen::VectorXd>& a,
-                     const Eigen::Ref<const Eigen::VectorXd>& da, Eigen::Ref<Eigen::VectorXd> tau_c,
-                     Eigen::Ref<Eigen::VectorXd> dda) noexcept;
+bool continuous_psmc(const PsmcGains& gains, const VecRef& sigma,
+                     const VecRef& a,
+                     const VecRef& da, VecMut tau_c,
+                     VecMut dda) noexcept;
 
 /// State of the torque-limited PID: the integral of the error. Reset = zeros.
 struct PdState {
@@ -100,9 +102,9 @@ struct PdState {
 /// Gains validated by validate_gains(gains, PsmcLaw::saturated_pid, T). Returns false (and changes nothing) on
 /// a size mismatch. noexcept, no allocation.
 bool saturated_pid_step(const PsmcGains& gains, double T,
-                        const Eigen::Ref<const Eigen::VectorXd>& e,
-                        const Eigen::Ref<const Eigen::VectorXd>& de, PdState& state,
-                        Eigen::Ref<Eigen::VectorXd> tau) noexcept;
+                        const VecRef& e,
+                        const VecRef& de, PdState& state,
+                        VecMut tau) noexcept;
 
 /// The law a PsmcGains is validated for (validate_gains).
 enum class PsmcLaw {

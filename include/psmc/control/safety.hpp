@@ -6,6 +6,7 @@
 //    safe state (zero-order hold, θ̇ sampled) is stable at the configured T (offline, in configure).
 #include <Eigen/Core>
 
+#include "psmc/fwd.hpp"
 #include "psmc/model/model.hpp"
 
 namespace psmc {
@@ -36,9 +37,9 @@ class OscillationDetector {
   /// Forgets the history (the next two samples cannot alternate).
   void reset() noexcept;
   /// New amplitude thresholds A [k] (same size; a gain change at a sample boundary). No allocation.
-  void set_amplitude(const Eigen::Ref<const Eigen::VectorXd>& amplitude) noexcept;
+  void set_amplitude(const VecRef& amplitude) noexcept;
   /// Feeds sample n of τ [k]; true when the detector fires (at this or an earlier sample).
-  bool update(const Eigen::Ref<const Eigen::VectorXd>& tau) noexcept;
+  bool update(const VecRef& tau) noexcept;
   /// True once fired (until reset).
   bool fired() const noexcept { return fired_; }
   /// The joint that fired first (0-based), −1 if none.

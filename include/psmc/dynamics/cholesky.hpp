@@ -7,6 +7,8 @@
 // textbook algorithm, in the same order for every size.
 #include <Eigen/Core>
 
+#include "psmc/fwd.hpp"
+
 namespace psmc {
 
 class SmallCholesky {
@@ -19,7 +21,7 @@ class SmallCholesky {
   bool compute(const Eigen::Ref<const Eigen::MatrixXd>& A);
   /// b ← A⁻¹ b [n] by forward and back substitution; when ok() is false, b is set to NaN
   /// (a failed factorisation never yields numbers that look valid). No allocation.
-  void solve_in_place(Eigen::Ref<Eigen::VectorXd> b) const;
+  void solve_in_place(VecMut b) const;
   bool ok() const { return ok_; }
   /// The factor L [n×n] (lower triangle; the strict upper triangle is not used).
   const Eigen::MatrixXd& L() const { return L_; }

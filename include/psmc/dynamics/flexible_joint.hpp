@@ -5,6 +5,7 @@
 //   τ_t = K_t φ + D_t φ̇,   φ = θ − q
 #include <Eigen/Core>
 
+#include "psmc/fwd.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 
 namespace psmc {
@@ -23,12 +24,12 @@ inline double transmission_torque(const Model& model, int i, double q, double th
 
 /// Transmission torque τ_t = K_t (θ − q) + D_t (θ̇ − q̇)   (eq. 5), into out [k]. No allocation.
 void transmission_torque(const Model& model, const VecRef& q, const VecRef& theta, const VecRef& dq,
-                         const VecRef& dtheta, Eigen::Ref<Eigen::VectorXd> out);
+                         const VecRef& dtheta, VecMut out);
 
 /// The motor position that holds the link at q at rest, θ = q + K_t⁻¹ g(q) (eq. 6 with q̄ = q),
 /// into theta [k]; g(q) is left in data.g and returned. q [k]. No allocation.
 const Eigen::VectorXd& static_motor_position(const Model& model, Data& data, const VecRef& q,
-                                             Eigen::Ref<Eigen::VectorXd> theta);
+                                             VecMut theta);
 
 /// Accelerations of the flexible-joint model (eq. 3–5) into data.ddq, data.ddtheta
 /// (data.tau_t holds τ_t). tau_ext [k] is the external joint torque (0 in the paper).
@@ -38,7 +39,7 @@ void flexible_joint_accelerations(const Model& model, Data& data, const VecRef& 
 
 /// State derivative for x = [q; θ; q̇; θ̇] (4k): dx = [q̇; θ̇; q̈; θ̈].
 void flexible_joint_derivative(const Model& model, Data& data, const VecRef& x, const VecRef& tau_m,
-                               const VecRef& tau_ext, Eigen::Ref<Eigen::VectorXd> dx);
+                               const VecRef& tau_ext, VecMut dx);
 
 /// Total mechanical energy: ½q̇ᵀMq̇ + ½θ̇ᵀBθ̇ + U(q) + ½φᵀK_tφ [J].
 double flexible_joint_energy(const Model& model, Data& data, const VecRef& x);

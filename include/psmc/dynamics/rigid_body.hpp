@@ -4,11 +4,10 @@
 #include <Eigen/Core>
 
 #include "psmc/dynamics/data.hpp"
+#include "psmc/fwd.hpp"
 #include "psmc/model/model.hpp"
 
 namespace psmc {
-
-using VecRef = Eigen::Ref<const Eigen::VectorXd>;
 
 /// Forward kinematics: fills data.R, R_w, p_w, z_w, c_w for configuration q [k].
 void forward_kinematics(const Model& model, Data& data, const VecRef& q);

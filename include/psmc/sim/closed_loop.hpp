@@ -9,6 +9,7 @@
 //   ẏ = [f(t, x, τ_m); ż],  (τ_m, ż) = form(t, s(x), r, z),  y = [x; z]
 #include <Eigen/Core>
 
+#include "psmc/fwd.hpp"
 #include "psmc/control/controller.hpp"
 #include "psmc/control/controller_forms.hpp"
 #include "psmc/sim/plant.hpp"
@@ -36,11 +37,11 @@ inline void hold_sample(Plant& plant, double t, double T, const LoopSignals& io,
 
 /// The continuous loop's output at (t, y = [x; z]): ideal sensors of x into io.s, then τ_m into
 /// io.cmd and ż into dz [nz] from the form with io.r. y [4k + nz].
-void continuous_output(ContinuousForm& form, double t, const VecRef& y, LoopSignals& io, Eigen::Ref<Eigen::VectorXd> dz);
+void continuous_output(ContinuousForm& form, double t, const VecRef& y, LoopSignals& io, VecMut dz);
 
 /// The continuous loop's right-hand side dy = [f(t, x, τ_m); ż] [4k + nz] at (t, y) with io.r:
 /// continuous_output, then the plant's derivative with that τ_m.
 void loop_field(ContinuousForm& form, Plant& plant, double t, const VecRef& y, LoopSignals& io,
-                Eigen::Ref<Eigen::VectorXd> dy);
+                VecMut dy);
 
 }  // namespace psmc

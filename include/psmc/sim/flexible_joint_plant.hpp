@@ -4,6 +4,7 @@
 // integrating each sample interval to its end exactly (the reference).
 #include <Eigen/Core>
 
+#include "psmc/fwd.hpp"
 #include "psmc/dynamics/data.hpp"
 #include "psmc/model/model.hpp"
 #include "psmc/sim/integrators.hpp"
@@ -17,7 +18,7 @@ class FlexibleJointPlant final : public Plant {
   explicit FlexibleJointPlant(const Model& model, const IntegratorOptions& opt = {});
 
   /// eq. (3)–(5) by flexible_joint_derivative with τ_ext(t, x). No allocation.
-  void derivative(double t, const VecRef& x, const VecRef& tau_m, Eigen::Ref<Eigen::VectorXd> dx) override;
+  void derivative(double t, const VecRef& x, const VecRef& tau_m, VecMut dx) override;
   /// RK4: substeps(T) equal steps, no allocation; dopri5: adaptive steps ending exactly at t0 + T
   /// (the step size carries over between samples).
   void advance(double t0, double T, const VecRef& tau_m, Eigen::VectorXd& x) override;

@@ -7,10 +7,12 @@
 #include <cmath>
 #include <functional>
 
+#include "psmc/fwd.hpp"
+
 namespace psmc::detail {
 
-using ConstVec = Eigen::Ref<const Eigen::VectorXd>;
-using MutVec = Eigen::Ref<Eigen::VectorXd>;
+using ConstVec = psmc::VecRef;
+using MutVec = psmc::VecMut;
 
 /// Classical fourth-order Runge–Kutta with m equal sub-steps h = T/m; stage times from the
 /// sub-step index (t0 + i h, + h/2, + h). Buffers preallocated by resize(); no allocation.

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "psmc/fwd.hpp"
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/model/model.hpp"
@@ -54,7 +55,7 @@ void point_jacobian(const Model& model, const Data& data, const BodyPoint& pt, E
 
 /// Adds Jᵀ F to tau [k] without forming J (p: the point's world position). No allocation.
 void add_point_force(const Data& data, const BodyPoint& pt, const Eigen::Vector3d& p, const Eigen::Vector3d& F,
-                     Eigen::Ref<Eigen::VectorXd> tau);
+                     VecMut tau);
 
 /// Point velocity v = J q̇ (p: the point's world position; dq [k]). No allocation.
 Eigen::Vector3d point_velocity(const Data& data, const BodyPoint& pt, const Eigen::Vector3d& p, const VecRef& dq);
@@ -117,7 +118,7 @@ class InteractionModel {
   /// Latches a clamp's anchor on its first evaluation at t ≥ start, and records
   /// ½ φᵀ K_t φ when t is a sample time (the last evaluation at t_n wins: the sample state in
   /// RK4 and in MuJoCo). No allocation.
-  void evaluate(double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau);
+  void evaluate(double t, const VecRef& x, VecMut tau);
 
   /// Force [N] (world frame) of interaction i at (t, q, q̇) [k each], without changing any state
   /// (a clamp not yet latched gives 0). Runs forward kinematics on its own workspace.

@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 
+#include "psmc/fwd.hpp"
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/dynamics/model_check.hpp"
@@ -52,7 +53,7 @@ IntegratorOptions resolve_integrator(const Model& model, double T, IntegratorOpt
 /// External joint torque τ_ext(t, x) of eq. (3) [k], e.g. a contact or a push; x is the
 /// plant state [4k]. Called at every integrator stage; must not allocate for RK4 runs to
 /// stay allocation-free.
-using ExternalTorque = std::function<void(double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> tau_ext)>;
+using ExternalTorque = std::function<void(double t, const VecRef& x, VecMut tau_ext)>;
 
 /// Which implementation integrates eq. (3)–(5): ours (FlexibleJointPlant) or MuJoCo's (MujocoPlant).
 enum class PlantKind { own, mujoco };
@@ -86,7 +87,7 @@ class Plant {
   void set_external_torque(ExternalTorque f) { tau_ext_fn_ = std::move(f); }
 
   /// dx = [q̇; θ̇; q̈; θ̈] of eq. (3)–(5) at (t, x) with τ_m and τ_ext(t, x). x, dx [4k]; tau_m [k].
-  virtual void derivative(double t, const VecRef& x, const VecRef& tau_m, Eigen::Ref<Eigen::VectorXd> dx) = 0;
+  virtual void derivative(double t, const VecRef& x, const VecRef& tau_m, VecMut dx) = 0;
 
   /// Advances x [4k] from t0 to t0 + T with τ_m [k] held constant (ZOH). A state the integrator
   /// cannot continue from comes back as NaN (never a silent reset). No heap allocation with RK4.
@@ -100,12 +101,12 @@ class Plant {
   int substeps(double T) const;
 
   /// Transmission torque of the state x: K_t φ + D_t φ̇ (eq. 5) into out [k].
-  void transmission(const VecRef& x, Eigen::Ref<Eigen::VectorXd> out) const;
+  void transmission(const VecRef& x, VecMut out) const;
 
  protected:
   Plant(const Model& model, const IntegratorOptions& opt);
   /// τ_ext(t, x) into out [k] (0 without a hook).
-  void external_torque(double t, const VecRef& x, Eigen::Ref<Eigen::VectorXd> out) {
+  void external_torque(double t, const VecRef& x, VecMut out) {
     if (tau_ext_fn_) tau_ext_fn_(t, x, out);
     else out.setZero();
   }

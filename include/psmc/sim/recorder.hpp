@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "psmc/fwd.hpp"
 #include "psmc/control/controller.hpp"
 #include "psmc/model/model.hpp"
 
@@ -75,7 +76,7 @@ std::vector<std::string> log_columns(int k);
 /// The log row of a sample into row [1 + 10k], in log_columns order; τ_t of the plant state
 /// (eq. 5) through tau_t [k] (scratch). Outputs the controller does not have (q̄, p, τ_r of
 /// Tomei's) are 0. No allocation.
-void log_row(const Model& model, const SampleRecord& sample, Eigen::Ref<Eigen::VectorXd> tau_t, double* row);
+void log_row(const Model& model, const SampleRecord& sample, VecMut tau_t, double* row);
 
 /// Log rows every `every` samples (sample 0 always) into log(), allocated at begin().
 class LogRecorder final : public Recorder {

@@ -222,7 +222,7 @@ MjModelHandle& MjModelHandle::operator=(MjModelHandle&& other) noexcept {
   return *this;
 }
 
-void MjModelHandle::set_state(const Eigen::Ref<const Eigen::VectorXd>& x) {
+void MjModelHandle::set_state(const VecRef& x) {
   const int k = index.k;
   if (x.size() != 4 * k) throw Error("MjModelHandle::set_state: x must have 4k = " + std::to_string(4 * k) + " entries");
   for (int i = 0; i < k; ++i) {
@@ -233,7 +233,7 @@ void MjModelHandle::set_state(const Eigen::Ref<const Eigen::VectorXd>& x) {
   }
 }
 
-void MjModelHandle::get_state(Eigen::Ref<Eigen::VectorXd> x) const {
+void MjModelHandle::get_state(VecMut x) const {
   const int k = index.k;
   if (x.size() != 4 * k) throw Error("MjModelHandle::get_state: x must have 4k = " + std::to_string(4 * k) + " entries");
   for (int i = 0; i < k; ++i) {
@@ -244,13 +244,13 @@ void MjModelHandle::get_state(Eigen::Ref<Eigen::VectorXd> x) const {
   }
 }
 
-void MjModelHandle::set_ctrl(const Eigen::Ref<const Eigen::VectorXd>& tau_m) {
+void MjModelHandle::set_ctrl(const VecRef& tau_m) {
   const int k = index.k;
   if (tau_m.size() != k) throw Error("MjModelHandle::set_ctrl: tau_m must have k = " + std::to_string(k) + " entries");
   for (int i = 0; i < k; ++i) data->ctrl[index.actuator[i]] = tau_m[i];
 }
 
-void MjModelHandle::get_accelerations(Eigen::Ref<Eigen::VectorXd> acc) const {
+void MjModelHandle::get_accelerations(VecMut acc) const {
   const int k = index.k;
   if (acc.size() != 2 * k) throw Error("MjModelHandle::get_accelerations: acc must have 2k = " + std::to_string(2 * k) + " entries");
   for (int i = 0; i < k; ++i) {

@@ -92,7 +92,7 @@ void MujocoPlant::with_hook(F&& f) {
   }
 }
 
-void MujocoPlant::derivative(double t, const VecRef& x, const VecRef& tau_m, Eigen::Ref<Eigen::VectorXd> dx) {
+void MujocoPlant::derivative(double t, const VecRef& x, const VecRef& tau_m, VecMut dx) {
   const int k = model().k;
   mj_.set_state(x);
   mj_.set_ctrl(tau_m);

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "psmc/fwd.hpp"
 #include "psmc/model/model.hpp"
 
 typedef struct mjModel_ mjModel;
@@ -71,13 +72,13 @@ struct MjModelHandle {
   MjModelHandle& operator=(const MjModelHandle&) = delete;
 
   /// Writes x = [q; θ; q̇; θ̇] (4k) into data->qpos/qvel (other entries untouched).
-  void set_state(const Eigen::Ref<const Eigen::VectorXd>& x);
+  void set_state(const VecRef& x);
   /// Reads x = [q; θ; q̇; θ̇] (4k) from data->qpos/qvel.
-  void get_state(Eigen::Ref<Eigen::VectorXd> x) const;
+  void get_state(VecMut x) const;
   /// data->ctrl[actuator_i] = τ_m,i  (τ_m [k]).
-  void set_ctrl(const Eigen::Ref<const Eigen::VectorXd>& tau_m);
+  void set_ctrl(const VecRef& tau_m);
   /// Reads [q̈; θ̈] (2k) from data->qacc (valid after mj_forward / mj_step).
-  void get_accelerations(Eigen::Ref<Eigen::VectorXd> acc) const;
+  void get_accelerations(VecMut acc) const;
 };
 
 }  // namespace psmc::sim

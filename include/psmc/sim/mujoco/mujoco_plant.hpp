@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <exception>
 
+#include "psmc/fwd.hpp"
 #include "psmc/model/model.hpp"
 #include "psmc/sim/mujoco/mujoco_model.hpp"
 #include "psmc/sim/plant.hpp"
@@ -33,7 +34,7 @@ class MujocoPlant final : public Plant {
   sim::MjModelHandle& handle() { return mj_; }
 
   /// [q̇; θ̇; q̈; θ̈] from mj_forward at (t, x) with ctrl = τ_m and τ_ext(t, x). No heap allocation.
-  void derivative(double t, const VecRef& x, const VecRef& tau_m, Eigen::Ref<Eigen::VectorXd> dx) override;
+  void derivative(double t, const VecRef& x, const VecRef& tau_m, VecMut dx) override;
 
   /// qpos/qvel ← x, ctrl ← τ_m, time ← t0, substeps(T) calls of mj_step of T / substeps(T),
   /// x ← qpos/qvel. If MuJoCo reports a bad qpos, qvel or qacc (it then resets its state and
