@@ -33,47 +33,31 @@ void add_paper_command(CLI::App& app) {
   sub->callback([out, force, allow_unstable, allow_faults]() {
     const auto t0 = std::chrono::steady_clock::now();
     const std::string& dir = *out;
-    const std::vector<PaperRun>& runs = paper_runs();
-    // every run read and its loop checked before the first one (docs/stability.md)
-    std::vector<Scenario> scenarios;
-    for (const PaperRun& r : runs) {
-      scenarios.push_back(io::load_scenario(io::scenarios_dir() + "/" + r.scenario, r.overrides()));
-      if (!*allow_unstable) require_stable_loop(scenarios.back());
-    }
+    const std::vector<ExperimentRun>& runs = paper_runs();
     const StopOnSignal stop;
+    // every run read and its loop checked before the first one (docs/stability.md)
+    const BatchOptions batch_opt{*allow_unstable, stop.flag(), ""};
+    std::vector<ExperimentOutcome> batch = load_batch(runs, batch_opt);
     // refuse a bad --out (a file, unwritable, another run's results) before any run
     std::vector<std::string> files = {"report.md", "interaction/metrics.json", "interaction/fig_interaction.png"};
-    for (const PaperRun& r : runs) files.push_back(r.name + ".csv");
+    for (const ExperimentRun& r : runs) files.push_back(r.name + ".csv");
     for (const std::string& f : io::paper_figure_names())
       for (const char* ext : {".png", ".svg"}) files.push_back(f + ext);
     io::prepare_output_directory(dir, files, *force);
-    std::vector<PaperOutcome> outcomes;
-    outcomes.reserve(runs.size());
-    for (std::size_t i = 0; i < runs.size(); ++i) {
-      const PaperRun& r = runs[i];
-      std::fprintf(stderr, "[%zu/%zu] %-22s ", i + 1, runs.size(), r.name.c_str());
-      PaperOutcome o{r, std::move(scenarios[i]), {}, {}};
-      o.scenario.sim.stop = stop.flag();
-      o.result = run_scenario(o.scenario);
-      if (o.result.sim.health().interrupted || stop.stopped()) {
-        std::fprintf(stderr, "interrupted\n");
-        stop.throw_interrupted("psmc paper stopped during run " + r.name + "; its log and the report were not written");
-      }
-      o.extras = paper_extras(o.result.sim.trace, o.scenario.metrics);
-      io::write_csv(dir + "/" + r.name + ".csv", o.result.sim.log);
-      std::fprintf(stderr, "%s, %.1f ms%s\n", o.result.sim.controller.c_str(), o.result.sim.wall_time_s * 1e3,
-                   o.result.sim.health().status == RunStatus::ok ? "" : (std::string(", ") + to_string(o.result.sim.health().status)).c_str());
-      outcomes.push_back(std::move(o));
+    try {
+      run_batch(batch, dir, batch_opt);
+    } catch (const InterruptedError& e) {
+      stop.throw_interrupted(std::string("psmc paper: ") + e.what() + "; the report was not written");
     }
-    std::vector<const ScenarioResult*> results;
-    for (const PaperOutcome& o : outcomes) results.push_back(&o.result);
-    io::write_metrics_json(dir + "/metrics.json", results);
+    std::vector<PaperOutcome> outcomes;
+    outcomes.reserve(batch.size());
+    for (ExperimentOutcome& o : batch) outcomes.push_back(paper_outcome(std::move(o)));
     // interaction runs (docs/interaction.md): wall, push, clamp × four controllers, in DIR/interaction/
     std::vector<io::InteractionOutcome> inter;
     try {
-      inter = io::run_interaction_experiments(dir + "/interaction", {*allow_unstable, stop.flag()});
+      inter = io::run_interaction_experiments(dir + "/interaction", {*allow_unstable, stop.flag(), "interaction "});
     } catch (const InterruptedError& e) {
-      stop.throw_interrupted(std::string(e.what()) + "; the report was not written");
+      stop.throw_interrupted(std::string("psmc paper: interaction ") + e.what() + "; the report was not written");
     }
 
     // figures: a Python with matplotlib, or a report that says there are none

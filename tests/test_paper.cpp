@@ -179,12 +179,17 @@ TEST(PaperRuns, NamesAndOverridesMatchTheIssue) {
   ASSERT_EQ(runs.size(), kRuns.size());
   for (std::size_t i = 0; i < runs.size(); ++i) {
     EXPECT_EQ(runs[i].name, kRuns[i]);
-    const auto o = runs[i].overrides();
+    const auto& o = runs[i].overrides;
     EXPECT_EQ(o.front(), "name=" + kRuns[i]);
   }
-  EXPECT_EQ(runs[2].overrides().back(), "controller.lambda=0.5");
-  EXPECT_EQ(runs[3].overrides().back(), "controller.lambda=1");
-  EXPECT_EQ(runs[0].overrides().back(), "controller.kind=pd");
+  EXPECT_EQ(runs[2].overrides.back(), "controller.lambda=0.5");
+  EXPECT_EQ(runs[3].overrides.back(), "controller.lambda=1");
+  EXPECT_EQ(runs[0].overrides.back(), "controller.kind=pd");
+  EXPECT_EQ(runs[2].label, "PSMC λ=0.5");
+  EXPECT_EQ(runs[0].label, "PD");
+  EXPECT_EQ(runs[4].label, "Tomei");
+  EXPECT_EQ(runs[5].scenario, "sine.yaml");
+  EXPECT_EQ(runs[5].experiment, "sine");
 }
 
 TEST(PaperExtras, CountsErrorCrossingsAndTorqueVariation) {

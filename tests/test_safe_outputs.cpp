@@ -460,16 +460,16 @@ TEST(SafeOutputs, EveryWriterFailingPartWayLeavesTheOldFileAndNoTemporary) {
   const psmc::ScenarioResult plain = short_run("step.yaml");
   const psmc::ScenarioResult wall = short_run("wall.yaml");
   ASSERT_TRUE(wall.interaction.has_value());
-  const psmc::PaperRun* run = nullptr;
-  for (const psmc::PaperRun& p : psmc::paper_runs())
+  const psmc::ExperimentRun* run = nullptr;
+  for (const psmc::ExperimentRun& p : psmc::paper_runs())
     if (p.name == "step_pd") run = &p;
   ASSERT_NE(run, nullptr);
-  std::vector<std::string> sets = run->overrides();
+  std::vector<std::string> sets = run->overrides;
   sets.emplace_back("duration=0.3");
+  psmc::ExperimentOutcome one{*run, psmc::io::load_scenario(kScenarios + "/" + run->scenario, sets), {}};
+  one.result = psmc::run_scenario(one.scenario);
   std::vector<psmc::PaperOutcome> outcomes;
-  outcomes.push_back({*run, psmc::io::load_scenario(kScenarios + "/" + run->scenario, sets), {}, {}});
-  outcomes.back().result = psmc::run_scenario(outcomes.back().scenario);
-  outcomes.back().extras = psmc::paper_extras(outcomes.back().result.sim.trace, outcomes.back().scenario.metrics);
+  outcomes.push_back(psmc::paper_outcome(std::move(one)));
   const std::vector<psmc::Claim> claims = psmc::assess_claims(outcomes);
   const psmc::io::ReportContext ctx;
 

@@ -234,8 +234,8 @@ TEST(OscillationDetector, FiresOnThePandaClassArmWithKtScaledGains) {
 // No false positives
 
 TEST(OscillationDetector, NeverFiresOnThePaperRuns) {
-  for (const PaperRun& run : paper_runs()) {
-    const Scenario sc = io::load_scenario(kScenarios + "/" + run.scenario, run.overrides());
+  for (const ExperimentRun& run : paper_runs()) {
+    const Scenario sc = io::load_scenario(kScenarios + "/" + run.scenario, run.overrides);
     const ScenarioResult r = run_scenario(sc);
     EXPECT_EQ(r.sim.faults, 0u) << run.name;
     // the margin: the largest sustained alternation stays well below the threshold

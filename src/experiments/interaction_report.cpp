@@ -169,16 +169,16 @@ void write_force_csv(const std::string& path, const ScenarioResult& r) {
   });
 }
 
-const std::vector<InteractionRun>& interaction_runs() {
-  static const std::vector<InteractionRun> runs = [] {
-    std::vector<InteractionRun> r;
+const std::vector<ExperimentRun>& interaction_runs() {
+  static const std::vector<ExperimentRun> runs = [] {
+    std::vector<ExperimentRun> r;
     for (const char* e : {"wall", "push", "clamp"}) {
       const std::string exp = e;
       auto add = [&](const char* suffix, const char* label, std::vector<std::string> ov) {
         std::string name = exp;
         name.append("_").append(suffix);
         ov.insert(ov.begin(), "name=" + name);
-        r.push_back({name, exp, label, std::move(ov)});
+        r.push_back({name, exp, exp + ".yaml", label, std::move(ov)});
       };
       add("pd", "PD", {"controller.kind=pd", "controller.K_I=0"});
       add("pid", "PID", {"controller.kind=pd"});
@@ -190,38 +190,13 @@ const std::vector<InteractionRun>& interaction_runs() {
   return runs;
 }
 
-std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir, const BatchOptions& opt) {
+std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir, const BatchOptions& opt_in) {
   ensure_directory(dir);
-  std::vector<InteractionOutcome> out;
-  const auto& runs = interaction_runs();
-  out.reserve(runs.size());
-  // every scenario read and its loop checked before the first run
-  for (const InteractionRun& r : runs) {
-    out.push_back({r, load_scenario(scenarios_dir() + "/" + r.experiment + ".yaml", r.overrides), {}});
-    out.back().scenario.sim.stop = opt.stop;
-    if (!opt.allow_unstable) require_stable_loop(out.back().scenario);
-  }
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    const InteractionRun& r = runs[i];
-    std::fprintf(stderr, "[interaction %zu/%zu] %-12s ", i + 1, runs.size(), r.name.c_str());
-    InteractionOutcome& o = out[i];
-    o.result = run_scenario(o.scenario);
-    if (o.result.sim.health().interrupted) {
-      std::fprintf(stderr, "interrupted\n");
-      throw InterruptedError("interaction run " + r.name + " interrupted at t = " +
-                             fmt("%.4g", static_cast<double>(o.result.sim.health().samples_run - 1) * o.scenario.controller.T) +
-                             " s; its files were not written");
-    }
-    write_csv(dir + "/" + r.name + ".csv", o.result.sim.log);
-    write_force_csv(dir + "/" + r.name + "_force.csv", o.result);
-    std::fprintf(stderr, "%s, %.1f ms%s\n", o.result.sim.controller.c_str(), o.result.sim.wall_time_s * 1e3,
-                 o.result.sim.health().status == RunStatus::diverged ? ", diverged"
-                 : o.result.sim.faults                             ? ", controller fault latched"
-                                                                   : "");
-  }
-  std::vector<const ScenarioResult*> res;
-  for (const InteractionOutcome& o : out) res.push_back(&o.result);
-  write_metrics_json(dir + "/metrics.json", res);
+  BatchOptions opt = opt_in;
+  if (opt.progress.empty()) opt.progress = "interaction ";
+  std::vector<InteractionOutcome> out = load_batch(interaction_runs(), opt);
+  // each run's contact force beside its log
+  run_batch(out, dir, opt, [&dir](const ExperimentOutcome& o) { write_force_csv(dir + "/" + o.run.name + "_force.csv", o.result); });
   return out;
 }
 

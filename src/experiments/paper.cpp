@@ -104,7 +104,7 @@ Claim claim_step_overdamped(const std::vector<PaperOutcome>& out, const ClaimThr
     const bool od = os <= th.overdamped_overshoot_pct;
     ++total;
     over += od ? 1 : 0;
-    std::string line = o->run.label() + ": largest overshoot " + num(os) + " %, up to " +
+    std::string line = o->run.label + ": largest overshoot " + num(os) + " %, up to " +
                        std::to_string(max_error_crossings(*o, js)) + " error zero crossing(s), " +
                        std::to_string(max_dq_sign_changes(*o, js)) + " q̇ sign changes → " +
                        (od ? "over-damped" : "not over-damped");
@@ -134,7 +134,7 @@ Claim claim_lambda_trend(const std::vector<PaperOutcome>& out) {
     const auto js = jump_joints(*os[i]);
     const double ov = max_overshoot(*os[i], js), rise = mean_rise(*os[i], js);
     const int sc = max_dq_sign_changes(*os[i], js);
-    c.evidence.push_back(os[i]->run.label() + ": largest overshoot " + num(ov) + " %, q̇ sign changes up to " +
+    c.evidence.push_back(os[i]->run.label + ": largest overshoot " + num(ov) + " %, q̇ sign changes up to " +
                          std::to_string(sc) + ", mean rise time " + secs(rise) + ", slowest settling " +
                          secs(max_settling(*os[i], js)));
     if (i == 0) continue;
@@ -172,7 +172,7 @@ Claim claim_pd_oscillates(const std::vector<PaperOutcome>& out, const ClaimThres
     const auto js = jump_joints(o);
     double dq = 0.0;
     for (int j : js) dq = std::max(dq, o.result.metrics.joints[j].peak_dq_after_event.value_or(0.0));
-    return o.run.label() + ": largest overshoot " + num(max_overshoot(o, js)) + " % of the jump, up to " +
+    return o.run.label + ": largest overshoot " + num(max_overshoot(o, js)) + " % of the jump, up to " +
            std::to_string(max_error_crossings(o, js)) + " error zero crossing(s), peak |q̇| " + num(dq) + " rad/s";
   };
   const auto js = jump_joints(*pd);
@@ -273,42 +273,31 @@ Claim claim_torque_changes(const std::vector<PaperOutcome>& out, const ClaimThre
 
 }  // namespace
 
-std::vector<std::string> PaperRun::overrides() const {
-  std::vector<std::string> o = {"name=" + name};
-  switch (kind) {
-    case ControllerParams::Kind::psmc:
-      o.push_back("controller.kind=psmc");
-      o.push_back("controller.lambda=" + lambda_text(lambda));
-      break;
-    case ControllerParams::Kind::pd: o.push_back("controller.kind=pd"); break;
-    case ControllerParams::Kind::tomei: o.push_back("controller.kind=tomei"); break;
-  }
-  return o;
-}
-
-std::string PaperRun::label() const {
-  switch (kind) {
-    case ControllerParams::Kind::psmc: return "PSMC λ=" + lambda_text(lambda);
-    case ControllerParams::Kind::pd: return "PD";
-    case ControllerParams::Kind::tomei: return "Tomei";
-  }
-  return "?";
-}
-
-const std::vector<PaperRun>& paper_runs() {
-  using K = ControllerParams::Kind;
-  static const std::vector<PaperRun> runs = {
-      {"step_pd", "step", "step.yaml", K::pd, 0.0},
-      {"step_psmc_lambda0.1", "step", "step.yaml", K::psmc, 0.1},
-      {"step_psmc_lambda0.5", "step", "step.yaml", K::psmc, 0.5},
-      {"step_psmc_lambda1", "step", "step.yaml", K::psmc, 1.0},
-      {"step_tomei", "step", "step.yaml", K::tomei, 0.0},
-      {"sine_pd", "sine", "sine.yaml", K::pd, 0.0},
-      {"sine_psmc_lambda0.1", "sine", "sine.yaml", K::psmc, 0.1},
-      {"sine_psmc_lambda0.5", "sine", "sine.yaml", K::psmc, 0.5},
-      {"sine_tomei", "sine", "sine.yaml", K::tomei, 0.0},
+const std::vector<ExperimentRun>& paper_runs() {
+  // one run: experiment × controller (kind, λ for PSMC)
+  auto run = [](const std::string& exp, const std::string& kind, double lambda) {
+    ExperimentRun r;
+    r.experiment = exp;
+    r.scenario = exp + ".yaml";
+    r.name = exp + "_" + kind + (kind == "psmc" ? "_lambda" + lambda_text(lambda) : "");
+    r.label = kind == "psmc" ? "PSMC λ=" + lambda_text(lambda) : kind == "pd" ? "PD" : "Tomei";
+    r.overrides = {"name=" + r.name, "controller.kind=" + kind};
+    if (kind == "psmc") r.overrides.push_back("controller.lambda=" + lambda_text(lambda));
+    return r;
+  };
+  static const std::vector<ExperimentRun> runs = {
+      run("step", "pd", 0.0),   run("step", "psmc", 0.1), run("step", "psmc", 0.5),
+      run("step", "psmc", 1.0), run("step", "tomei", 0.0), run("sine", "pd", 0.0),
+      run("sine", "psmc", 0.1), run("sine", "psmc", 0.5), run("sine", "tomei", 0.0),
   };
   return runs;
+}
+
+PaperOutcome paper_outcome(ExperimentOutcome&& o) {
+  PaperOutcome p;
+  static_cast<ExperimentOutcome&>(p) = std::move(o);
+  p.extras = paper_extras(p.result.sim.trace, p.scenario.metrics);
+  return p;
 }
 
 std::vector<PaperJointExtras> paper_extras(const SampleTrace& tr, const MetricsSpec& spec) {

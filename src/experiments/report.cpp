@@ -158,7 +158,7 @@ void discussion_section(std::ostream& md, const std::vector<PaperOutcome>& out) 
   std::vector<const PaperOutcome*> ps;
   for (const char* n : {"step_psmc_lambda0.1", "step_psmc_lambda0.5", "step_psmc_lambda1"})
     if (const PaperOutcome* o = find_outcome(out, n)) ps.push_back(o);
-  for (const PaperOutcome* o : ps) md << " " << o->run.label() << ": push N·m, λ vs K_D/K_P, overshoot % |";
+  for (const PaperOutcome* o : ps) md << " " << o->run.label << ": push N·m, λ vs K_D/K_P, overshoot % |";
   md << "\n|---|---|---|---|---|";
   for (std::size_t i = 0; i < ps.size(); ++i) md << "---|";
   md << "\n";

@@ -7,41 +7,21 @@
 #include <string>
 #include <vector>
 
+#include "psmc/experiments/batch.hpp"
 #include "psmc/experiments/scenario.hpp"
 
 namespace psmc::io {
 
-/// One interaction run: a shipped scenario with the controller overridden.
-struct InteractionRun {
-  std::string name;        ///< e.g. "wall_pid" (DIR/interaction/NAME.csv)
-  std::string experiment;  ///< "wall", "push" or "clamp" (the scenario file without .yaml)
-  std::string label;       ///< "PD", "PID", "PSMC λ=0.1 (K_I)", "Tomei"
-  std::vector<std::string> overrides;  ///< handed to load_scenario
-};
-
 /// The twelve runs: {wall, push, clamp} × {PD (K_I = 0), PID (the scenario's K_I), PSMC with the
-/// same gains and K_I, Tomei}.
-const std::vector<InteractionRun>& interaction_runs();
+/// same gains and K_I, Tomei}; run names e.g. "wall_pid" (DIR/interaction/NAME.csv).
+const std::vector<ExperimentRun>& interaction_runs();
 
-struct InteractionOutcome {
-  InteractionRun run;
-  Scenario scenario;
-  ScenarioResult result;
-};
+/// An interaction run with its scenario and result (a run of the interaction batch).
+using InteractionOutcome = ExperimentOutcome;
 
-/// How a batch of runs is guarded and stopped (`psmc paper`, the interaction batch).
-struct BatchOptions {
-  /// false: every run's loop is checked first (require_stable_loop), and an unstable one stops the
-  /// batch before any run with UnstableLoopError; true: the check is skipped.
-  bool allow_unstable = false;
-  /// Handed to every run (SimOptions::stop); a run stopped by it throws InterruptedError, its
-  /// files unwritten.
-  const std::atomic<bool>* stop = nullptr;
-};
-
-/// Runs every interaction run from scenarios_dir(), writes DIR/NAME.csv, DIR/NAME_force.csv
-/// and DIR/metrics.json (dir is created), each atomically. Progress on stderr. The loops are
-/// checked before the first run (BatchOptions::allow_unstable).
+/// The interaction batch (load_batch + run_batch): every run from scenarios_dir(), DIR/NAME.csv,
+/// DIR/NAME_force.csv and DIR/metrics.json (dir is created), each atomically. Progress on stderr.
+/// The loops are checked before the first run (BatchOptions::allow_unstable).
 std::vector<InteractionOutcome> run_interaction_experiments(const std::string& dir, const BatchOptions& opt = {});
 
 /// PATH (DIR/NAME_force.csv): header `t,force1,…`, then per sample t (%.6g) and ‖F‖ of each

@@ -9,26 +9,16 @@
 
 #include "psmc/control/controller.hpp"
 #include "psmc/analysis/metrics.hpp"
+#include "psmc/experiments/batch.hpp"
 #include "psmc/experiments/scenario.hpp"
 
 namespace psmc {
 
-/// One run of `psmc paper`: a shipped scenario file with the controller overridden.
-struct PaperRun {
-  std::string name;        ///< run name, e.g. "step_psmc_lambda0.5" (DIR/NAME.csv)
-  std::string experiment;  ///< "step" (Fig. 5) or "sine" (Fig. 6–8)
-  std::string scenario;    ///< file name in the scenarios directory, e.g. "step.yaml"
-  ControllerParams::Kind kind = ControllerParams::Kind::psmc;
-  double lambda = 0.0;     ///< PSMC sliding time constant [s] (all joints); unused otherwise
-  /// The overrides handed to io::load_scenario: name, controller.kind (and controller.lambda).
-  std::vector<std::string> overrides() const;
-  /// Human-readable controller label, e.g. "PD", "PSMC λ=0.1", "Tomei".
-  std::string label() const;
-};
-
-/// The nine runs, in report order: step_{pd, psmc_lambda0.1, psmc_lambda0.5, psmc_lambda1,
-/// tomei}, then sine_{pd, psmc_lambda0.1, psmc_lambda0.5, tomei}.
-const std::vector<PaperRun>& paper_runs();
+/// The nine runs of `psmc paper`, in report order: step_{pd, psmc_lambda0.1, psmc_lambda0.5,
+/// psmc_lambda1, tomei} of step.yaml (experiment "step", Fig. 5), then sine_{pd, psmc_lambda0.1,
+/// psmc_lambda0.5, tomei} of sine.yaml ("sine", Fig. 6–8); the overrides are name=…,
+/// controller.kind=… and, for PSMC, controller.lambda=… (all joints).
+const std::vector<ExperimentRun>& paper_runs();
 
 /// Per-joint measures of the report beyond docs/method.md §9 (all on the controller samples; W, n_e and
 /// the band as in compute_metrics).
@@ -41,13 +31,14 @@ struct PaperJointExtras {
 /// Extras of every joint of one run; empty when spec.event_time < 0.
 std::vector<PaperJointExtras> paper_extras(const SampleTrace& trace, const MetricsSpec& spec);
 
-/// One finished run with everything the report needs.
-struct PaperOutcome {
-  PaperRun run;
-  Scenario scenario;  ///< as loaded (model, controller parameters, event)
-  ScenarioResult result;
+/// One finished run of the paper with everything the report needs: the batch's outcome and the
+/// extras of its trace (paper_extras).
+struct PaperOutcome : ExperimentOutcome {
   std::vector<PaperJointExtras> extras;
 };
+
+/// The outcome of a paper run with its extras computed (the outcome is moved from).
+PaperOutcome paper_outcome(ExperimentOutcome&& o);
 
 /// Thresholds of the claim verdicts (stated in the report next to each verdict).
 struct ClaimThresholds {

@@ -30,7 +30,7 @@ int run_plot_tool(const std::string& python, const std::string& dir, const std::
 /// The figures `psmc paper` draws, without extension (.png and .svg exist for each).
 const std::vector<std::string>& paper_figure_names();
 
-struct InteractionOutcome;  // experiments/interaction_report.hpp
+using InteractionOutcome = ExperimentOutcome;  ///< a run of the interaction batch (interaction_report.hpp)
 
 /// What the report says about the circumstances of the run.
 struct ReportContext {
