@@ -8,19 +8,9 @@
 #include <ctime>
 
 #include "psmc/errors.hpp"
+#include "psmc/io/text_format.hpp"
 
 namespace psmc {
-
-namespace {
-
-// Fault bits as 0x… text.
-std::string hex(std::uint32_t v) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "0x%x", v);
-  return buf;
-}
-
-}  // namespace
 
 StabilityReport analyze_scenario(const Scenario& sc, const StabilityOptions& opt) {
   // the plant's automatic sub-steps chosen once for every map built below
@@ -73,7 +63,7 @@ void guard_point(const Scenario& sc, const SimOptions& sim, const ReferenceTraje
     lin = &crep;
   }
   if (faults != 0) {
-    pt.skipped = "the controller faulted (bits " + hex(faults) + ") at this operating point";
+    pt.skipped = "the controller faulted (bits " + io::fmt("0x%x", faults) + ") at this operating point";
     pt.stable = true;
     return;
   }
