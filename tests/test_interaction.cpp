@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "psmc/io/robot_files.hpp"
+#include "psmc/analysis/interaction_metrics.hpp"
 #include "psmc/sim/interaction.hpp"
 #include "psmc/experiments/scenario_file.hpp"
 #include "psmc/experiments/sim_output.hpp"

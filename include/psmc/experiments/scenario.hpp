@@ -6,11 +6,12 @@
 #include <optional>
 #include <string>
 
+#include "psmc/analysis/interaction_metrics.hpp"
+#include "psmc/analysis/metrics.hpp"
 #include "psmc/control/controller.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/model/model.hpp"
 #include "psmc/sim/interaction.hpp"
-#include "psmc/analysis/metrics.hpp"
 #include "psmc/sim/reference.hpp"
 #include "psmc/sim/simulation.hpp"
 
