@@ -3,7 +3,7 @@ BUILD ?= build
 JOBS ?= 2
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build test paper bench clean
+.PHONY: deps configure build test paper bench clean python
 
 deps:
 	@bash scripts/install-deps.sh
@@ -18,8 +18,12 @@ build: configure
 
 # the tests need the checked library, the test binary and the CLI (not the benchmarks)
 test: configure
-	cmake --build $(BUILD) -j$(JOBS) --target psmc_tests psmc_cli
+	cmake --build $(BUILD) -j$(JOBS) --target psmc_tests psmc_cli python
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS) --timeout 600
+
+# the Python package in $(BUILD)/python/psmc (PYTHONPATH=$(BUILD)/python /usr/bin/python3 -c "import psmc")
+python: configure
+	cmake --build $(BUILD) -j$(JOBS) --target python
 
 paper: configure
 	cmake --build $(BUILD) -j$(JOBS) --target psmc_cli
@@ -67,7 +71,7 @@ rparen := )
 san-configure: deps
 	@mkdir -p $(SAN_BUILD) && CC=clang CXX=clang++ cmake -S . -B $(SAN_BUILD) -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$(SAN_FLAGS)" -DPSMC_SANITIZE=ON -DPSMC_CHECKED=ON -DPSMC_FUZZ=ON \
-	  -DPSMC_BUILD_BENCH=OFF > $(SAN_BUILD)/configure.log 2>&1 || { cat $(SAN_BUILD)/configure.log; exit 1; }
+	  -DPSMC_BUILD_BENCH=OFF -DPSMC_PYTHON=OFF > $(SAN_BUILD)/configure.log 2>&1 || { cat $(SAN_BUILD)/configure.log; exit 1; }
 
 # The gain-design acceptance runs of the two big arms are numerics over code the other tests
 # already drive (4 min of the sanitized suite): they run in the Release suite only.

@@ -80,6 +80,13 @@ echo "install_test: $version"
   { cat "$tmp/run.log"; fail "psmc run of the installed step.yaml"; }
 [ -s "$tmp/run/step.csv" ] || { ls -l "$tmp/run"; fail "psmc run wrote no step.csv"; }
 echo "install_test: psmc run step.yaml (0.2 s) from the moved prefix: ok"
+# the Python package (when it was built) from the moved prefix
+pydir="$p/lib/python3/dist-packages"
+if [ -d "$pydir/psmc" ]; then
+  PYTHONPATH="$pydir" /usr/bin/python3 -c "import psmc; r = psmc.Robot.load(); assert r.k == 4; psmc.design_lq(r)" \
+    > "$tmp/python.log" 2>&1 || { cat "$tmp/python.log"; fail "import psmc from the moved prefix"; }
+  echo "install_test: import psmc from the moved prefix: ok"
+fi
 
 # 4. without the prefix's data nothing is found: no fallback to the source tree
 mv "$p/share/psmc" "$p/share/psmc.hidden"

@@ -1,0 +1,28 @@
+# The Python package psmc (docs/python.md): the extension psmc._psmc and the pure-Python part,
+# assembled in build/python/psmc/ so that PYTHONPATH=build/python /usr/bin/python3 -c "import psmc"
+# works; installed into the Debian Python's dist-packages under the prefix.
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 CONFIG REQUIRED)
+pybind11_add_module(_psmc MODULE psmc_module.cpp)
+target_link_libraries(_psmc PRIVATE psmc::sim psmc::io psmc::core)
+set(PSMC_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/psmc)
+set_target_properties(_psmc PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PSMC_PYTHON_DIR}
+                                       INSTALL_RPATH "$ORIGIN/../../../../${CMAKE_INSTALL_LIBDIR}")
+# the pure-Python part next to the extension
+file(GLOB PSMC_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/psmc/*.py)
+foreach(f ${PSMC_PYTHON_SOURCES})
+  get_filename_component(name ${f} NAME)
+  configure_file(${f} ${PSMC_PYTHON_DIR}/${name} COPYONLY)
+endforeach()
+add_custom_target(python DEPENDS _psmc)
+# Debian's Python looks in PREFIX/lib/python3/dist-packages (whatever the libraries' LIBDIR)
+set(PSMC_PYTHON_INSTALL_DIR lib/python3/dist-packages/psmc)
+install(TARGETS _psmc LIBRARY DESTINATION ${PSMC_PYTHON_INSTALL_DIR})
+install(FILES ${PSMC_PYTHON_SOURCES} DESTINATION ${PSMC_PYTHON_INSTALL_DIR})
+
+# the package's tests (tests/python/) with pytest against the built package and the CLI
+if(PSMC_BUILD_TESTS)
+  add_test(NAME python COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
+  set_tests_properties(python PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PSMC_SOURCE_DIR=${CMAKE_SOURCE_DIR};PSMC_CLI=$<TARGET_FILE:psmc_cli>")
+endif()
