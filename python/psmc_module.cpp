@@ -14,6 +14,10 @@
 #include "psmc/control/controller.hpp"
 #include "psmc/control/lq_design.hpp"
 #include "psmc/experiments/scenario_file.hpp"
+#include "psmc/experiments/sim_output.hpp"
+#include "psmc/io/json.hpp"
+
+#include <sstream>
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/equivalent_position.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
@@ -93,6 +97,42 @@ struct PyController {
     s.dq = dq;
   }
 };
+
+// One run of a scenario file: the log as a NumPy array that owns the C++ rows (no copy), the
+// metrics as metrics.json writes them.
+struct RunResult {
+  std::vector<std::string> columns;
+  py::array_t<double> data;
+  std::string metrics_json;
+  std::string status;
+  std::string name;
+};
+
+RunResult run_file(const std::string& path, const std::vector<std::string>& overrides) {
+  RunResult out;
+  psmc::ScenarioResult res;
+  {
+    // the run does not touch Python objects: other Python threads go on meanwhile
+    py::gil_scoped_release release;
+    const psmc::Scenario sc = psmc::io::load_scenario(path, overrides);
+    res = psmc::run_scenario(sc);
+  }
+  out.name = res.name;
+  out.columns = psmc::log_columns(res.sim.log.k);
+  out.status = psmc::to_string(res.sim.health().status);
+  std::ostringstream js;
+  psmc::io::JsonWriter w(js);
+  psmc::io::write_run_metrics(w, res.metrics, res.sim.controller, res.interaction ? &*res.interaction : nullptr);
+  out.metrics_json = js.str();
+  // the rows move into a capsule the array keeps alive
+  auto* rows = new std::vector<double>(std::move(res.sim.log.values));
+  py::capsule owner(rows, [](void* p) { delete static_cast<std::vector<double>*>(p); });
+  const py::ssize_t cols = static_cast<py::ssize_t>(out.columns.size());
+  const py::ssize_t n = cols > 0 ? static_cast<py::ssize_t>(rows->size()) / cols : 0;
+  out.data = py::array_t<double>({n, cols}, {cols * static_cast<py::ssize_t>(sizeof(double)), static_cast<py::ssize_t>(sizeof(double))},
+                                 rows->data(), owner);
+  return out;
+}
 
 }  // namespace
 
@@ -252,4 +292,13 @@ PYBIND11_MODULE(_psmc, m) {
       .def_property_readonly("tau_r", [](const PyController& pc) { return pc.cmd.tau_r; })
       .def_property_readonly("faults", [](const PyController& pc) { return pc.c->faults(); })
       .def_property_readonly("fault_names", [](const PyController& pc) { return psmc::fault_names(pc.c->faults()); });
+
+  py::class_<RunResult>(m, "_RunResult")
+      .def_readonly("name", &RunResult::name)
+      .def_readonly("columns", &RunResult::columns)
+      .def_readonly("data", &RunResult::data)
+      .def_readonly("metrics_json", &RunResult::metrics_json)
+      .def_readonly("status", &RunResult::status);
+  m.def("_run_file", &run_file, py::arg("path"), py::arg("overrides") = std::vector<std::string>{},
+        "Runs a scenario file with --set style overrides (the GIL is released during the run)");
 }
