@@ -53,8 +53,7 @@ std::unique_ptr<Plant> make_plant(const Model& model, const PlantOptions& opt) {
   // substeps 0 is "automatic" (resolve_integrator)
   if (opt.integrator.substeps < 0) throw InputError("", "substeps", "must be >= 1");
   if (opt.kind == PlantKind::own) return std::make_unique<FlexibleJointPlant>(model, opt.integrator);
-  if (opt.integrator.method != Integrator::rk4)
-    throw InputError("", "integrator", "the MuJoCo plant steps with MuJoCo's integrator at T / substeps; use rk4");
+  // MujocoPlant refuses any integrator but RK4 itself
   return std::make_unique<MujocoPlant>(model, opt.integrator, opt.mujoco);
 }
 
