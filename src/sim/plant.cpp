@@ -44,11 +44,6 @@ int Plant::substeps(double T) const {
   return opt_.substeps > 0 ? opt_.substeps : substeps_for(fastest_, T);
 }
 
-void Plant::transmission(const VecRef& x, VecMut out) const {
-  const int k = model_->k;
-  transmission_torque(*model_, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k), x.segment(3 * k, k), out);
-}
-
 std::unique_ptr<Plant> make_plant(const Model& model, const PlantOptions& opt) {
   // substeps 0 is "automatic" (resolve_integrator)
   if (opt.integrator.substeps < 0) throw InputError("", "substeps", "must be >= 1");

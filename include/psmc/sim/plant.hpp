@@ -100,9 +100,6 @@ class Plant {
   /// 0 (the model's fastest modes are found once, at construction).
   int substeps(double T) const;
 
-  /// Transmission torque of the state x: K_t φ + D_t φ̇ (eq. 5) into out [k].
-  void transmission(const VecRef& x, VecMut out) const;
-
  protected:
   Plant(const Model& model, const IntegratorOptions& opt);
   /// τ_ext(t, x) into out [k] (0 without a hook).
