@@ -253,7 +253,7 @@ TEST(Cli, RunWithUrdfAndActuatorsReplacesTheScenarioRobot) {
   std::ifstream csv(d / "step.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(std::count(header.begin(), header.end(), ',') + 1, 1 + 10 * 6) << header;
+  EXPECT_EQ(std::count(header.begin(), header.end(), ',') + 1, 1 + 11 * 6) << header;
   EXPECT_TRUE(has(header, ",tau_m6")) << header;
   // the scenario's own robot is replaced too: sea6_step's 6-joint gains do not fit compact4
   EXPECT_EQ(cli("run " + kScenarios + "/sea6_step.yaml --urdf " + kSource + "/models/compact4.urdf --actuators " + kSource +

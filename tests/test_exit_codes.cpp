@@ -87,8 +87,10 @@ TEST(ExitCodes, UnstableLoopIsRefusedAllowedRunsFailWithFourBothFlagsExitZero) {
                            "--allow-unstable"})
     EXPECT_TRUE(has(err, part)) << part << " in " << err;
   EXPECT_TRUE(files_in(d).empty());
-  // --allow-unstable: it runs, diverges, writes its results and exits 4
-  EXPECT_EQ(cli(step(d) + " --set controller.T=0.01 --allow-unstable", err), 4);
+  // --allow-unstable: it runs, diverges, writes its results and exits 4 (without the motors'
+  // limits, which would hold it in a saturated limit cycle instead)
+  const std::string unlimited = " --set model.motor_torque_limit=.inf --set model.motor_speed_limit=.inf";
+  EXPECT_EQ(cli(step(d) + " --set controller.T=0.01 --allow-unstable" + unlimited, err), 4);
   EXPECT_TRUE(has(err, "diverged")) << err;
   const std::string json = psmc::test::read_file(d / "metrics.json");
   EXPECT_TRUE(has(json, "\"status\": \"diverged\"") || has(json, "\"status\": \"faulted\"")) << json;

@@ -164,8 +164,8 @@ TEST(ModelFiles, RejectsBadActuatorFiles) {
   EXPECT_THAT(load_error(kUrdf, no_elbow), AllOf(HasSubstr("arm.yaml"), HasSubstr("missing actuator entry for joint 'elbow_flexion'")));
   EXPECT_THAT(load_error(kUrdf, edit(kYaml, "joint: elbow_flexion,", "joint: shoulder_flexion,")),
               HasSubstr("second actuator entry"));
-  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "K_t: 103, D_t: 1.0, B: 0.10, D_m: 0.5, torque_limit: 15, range",
-                                     "K_t: 103, D_t: 1.0, B: 0.10, D_m: 0.5, torque_limit: 15, gear: 100, range")),
+  EXPECT_THAT(load_error(kUrdf, edit(kYaml, "K_t: 103, D_t: 1.0, B: 0.10, D_m: 0.5, torque_limit: 15, motor",
+                                     "K_t: 103, D_t: 1.0, B: 0.10, D_m: 0.5, torque_limit: 15, gear: 100, motor")),
               AllOf(HasSubstr("actuators[2]"), HasSubstr("unknown key 'gear'")));
   EXPECT_THAT(load_error(kUrdf, edit(kYaml, "K_t: 188, D_t: 2.0", "K_t: stiff, D_t: 2.0")),
               AllOf(HasSubstr("actuators[0].K_t"), HasSubstr("expected a number"), HasSubstr("line")));

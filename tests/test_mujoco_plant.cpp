@@ -166,7 +166,9 @@ TEST(MujocoPlant, AdvanceDoesNotAllocate) {
 
 TEST(MujocoPlant, ABlownUpStateIsNaNNotASilentReset) {
   // MuJoCo resets mjData on a bad qvel/qacc and zeroes a bad ctrl; the plant reports NaN instead
-  const Model model = io::load_default_robot();
+  // (compact4 without its motor limits, so that the huge τ_m reaches MuJoCo unclamped)
+  Model model = io::load_default_robot();
+  model.tau_m_max.resize(0), model.dtheta_max.resize(0), model.dtheta_knee.resize(0);
   MujocoPlant plant(model, two_substeps());
   // MuJoCo's warnings would go to stderr and MUJOCO_LOG.TXT in the working directory: count them
   static int warnings = 0;

@@ -108,7 +108,7 @@ TEST_F(PaperEndToEnd, WritesNineCsvLogsWithTheSpecifiedHeader) {
   ASSERT_EQ(status_, 0);
   std::string header = "t";
   for (int i = 1; i <= 4; ++i)
-    for (const char* s : {"qd", "q", "dq", "theta", "dtheta", "qbar", "p", "tau_r", "tau_t", "tau_m"})
+    for (const char* s : {"qd", "q", "dq", "theta", "dtheta", "qbar", "p", "tau_r", "tau_t", "tau_m", "tau_m_cmd"})
       header += "," + std::string(s) + std::to_string(i);
   int csvs = 0;
   for (const auto& e : fs::directory_iterator(*dir_)) csvs += e.path().extension() == ".csv";

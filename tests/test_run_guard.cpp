@@ -199,8 +199,8 @@ TEST(RunStatus, HealthyRunIsOkWithFullMetrics) {
 }
 
 TEST(RunStatus, DivergedRunHasNullMetricsFromTheDivergenceOn) {
-  // compact4 at T = 10 ms: the loop is unstable and the run blows up to NaN
-  const Scenario sc = io::load_scenario(kScenarios + "/step.yaml", {"controller.T=0.01"});
+  // compact4 at T = 10 ms without the motor limits: the loop is unstable and the run blows up to NaN
+  const Scenario sc = io::load_scenario(kScenarios + "/step.yaml", {"controller.T=0.01", "model.motor_torque_limit=.inf", "model.motor_speed_limit=.inf"});
   const ScenarioResult r = run_scenario(sc);
   const RunHealth& h = r.sim.health();
   ASSERT_EQ(h.status, RunStatus::diverged);
@@ -284,7 +284,7 @@ TEST(RunStatus, MetricsAccumulatorDropsEverythingThatReachesTheDivergence) {
       dq[0] = J / tau * std::exp(-t / tau);
       if (n >= n_nan) q[0] = std::numeric_limits<double>::quiet_NaN();
       if (n == n_declared) acc.diverge();
-      acc.add(qd, q, dq, tau_m, 1);
+      acc.add(qd, q, dq, tau_m, tau_m, 1);
     }
     return acc;
   };

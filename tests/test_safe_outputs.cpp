@@ -132,7 +132,7 @@ psmc::ScenarioResult short_run(const std::string& file, std::vector<std::string>
 std::string documented_header(int k) {
   std::string h = "t";
   for (int i = 1; i <= k; ++i)
-    for (const char* s : {"qd", "q", "dq", "theta", "dtheta", "qbar", "p", "tau_r", "tau_t", "tau_m"})
+    for (const char* s : {"qd", "q", "dq", "theta", "dtheta", "qbar", "p", "tau_r", "tau_t", "tau_m", "tau_m_cmd"})
       h.append(",").append(s).append(std::to_string(i));
   return h;
 }
@@ -344,10 +344,10 @@ TEST(SafeOutputs, CsvLogStreamNotCommittedLeavesNothing) {
   const fs::path d = fresh_dir("stream_abandon");
   const std::string path = (d / "run.csv").string();
   std::ofstream(path) << "earlier run";
-  const double row[11] = {0.0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+  const double row[12] = {0.0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
   {
     psmc::io::CsvLogStream s(path, 1);
-    s.row(row, 11);
+    s.row(row, 12);
     EXPECT_EQ(entries(d), 2);  // the earlier file and the temporary
   }
   EXPECT_EQ(psmc::test::read_file(path), "earlier run");
@@ -355,7 +355,7 @@ TEST(SafeOutputs, CsvLogStreamNotCommittedLeavesNothing) {
   // an exception thrown through a run that streams its log: the same
   try {
     psmc::io::CsvLogStream s(path, 1);
-    s.row(row, 11);
+    s.row(row, 12);
     throw std::runtime_error("run failed");
   } catch (const std::runtime_error&) {
   }
@@ -365,18 +365,18 @@ TEST(SafeOutputs, CsvLogStreamNotCommittedLeavesNothing) {
   const std::string other = (d / "other.csv").string();
   {
     psmc::io::CsvLogStream s(path, 1);
-    s.row(row, 11);
+    s.row(row, 12);
     psmc::io::CsvLogStream t(std::move(s));
     psmc::io::CsvLogStream u(other, 1);
     EXPECT_EQ(entries(d), 3);
     u = std::move(t);
     EXPECT_EQ(entries(d), 2);  // other.csv's temporary is gone
     EXPECT_EQ(u.path(), path);
-    u.row(row, 11);
+    u.row(row, 12);
     u.commit();
   }
   EXPECT_FALSE(fs::exists(other));
-  EXPECT_EQ(psmc::test::read_file(path), documented_header(1) + "\n0,1,2,3,4,5,6,7,8,9,10\n0,1,2,3,4,5,6,7,8,9,10\n");
+  EXPECT_EQ(psmc::test::read_file(path), documented_header(1) + "\n0,1,2,3,4,5,6,7,8,9,10,11\n0,1,2,3,4,5,6,7,8,9,10,11\n");
   EXPECT_EQ(entries(d), 1);
   fs::remove_all(d);
 }
@@ -399,24 +399,24 @@ TEST(SafeOutputs, CsvLogStreamErrorsNameThePath) {
   EXPECT_EQ(entries(d), 0);
   // a row of the wrong width is refused, and the stream stays usable
   const std::string path = (d / "run.csv").string();
-  const double row[21] = {};
+  const double row[23] = {};
   {
     psmc::io::CsvLogStream s(path, 2);
     try {
-      s.row(row, 11);
+      s.row(row, 12);
       ADD_FAILURE() << "no error";
     } catch (const psmc::InputError& e) {
       EXPECT_EQ(e.file, path);
-      EXPECT_NE(std::string(e.what()).find("21 columns"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("23 columns"), std::string::npos) << e.what();
     }
-    s.row(row, 21);
+    s.row(row, 23);
     s.commit();
     // nothing after commit
-    EXPECT_THROW(s.row(row, 21), psmc::InputError);
+    EXPECT_THROW(s.row(row, 23), psmc::InputError);
     EXPECT_THROW(s.commit(), psmc::InputError);
   }
   std::string zeros = "0";
-  for (int c = 1; c < 21; ++c) zeros.append(",0");
+  for (int c = 1; c < 23; ++c) zeros.append(",0");
   EXPECT_EQ(psmc::test::read_file(path), documented_header(2) + "\n" + zeros + "\n");
   // the disk fills up part-way: the row that hits it throws, the temporary goes, the old file stays
   const psmc::ScenarioResult r = short_run("step.yaml");
@@ -440,7 +440,7 @@ TEST(SafeOutputs, CsvLogStreamErrorsNameThePath) {
   fs::create_directories(blocked / "inside");
   {
     psmc::io::CsvLogStream s(blocked.string(), 1);
-    s.row(row, 11);
+    s.row(row, 12);
     try {
       s.commit();
       ADD_FAILURE() << "no error";

@@ -104,6 +104,7 @@ TEST(OscillationDetector, MetricReachesTheThresholdExactlyWhenTheDetectorFires) 
     const long b0 = 100 + static_cast<long>(200 * u(rng)), b1 = b0 + static_cast<long>(60 * u(rng));
     for (long n = 0; n < N; ++n)
       tr.tau_m(n, 0) = 0.3 * (u(rng) - 0.5) + (n >= b0 && n < b1 ? (n % 2 ? amp : -amp) : 0.0);
+    tr.tau_m_cmd = tr.tau_m;  // the detector sees the commanded τ_m
     MetricsSpec spec;
     spec.chatter_samples = L;
     const double metric = compute_metrics(tr, spec).joints[0].tau_m_chatter_amplitude;

@@ -287,6 +287,8 @@ SampleTrace synthetic() {
     tr.tau_m(n, 0) = tau[n];
     tr.nr_iterations[static_cast<std::size_t>(n)] = n == 4 ? 3 : 1;
   }
+  // inside the actuator limits: applied = commanded
+  tr.tau_m_cmd = tr.tau_m;
   return tr;
 }
 

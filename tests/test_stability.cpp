@@ -219,7 +219,10 @@ TEST(Stability, HeavyElbowMotorsAtOneMillisecondAreUnstableAndTheSimulationGrows
   const double e1 = envelope(run, 1.0, 2.0), e2 = envelope(run, 2.0, 3.0), peak = envelope(run, 0.0, 6.0);
   std::printf("  simulation: |dq3,4| envelope %.4g (1-2 s), %.4g (2-3 s), peak %.4g, faults 0x%x\n", e1, e2, peak, run.sim.faults);
   EXPECT_GT(e2, e1);
-  EXPECT_TRUE(run.sim.faults != 0 || peak > 20.0);
+  // it faults, blows up, or grows into the motors' torque limits (a saturated limit cycle)
+  long saturated = 0;
+  for (const JointMetrics& j : run.metrics.joints) saturated += j.saturated_samples;
+  EXPECT_TRUE(run.sim.faults != 0 || peak > 20.0 || saturated > 100) << saturated;
   // the default arm (B3 = B4 = 0.1) on the same run stays quiet
   Scenario ok = sc;
   ok.model = io::load_default_robot();

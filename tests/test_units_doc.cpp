@@ -155,7 +155,7 @@ TEST(UnitsDoc, EveryColumnAndMetricsKeyOfRealRunsHasAUnit) {
       EXPECT_TRUE(json.paths.count("runs.NAME.interaction.joints[].error_at_release_rad"));
     }
   }
-  EXPECT_EQ(columns, 2u * (1 + 10 * 4));
+  EXPECT_EQ(columns, 2u * (1 + 11 * 4));
   EXPECT_GT(keys, 50u);
   // the force CSV of an interaction run (psmc paper writes it for the interaction batch)
   const psmc::Scenario sc = psmc::io::load_scenario(scen + "wall.yaml", {"duration=0.5"});

@@ -18,11 +18,11 @@ MetricsAccumulator::MetricsAccumulator(const MetricsSpec& spec, double T, int k)
   for (Joint& m : joints_) m.d_abs.assign(static_cast<std::size_t>(std::max(1, spec.chatter_samples + 1)), 0.0);
 }
 
-void MetricsAccumulator::add(const VecRef& q_d, const VecRef& q,
-                             const VecRef& dq,
-                             const VecRef& tau_m, int nr_iterations) {
+void MetricsAccumulator::add(const VecRef& q_d, const VecRef& q, const VecRef& dq, const VecRef& tau_m,
+                             const VecRef& tau_m_cmd, int nr_iterations) {
   // a non-finite sample is the divergence; from n_d on samples are only counted
-  if (n_d_ < 0 && !(q_d.allFinite() && q.allFinite() && dq.allFinite() && tau_m.allFinite())) n_d_ = n_;
+  if (n_d_ < 0 && !(q_d.allFinite() && q.allFinite() && dq.allFinite() && tau_m.allFinite() && tau_m_cmd.allFinite()))
+    n_d_ = n_;
   if (n_d_ >= 0) {
     ++n_;
     return;
@@ -30,19 +30,22 @@ void MetricsAccumulator::add(const VecRef& q_d, const VecRef& q,
   nr_max_ = std::max(nr_max_, nr_iterations);
   for (std::size_t j = 0; j < joints_.size(); ++j) {
     const Eigen::Index i = static_cast<Eigen::Index>(j);
-    add_joint(joints_[j], n_, q_d[i], q[i], dq[i], tau_m[i]);
+    add_joint(joints_[j], n_, q_d[i], q[i], dq[i], tau_m[i], tau_m_cmd[i]);
   }
   ++n_;
 }
 
-void MetricsAccumulator::add_joint(Joint& m, long n, double q_d, double q, double dq, double tau_m) const {
-  // whole-run metrics
+void MetricsAccumulator::add_joint(Joint& m, long n, double q_d, double q, double dq, double tau_m,
+                                   double tau_cmd) const {
+  // whole-run metrics; the rate and the chatter of the commanded torque
   const double e = q_d - q;
   m.se += e * e;
   m.peak_tau = std::max(m.peak_tau, std::abs(tau_m));
-  if (n > 0) m.peak_dtau = std::max(m.peak_dtau, std::abs(tau_m - m.tau_prev) / T_);
-  if (n > 0) add_chatter(m, n, tau_m - m.tau_prev);
-  m.tau_prev = tau_m;
+  m.peak_cmd = std::max(m.peak_cmd, std::abs(tau_cmd));
+  m.saturated += tau_m != tau_cmd;
+  if (n > 0) m.peak_dtau = std::max(m.peak_dtau, std::abs(tau_cmd - m.tau_prev) / T_);
+  if (n > 0) add_chatter(m, n, tau_cmd - m.tau_prev);
+  m.tau_prev = tau_cmd;
   if (!has_event_ || n < n_e_) return;
   const bool in_W = n < n_w_end_;
   if (in_W) {
@@ -108,6 +111,8 @@ RunMetrics MetricsAccumulator::result() const {
     // whole-run metrics: not defined once a sample diverged
     m.rms_error_rad = diverged ? nan : N > 0 ? std::sqrt(a.se / static_cast<double>(N)) : 0.0;
     m.peak_tau_m = diverged ? nan : a.peak_tau;
+    m.peak_tau_m_commanded = diverged ? nan : a.peak_cmd;
+    m.saturated_samples = a.saturated;
     m.peak_dtau_m = diverged ? nan : a.peak_dtau;
     m.tau_m_chatter_amplitude = diverged ? nan : a.chatter;
     if (!has_event_ || n_e_ >= N || (diverged && n_d_ <= n_e_)) continue;
@@ -131,7 +136,7 @@ RunMetrics compute_metrics(const SampleTrace& tr, const MetricsSpec& spec) {
   MetricsAccumulator acc(spec, tr.T, tr.k());
   for (long n = 0; n < tr.samples(); ++n)
     acc.add(tr.q_d.row(n).transpose(), tr.q.row(n).transpose(), tr.dq.row(n).transpose(), tr.tau_m.row(n).transpose(),
-            tr.nr_iterations[static_cast<std::size_t>(n)]);
+            tr.tau_m_cmd.row(n).transpose(), tr.nr_iterations[static_cast<std::size_t>(n)]);
   return acc.result();
 }
 
@@ -141,7 +146,8 @@ void MetricsRecorder::record(const SampleRecord& s) {
   const int k = static_cast<int>(s.reference.q_d.size());
   // the loop's divergence first, so that the sample it was found at is n_d
   if (s.diverged) acc_.diverge();
-  acc_.add(s.reference.q_d, s.x.segment(0, k), s.x.segment(2 * k, k), s.command.tau_m, s.command.nr_iterations);
+  acc_.add(s.reference.q_d, s.x.segment(0, k), s.x.segment(2 * k, k), s.tau_m_applied, s.command.tau_m,
+           s.command.nr_iterations);
 }
 
 RunMetrics MetricsRecorder::result(const SimResult& run) const {

@@ -1,6 +1,8 @@
 // The flexible-joint model, eq. (3)–(5).
 #include "psmc/dynamics/flexible_joint.hpp"
 
+#include <cmath>
+
 namespace psmc {
 
 void transmission_torque(const Model& model, const VecRef& q, const VecRef& theta, const VecRef& dq,
@@ -46,6 +48,43 @@ void flexible_joint_derivative(const Model& model, Data& data, const VecRef& x, 
     dx[2 * k + i] = data.ddq[i];
     dx[3 * k + i] = data.ddtheta[i];
   }
+}
+
+MotorTorqueRange motor_torque_range(const Model& model, int i, double dtheta) {
+  const double tau_max = model.tau_m_max.size() ? model.tau_m_max[i] : INFINITY;
+  const double w_max = model.dtheta_max.size() ? model.dtheta_max[i] : INFINITY;
+  const double w = std::abs(dtheta);
+  // motoring-direction fraction of tau_max: 1 up to the knee, linear to 0 at the no-load speed
+  double f = 1.0;
+  if (std::isfinite(w_max) && model.dtheta_knee.size()) {
+    const double knee = model.dtheta_knee[i];
+    if (w >= w_max) f = 0.0;
+    else if (w > knee) f = (w_max - w) / (w_max - knee);
+  }
+  const double motoring = f >= 1.0 ? tau_max : (f <= 0.0 ? 0.0 : f * tau_max);
+  if (dtheta > 0.0) return {-tau_max, motoring};
+  if (dtheta < 0.0) return {-motoring, tau_max};
+  return {-tau_max, tau_max};
+}
+
+bool has_motor_limits(const Model& model) {
+  for (const Eigen::VectorXd* v : {&model.tau_m_max, &model.dtheta_max})
+    for (Eigen::Index i = 0; i < v->size(); ++i)
+      if (std::isfinite((*v)[i])) return true;
+  return false;
+}
+
+int apply_motor_limits(const Model& model, const VecRef& dtheta, const VecRef& tau_cmd, VecMut tau_applied) {
+  int clamped = 0;
+  for (int i = 0; i < model.k; ++i) {
+    const MotorTorqueRange r = motor_torque_range(model, i, dtheta[i]);
+    const double t = tau_cmd[i];
+    // inside the range the value passes unchanged (bit for bit); NaN passes too
+    const bool above = t > r.hi, below = t < r.lo;
+    clamped += above || below;
+    tau_applied[i] = above ? r.hi : (below ? r.lo : t);
+  }
+  return clamped;
 }
 
 double flexible_joint_energy(const Model& model, Data& data, const VecRef& x) {

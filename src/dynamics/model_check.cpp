@@ -45,6 +45,26 @@ void check_vector(const Model& m, const Eigen::VectorXd& v, const char* name, bo
   }
 }
 
+// The actuator limits: each vector empty (no limit) or of k entries; tau_m_max, dtheta_max > 0
+// (+∞ allowed), 0 ≤ dtheta_knee < dtheta_max where the speed limit is finite.
+void check_motor_limits(const Model& m, Problems& problem) {
+  for (auto [v, name] : {std::pair{&m.tau_m_max, "motor_torque_limit"}, {&m.dtheta_max, "motor_speed_limit"},
+                         {&m.dtheta_knee, "motor_speed_knee"}})
+    if (v->size() != 0 && v->size() != m.k)
+      return problem(m.source + ": " + name + " has " + std::to_string(v->size()) + " entries, expected " +
+                     std::to_string(m.k) + " (one per joint) or none");
+  for (int i = 0; i < m.k; ++i) {
+    if (m.tau_m_max.size() && !(m.tau_m_max[i] > 0.0))
+      problem(m.source + ": " + joint_label(m, i) + ": motor_torque_limit must be > 0, got " + std::to_string(m.tau_m_max[i]));
+    const double w = m.dtheta_max.size() ? m.dtheta_max[i] : INFINITY;
+    if (!(w > 0.0))
+      problem(m.source + ": " + joint_label(m, i) + ": motor_speed_limit must be > 0, got " + std::to_string(w));
+    if (m.dtheta_knee.size() && std::isfinite(w) && !(m.dtheta_knee[i] >= 0.0 && m.dtheta_knee[i] < w))
+      problem(m.source + ": " + joint_label(m, i) + ": motor_speed_knee must be in [0, motor_speed_limit), got " +
+              std::to_string(m.dtheta_knee[i]));
+  }
+}
+
 // ‖∂g/∂q‖₂ of a symmetric matrix = largest absolute eigenvalue.
 double spectral_norm_sym(const Eigen::MatrixXd& A) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(A, Eigen::EigenvaluesOnly);
@@ -173,6 +193,7 @@ void check(const Model& m, int uniqueness_samples, Problems problem, bool with_f
   check_vector(m, m.B, "B", true, problem);
   check_vector(m, m.D_m, "D_m", false, problem);
   check_vector(m, m.Gamma, "torque_limit", true, problem);
+  check_motor_limits(m, problem);
   if (m.q_min.size() != m.k || m.q_max.size() != m.k) {
     problem(m.source + ": joint ranges must have k entries");
   } else {

@@ -71,7 +71,8 @@ Model parse_model(const YamlCursor& root, const std::string& base_dir, const Sce
   const bool from_options = !read.urdf.empty() || !read.actuators.empty();
   if (!root.has("model")) return from_options ? load_robot_from_options(read) : load_default_robot();
   const YamlCursor m = root["model"];
-  m.only_keys({"urdf", "actuators", "K_t", "D_t", "B", "D_m", "Gamma", "gravity"});
+  m.only_keys({"urdf", "actuators", "K_t", "D_t", "B", "D_m", "Gamma", "gravity", "motor_torque_limit",
+               "motor_speed_limit", "motor_speed_knee"});
   if (m.has("urdf") != m.has("actuators")) m.fail("give both urdf and actuators, or neither (default: compact4)");
   Model model;
   if (from_options) {
@@ -88,11 +89,14 @@ Model parse_model(const YamlCursor& root, const std::string& base_dir, const Sce
   // actuator overrides (one value for all joints or k values), then re-validation
   bool changed = false;
   for (auto [key, v] : {std::pair{"K_t", &model.K_t}, {"D_t", &model.D_t}, {"B", &model.B}, {"D_m", &model.D_m},
-                        {"Gamma", &model.Gamma}})
+                        {"Gamma", &model.Gamma}, {"motor_torque_limit", &model.tau_m_max},
+                        {"motor_speed_limit", &model.dtheta_max}, {"motor_speed_knee", &model.dtheta_knee}})
     if (m.has(key)) {
       *v = m[key].as_vector(model.k);
       changed = true;
     }
+  // a new no-load speed without its own knee keeps the actuator file's rule: half of it
+  if (m.has("motor_speed_limit") && !m.has("motor_speed_knee")) model.dtheta_knee = 0.5 * model.dtheta_max;
   if (m.has("gravity")) {
     model.gravity = m["gravity"].as_vector(3, false);
     changed = true;

@@ -138,6 +138,8 @@ void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& co
     w.field("settling_time_s", jm.settling_time_s);
     w.field("rms_error_rad", jm.rms_error_rad);
     w.field("peak_tau_m", jm.peak_tau_m);
+    w.field("peak_tau_m_commanded", jm.peak_tau_m_commanded);
+    w.field("saturated_samples", jm.saturated_samples);
     w.field("peak_dtau_m", jm.peak_dtau_m);
     w.field("peak_dq_after_event", jm.peak_dq_after_event);
     w.field("dq_sign_changes_after_event", jm.dq_sign_changes_after_event);

@@ -334,10 +334,15 @@ void actuators_from(Model& model, const YamlCursor& root) {
   model.B.setConstant(k, NAN);
   model.D_m.setConstant(k, NAN);
   model.Gamma.setConstant(k, NAN);
+  // actuator limits are optional: +∞ where not given
+  model.tau_m_max.setConstant(k, INFINITY);
+  model.dtheta_max.setConstant(k, INFINITY);
+  model.dtheta_knee.setConstant(k, INFINITY);
   std::set<std::string> seen;
   for (std::size_t e = 0; e < list.node.size(); ++e) {
     const YamlCursor a = list[e];
-    a.only_keys({"joint", "K_t", "D_t", "B", "D_m", "torque_limit", "range"});
+    a.only_keys({"joint", "K_t", "D_t", "B", "D_m", "torque_limit", "range", "motor_torque_limit", "motor_speed_limit",
+                 "motor_speed_knee"});
     const std::string joint = a.required("joint").as_string();
     int i = -1;
     for (int j = 0; j < k; ++j)
@@ -364,6 +369,20 @@ void actuators_from(Model& model, const YamlCursor& root) {
     model.B[i] = positive("B");
     model.D_m[i] = non_negative("D_m");
     model.Gamma[i] = positive("torque_limit");
+    // peak motor torque; no-load speed with the knee of the linear derating (docs/model.md)
+    if (a.has("motor_torque_limit")) model.tau_m_max[i] = positive("motor_torque_limit");
+    if (a.has("motor_speed_limit")) {
+      model.dtheta_max[i] = positive("motor_speed_limit");
+      model.dtheta_knee[i] = 0.5 * model.dtheta_max[i];
+    }
+    if (a.has("motor_speed_knee")) {
+      if (!a.has("motor_speed_limit")) a["motor_speed_knee"].fail("needs motor_speed_limit (the no-load speed) in the same entry");
+      const double knee = a["motor_speed_knee"].as_double();
+      if (!std::isfinite(knee) || knee < 0.0 || knee >= model.dtheta_max[i])
+        a["motor_speed_knee"].fail("expected a value in [0, motor_speed_limit = " + std::to_string(model.dtheta_max[i]) +
+                                   "), got " + std::to_string(knee));
+      model.dtheta_knee[i] = knee;
+    }
     if (a.has("range")) {
       const Eigen::VectorXd r = a["range"].as_vector(2, false);
       if (!r.allFinite() || !(r[0] < r[1])) a["range"].fail("expected [lower, upper] with lower < upper (radians)");

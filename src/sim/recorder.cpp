@@ -6,7 +6,7 @@
 namespace psmc {
 
 std::vector<std::string> log_columns(int k) {
-  static const char* names[10] = {"qd", "q", "dq", "theta", "dtheta", "qbar", "p", "tau_r", "tau_t", "tau_m"};
+  static const char* names[kLogSignals] = {"qd", "q", "dq", "theta", "dtheta", "qbar", "p", "tau_r", "tau_t", "tau_m", "tau_m_cmd"};
   std::vector<std::string> cols{"t"};
   for (int i = 1; i <= k; ++i)
     for (const char* n : names) cols.push_back(std::string(n) + std::to_string(i));
@@ -21,7 +21,7 @@ void log_row(const Model& model, const SampleRecord& s, VecMut tau_t, double* ro
   transmission_torque(model, x.segment(0, k), x.segment(k, k), x.segment(2 * k, k), x.segment(3 * k, k), tau_t);
   row[0] = s.t;
   for (int j = 0; j < k; ++j) {
-    double* v = row + 1 + 10 * j;
+    double* v = row + 1 + kLogSignals * j;
     v[0] = s.reference.q_d[j];
     v[1] = x[j];
     v[2] = x[2 * k + j];
@@ -31,7 +31,8 @@ void log_row(const Model& model, const SampleRecord& s, VecMut tau_t, double* ro
     v[6] = c.p.size() > j ? c.p[j] : 0.0;
     v[7] = c.tau_r.size() > j ? c.tau_r[j] : 0.0;
     v[8] = tau_t[j];
-    v[9] = c.tau_m[j];
+    v[9] = s.tau_m_applied[j];
+    v[10] = c.tau_m[j];
   }
 }
 
@@ -40,6 +41,7 @@ void SampleTrace::resize(long n_samples, int k) {
   q.setZero(n_samples, k);
   dq.setZero(n_samples, k);
   tau_m.setZero(n_samples, k);
+  tau_m_cmd.setZero(n_samples, k);
   nr_iterations.assign(static_cast<std::size_t>(n_samples), 0);
 }
 
@@ -62,7 +64,7 @@ void LogRecorder::record(const SampleRecord& s) {
 
 LogStreamRecorder::LogStreamRecorder(const Model& model, int every, Sink sink)
     : model_(&model), every_(every), sink_(std::move(sink)), tau_t_(Eigen::VectorXd::Zero(model.k)),
-      row_(static_cast<std::size_t>(1 + 10 * model.k), 0.0) {}
+      row_(static_cast<std::size_t>(1 + kLogSignals * model.k), 0.0) {}
 
 void LogStreamRecorder::record(const SampleRecord& s) {
   if (s.n % every_ != 0) return;
@@ -81,7 +83,8 @@ void TraceRecorder::record(const SampleRecord& s) {
   trace_.q_d.row(s.n) = s.reference.q_d.transpose();
   trace_.q.row(s.n) = q.transpose();
   trace_.dq.row(s.n) = dq.transpose();
-  trace_.tau_m.row(s.n) = s.command.tau_m.transpose();
+  trace_.tau_m.row(s.n) = s.tau_m_applied.transpose();
+  trace_.tau_m_cmd.row(s.n) = s.command.tau_m.transpose();
   trace_.nr_iterations[static_cast<std::size_t>(s.n)] = s.command.nr_iterations;
 }
 

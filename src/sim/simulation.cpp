@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "psmc/control/controller_forms.hpp"
+#include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/sim/closed_loop.hpp"
 #include "psmc/sim/integrators.hpp"
@@ -84,6 +85,7 @@ struct SampleBook {
   int diverged_at = -1;     // entry of x that diverged first (−1: none)
   double diverged_value = 0.0;
   long first_non_finite = -1;  // first sample with a non-finite q_d, q, q̇ or τ_m (−1: none)
+  Eigen::VectorXd tau_m_applied = Eigen::VectorXd::Zero(model.k);  // [k]
 
   void record(long n, double t, const Eigen::VectorXd& x, const LoopSignals& io, std::uint32_t faults) {
     const int k = model.k;
@@ -111,7 +113,9 @@ struct SampleBook {
       ++res.non_finite_samples;
       if (first_non_finite < 0) first_non_finite = n;
     }
-    const SampleRecord sample{n, t, x, r, c, faults, h.divergence_sample.has_value()};
+    // τ_m as the actuator applies it at this state (the plant's limits, at the sample time)
+    apply_motor_limits(model, x.segment(3 * k, k), c.tau_m, tau_m_applied);
+    const SampleRecord sample{n, t, x, r, c, tau_m_applied, faults, h.divergence_sample.has_value()};
     for (Recorder* rec : recorders) rec->record(sample);
   }
 };

@@ -24,7 +24,7 @@ def test_run_gives_the_command_lines_log_and_metrics(tmp_path):
         header = f.readline().strip().split(",")
     csv = np.loadtxt(tmp_path / "run" / "step.csv", delimiter=",", skiprows=1)
     assert r.columns == header
-    assert r.data.shape == csv.shape == (501, 1 + 10 * 4)
+    assert r.data.shape == csv.shape == (501, 1 + 11 * 4)
     assert np.array_equal(r.data, csv)
     cli = json.loads((tmp_path / "run" / "metrics.json").read_text())["runs"]["step"]
     for key in ("controller", "status", "joints", "nr_iterations_max", "substeps", "faults"):

@@ -29,8 +29,10 @@ struct JointMetrics {
   std::optional<double> rise_time_s;         ///< 10 % → 90 % of the jump (linear interpolation between samples)
   std::optional<double> settling_time_s;     ///< from t_e until |q − q_d| ≤ band |J| to the end
   double rms_error_rad = 0.0;                ///< RMS of q_d − q over the run (NaN if the run diverged)
-  double peak_tau_m = 0.0;                   ///< max |τ_m| (NaN if the run diverged)
-  double peak_dtau_m = 0.0;                  ///< max |τ_m(n) − τ_m(n−1)| / T (NaN if the run diverged)
+  double peak_tau_m = 0.0;                   ///< max |τ_m| applied by the actuator (NaN if the run diverged)
+  double peak_tau_m_commanded = 0.0;         ///< max |τ_m| commanded by the controller (NaN if the run diverged)
+  long saturated_samples = 0;                ///< samples whose commanded τ_m the actuator limits clamped
+  double peak_dtau_m = 0.0;                  ///< max |τ_m(n) − τ_m(n−1)| / T, commanded (NaN if the run diverged)
   std::optional<double> peak_dq_after_event; ///< max_W |q̇|
   std::optional<int> dq_sign_changes_after_event;  ///< sign changes of q̇ over W outside the deadband
   /// Largest A such that τ_m alternated (d_n d_{n−1} < 0, d_n = τ_m(n) − τ_m(n−1)) with every
@@ -65,10 +67,11 @@ class MetricsAccumulator {
   MetricsAccumulator() = default;
   /// For k joints sampled at period T [s]; spec.jump may be empty (no jump on any joint).
   MetricsAccumulator(const MetricsSpec& spec, double T, int k);
-  /// Sample n = samples(): q_d, q, q̇, τ_m [k] each, and its Newton–Raphson step count.
-  void add(const VecRef& q_d, const VecRef& q,
-           const VecRef& dq, const VecRef& tau_m,
-           int nr_iterations);
+  /// Sample n = samples(): q_d, q, q̇, the applied and the commanded τ_m [k] each, and its
+  /// Newton–Raphson step count. The chatter and peak_dtau_m use the commanded τ_m (the
+  /// controller's output, what the oscillation detector sees).
+  void add(const VecRef& q_d, const VecRef& q, const VecRef& dq, const VecRef& tau_m,
+           const VecRef& tau_m_cmd, int nr_iterations);
   long samples() const { return n_; }
   /// Declares the next sample (index samples()) the divergence sample, unless one is already set.
   void diverge() {
@@ -86,6 +89,8 @@ class MetricsAccumulator {
     double J = 0.0;             // jump (0: the J-based metrics are null)
     double se = 0.0;            // Σ (q_d − q)²
     double peak_tau = 0.0, peak_dtau = 0.0, tau_prev = 0.0;
+    double peak_cmd = 0.0;      // max |τ_m commanded|
+    long saturated = 0;         // samples with applied ≠ commanded
     double peak_dq = 0.0;       // max_W |q̇|
     int changes = 0, last_sign = 0;
     double over = 0.0;          // max_W (q − q_d) sgn(J)/|J|·100
@@ -99,7 +104,7 @@ class MetricsAccumulator {
     std::vector<double> d_abs;  // [L + 1] ring of |τ_m(n) − τ_m(n−1)|
     double chatter = 0.0;       // tau_m_chatter_amplitude so far
   };
-  void add_joint(Joint& jm, long n, double q_d, double q, double dq, double tau_m) const;
+  void add_joint(Joint& jm, long n, double q_d, double q, double dq, double tau_m, double tau_cmd) const;
   void add_chatter(Joint& jm, long n, double d) const;
   MetricsSpec spec_;
   double T_ = 1e-3;

@@ -26,6 +26,24 @@ inline double transmission_torque(const Model& model, int i, double q, double th
 void transmission_torque(const Model& model, const VecRef& q, const VecRef& theta, const VecRef& dq,
                          const VecRef& dtheta, VecMut out);
 
+/// The motor torque range [lo, hi] joint i's actuator can deliver at motor speed θ̇ [rad/s]
+/// (docs/model.md, "Actuator limits"): ±tau_m_max, and in the motoring direction (τ_m of the
+/// sign of θ̇) the linear torque–speed derating tau_m_max (dtheta_max − |θ̇|)/(dtheta_max −
+/// dtheta_knee) above the knee, 0 beyond the no-load speed; braking keeps the full tau_m_max.
+/// Unlimited (±∞) for a model without limits.
+struct MotorTorqueRange {
+  double lo, hi;  ///< [N m]
+};
+MotorTorqueRange motor_torque_range(const Model& model, int i, double dtheta);
+
+/// True when the model limits τ_m anywhere (a finite motor_torque_limit or motor_speed_limit).
+bool has_motor_limits(const Model& model);
+
+/// The applied motor torque: τ_cmd [k] clamped to motor_torque_range(θ̇_i) per joint, into
+/// tau_applied [k] (may alias tau_cmd); a value inside the range passes bit for bit. Returns the
+/// number of joints clamped. No allocation.
+int apply_motor_limits(const Model& model, const VecRef& dtheta, const VecRef& tau_cmd, VecMut tau_applied);
+
 /// The motor position that holds the link at q at rest, θ = q + K_t⁻¹ g(q) (eq. 6 with q̄ = q),
 /// into theta [k]; g(q) is left in data.g and returned. q [k]. No allocation.
 const Eigen::VectorXd& static_motor_position(const Model& model, Data& data, const VecRef& q,

@@ -38,9 +38,9 @@ class CsvLogStream {
   CsvLogStream(const CsvLogStream&) = delete;
   CsvLogStream& operator=(const CsvLogStream&) = delete;
 
-  /// Appends one row: COLS = 1 + 10k values in SimLog's column order (t, then per joint qd q dq
-  /// theta dtheta qbar p tau_r tau_t tau_m), shortest round-trip decimals. Throws InputError
-  /// naming PATH if COLS is not 1 + 10k (the stream stays usable), after commit(), or when the
+  /// Appends one row: COLS = 1 + 11k values in SimLog's column order (t, then per joint qd q dq
+  /// theta dtheta qbar p tau_r tau_t tau_m tau_m_cmd), shortest round-trip decimals. Throws InputError
+  /// naming PATH if COLS is not 1 + 11k (the stream stays usable), after commit(), or when the
   /// write fails (e.g. the disk is full; the temporary is then removed and the stream is dead),
   /// so that a long run stops at the failure rather than at its end.
   void row(const double* values, int cols);
@@ -50,7 +50,7 @@ class CsvLogStream {
 
   const std::string& path() const { return path_; }
   int k() const { return k_; }
-  int cols() const { return 1 + 10 * k_; }
+  int cols() const { return 1 + kLogSignals * k_; }
   long rows() const { return rows_; }  ///< rows written so far
   bool is_open() const { return f_ != nullptr; }  ///< neither committed nor failed
 

@@ -39,6 +39,12 @@ struct Model {
   Eigen::VectorXd Gamma;  ///< [k] torque limit Γ of the position loop [N m] (eq. 12)
   Eigen::VectorXd q_min;  ///< [k] joint range lower bound [rad]
   Eigen::VectorXd q_max;  ///< [k] joint range upper bound [rad]
+
+  /// Actuator limits the plant applies to τ_m (docs/model.md, "Actuator limits"); an empty
+  /// vector (a model built in code) or an entry +∞ means no limit.
+  Eigen::VectorXd tau_m_max;    ///< [k] peak motor torque: |τ_m| ≤ tau_m_max [N m] (motor_torque_limit)
+  Eigen::VectorXd dtheta_max;   ///< [k] no-load motor speed: no motoring torque at |θ̇| ≥ it [rad/s] (motor_speed_limit)
+  Eigen::VectorXd dtheta_knee;  ///< [k] the full tau_m_max up to |θ̇| = knee, then linear to 0 at dtheta_max [rad/s] (motor_speed_knee)
 };
 
 /// Calls f(q) for `samples` poses of the joint range box: its centre, every corner (k <= 10,

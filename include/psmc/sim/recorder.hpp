@@ -30,7 +30,8 @@ struct SampleRecord {
   double t;                   ///< t_n = n T [s]
   const Eigen::VectorXd& x;   ///< [4k] plant state [q; θ; q̇; θ̇] at t_n
   const Reference& reference; ///< q_d, q̇_d of sample n
-  const Command& command;     ///< τ_m(n) and the controller's other outputs
+  const Command& command;     ///< τ_m(n) as commanded, and the controller's other outputs
+  const Eigen::VectorXd& tau_m_applied;  ///< [k] τ_m(n) as the actuator applies it at x (apply_motor_limits)
   std::uint32_t faults;       ///< controller fault bits latched after the update of sample n
   bool diverged;              ///< the plant state has diverged at this sample or before (RunHealth)
 };
@@ -51,29 +52,35 @@ struct SampleTrace {
   Eigen::MatrixXd q_d;         ///< [(N+1)×k] reference q_d(t_n) [rad]
   Eigen::MatrixXd q;           ///< [(N+1)×k] link position q(t_n) of the plant [rad]
   Eigen::MatrixXd dq;          ///< [(N+1)×k] link velocity q̇(t_n) of the plant [rad/s]
-  Eigen::MatrixXd tau_m;       ///< [(N+1)×k] motor torque τ_m(n) held on [t_n, t_{n+1}) [N m]
+  Eigen::MatrixXd tau_m;       ///< [(N+1)×k] applied motor torque τ_m(n) at t_n (the actuator limits) [N m]
+  Eigen::MatrixXd tau_m_cmd;   ///< [(N+1)×k] commanded motor torque τ_m(n), held on [t_n, t_{n+1}) [N m]
   std::vector<int> nr_iterations;  ///< [N+1] Newton–Raphson steps of each sample
   long samples() const { return static_cast<long>(q.rows()); }
   int k() const { return static_cast<int>(q.cols()); }
   void resize(long n_samples, int k);
 };
 
-/// Logged rows, row-major [rows × (1 + 10k)]: t, then per joint i
-/// qd q dq theta dtheta qbar p tau_r tau_t tau_m (log_columns()).
+/// Signals per joint in a log row: qd q dq theta dtheta qbar p tau_r tau_t tau_m tau_m_cmd.
+inline constexpr int kLogSignals = 11;
+
+/// Logged rows, row-major [rows × (1 + 11k)]: t, then per joint i
+/// qd q dq theta dtheta qbar p tau_r tau_t tau_m tau_m_cmd (log_columns()); tau_m is the applied,
+/// tau_m_cmd the commanded motor torque.
 struct SimLog {
   int k = 0;
   long rows = 0;
   std::vector<double> values;  ///< [rows·cols]
-  int cols() const { return 1 + 10 * k; }
+  int cols() const { return 1 + kLogSignals * k; }
   double at(long row, int col) const { return values[static_cast<std::size_t>(row * cols() + col)]; }
-  /// Column index of signal s (0 = qd … 9 = tau_m) of joint j (0-based).
-  static int column(int j, int s) { return 1 + 10 * j + s; }
+  /// Column index of signal s (0 = qd … 9 = tau_m, 10 = tau_m_cmd) of joint j (0-based).
+  static int column(int j, int s) { return 1 + kLogSignals * j + s; }
 };
 
-/// Column names: "t", then qd{i} q{i} dq{i} theta{i} dtheta{i} qbar{i} p{i} tau_r{i} tau_t{i} tau_m{i}, i = 1..k.
+/// Column names: "t", then qd{i} q{i} dq{i} theta{i} dtheta{i} qbar{i} p{i} tau_r{i} tau_t{i} tau_m{i}
+/// tau_m_cmd{i}, i = 1..k.
 std::vector<std::string> log_columns(int k);
 
-/// The log row of a sample into row [1 + 10k], in log_columns order; τ_t of the plant state
+/// The log row of a sample into row [1 + 11k], in log_columns order; τ_t of the plant state
 /// (eq. 5) through tau_t [k] (scratch). Outputs the controller does not have (q̄, p, τ_r of
 /// Tomei's) are 0. No allocation.
 void log_row(const Model& model, const SampleRecord& sample, VecMut tau_t, double* row);
@@ -106,7 +113,7 @@ class LogStreamRecorder final : public Recorder {
   int every_;
   Sink sink_;
   Eigen::VectorXd tau_t_;    ///< [k] scratch
-  std::vector<double> row_;  ///< [1 + 10k]
+  std::vector<double> row_;  ///< [1 + 11k]
 };
 
 /// Every sample's q_d, q, q̇, τ_m and Newton–Raphson steps into trace() ([N+1] rows, allocated at

@@ -3,6 +3,8 @@
 
 #include <mujoco/mujoco.h>
 
+#include <cmath>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cstring>
@@ -132,11 +134,15 @@ std::string mjcf_from_model(const Model& model, const MjcfOptions& options) {
   }
   x << "  </tendon>\n";
 
-  // motors: ctrl = τ_m on θ_i, unlimited
+  // motors: ctrl = τ_m on θ_i, limited to ±motor_torque_limit by MuJoCo's ctrlrange where
+  // finite (the torque–speed derating is added by MujocoPlant at every stage)
   x << "  <actuator>\n";
   for (int i = 0; i < k; ++i) {
     const std::string n = std::to_string(i + 1);
-    x << "    <motor name=\"motor" << n << "\" joint=\"theta" << n << "\" gear=\"1\" ctrllimited=\"false\"/>\n";
+    const double limit = model.tau_m_max.size() ? model.tau_m_max[i] : INFINITY;
+    x << "    <motor name=\"motor" << n << "\" joint=\"theta" << n << "\" gear=\"1\"";
+    if (std::isfinite(limit)) x << " ctrllimited=\"true\" ctrlrange=\"" << num(-limit) << " " << num(limit) << "\"/>\n";
+    else x << " ctrllimited=\"false\"/>\n";
   }
   x << "  </actuator>\n";
   x << "</mujoco>\n";

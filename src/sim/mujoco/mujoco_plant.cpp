@@ -3,6 +3,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -61,13 +62,27 @@ const IntegratorOptions& checked(const IntegratorOptions& opt) {
 
 MujocoPlant::MujocoPlant(const Model& model, const IntegratorOptions& opt, const sim::MjcfOptions& mjcf)
     : Plant(model, checked(opt)), mj_(model, mjcf), x_stage_(Eigen::VectorXd::Zero(4 * model.k)),
-      tau_ext_(Eigen::VectorXd::Zero(model.k)), acc_(Eigen::VectorXd::Zero(2 * model.k)) {
+      tau_ext_(Eigen::VectorXd::Zero(model.k)), acc_(Eigen::VectorXd::Zero(2 * model.k)),
+      tau_hold_(Eigen::VectorXd::Zero(model.k)), tau_applied_(Eigen::VectorXd::Zero(model.k)),
+      derated_(model.dtheta_max.size() && model.dtheta_max.array().isFinite().any()) {
   install_passive_callback();
 }
 
 void MujocoPlant::apply_external_torque() {
-  if (!has_external_torque() || hook_error_) return;
+  if ((!has_external_torque() && !derated_) || hook_error_) return;
   mj_.get_state(x_stage_);
+  const Model& m = model();
+  const int k = m.k;
+  if (derated_) {
+    // MuJoCo applies clamp(τ_m, ±motor_torque_limit); the derating at this θ̇ adds the rest
+    apply_motor_limits(m, x_stage_.segment(3 * k, k), tau_hold_, tau_applied_);
+    for (int i = 0; i < k; ++i) {
+      const double lim = m.tau_m_max.size() ? m.tau_m_max[i] : INFINITY;
+      const double flat = std::isfinite(lim) ? std::clamp(tau_hold_[i], -lim, lim) : tau_hold_[i];
+      mj_.data->qfrc_passive[mj_.index.theta_dof[i]] += tau_applied_[i] - flat;
+    }
+  }
+  if (!has_external_torque()) return;
   try {
     external_torque(mj_.data->time, x_stage_, tau_ext_);
   } catch (...) {
@@ -75,7 +90,6 @@ void MujocoPlant::apply_external_torque() {
     hook_error_ = std::current_exception();
     return;
   }
-  const int k = model().k;
   for (int i = 0; i < k; ++i) mj_.data->qfrc_passive[mj_.index.q_dof[i]] += tau_ext_[i];
 }
 
@@ -96,6 +110,7 @@ void MujocoPlant::derivative(double t, const VecRef& x, const VecRef& tau_m, Vec
   const int k = model().k;
   mj_.set_state(x);
   mj_.set_ctrl(tau_m);
+  tau_hold_ = tau_m;
   mj_.data->time = t;
   with_hook([this] { mj_forward(mj_.model, mj_.data); });
   // dx = [q̇; θ̇; q̈; θ̈]
@@ -111,6 +126,7 @@ void MujocoPlant::advance(double t0, double T, const VecRef& tau_m, Eigen::Vecto
   m->opt.timestep = T / n;
   mj_.set_state(x);
   mj_.set_ctrl(tau_m);
+  tau_hold_ = tau_m;
   d->time = t0;
   // MuJoCo resets mjData when a state goes bad (and zeroes a bad ctrl); its warning counters tell us
   const int bad0 = bad_state_warnings(d);

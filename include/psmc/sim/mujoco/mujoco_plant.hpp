@@ -43,7 +43,9 @@ class MujocoPlant final : public Plant {
   void advance(double t0, double T, const VecRef& tau_m, Eigen::VectorXd& x) override;
 
   /// Called by the MuJoCo passive callback at each stage: adds τ_ext(d->time, x_stage) to
-  /// qfrc_passive of the link dofs. Internal.
+  /// qfrc_passive of the link dofs and, for a motor with a speed limit, the torque–speed
+  /// derating (apply_motor_limits at the stage's θ̇ minus MuJoCo's ctrlrange clamp) to its θ
+  /// dof. Internal.
   void apply_external_torque();
 
  private:
@@ -55,6 +57,9 @@ class MujocoPlant final : public Plant {
   Eigen::VectorXd x_stage_;  ///< [4k] state at the current stage (callback)
   Eigen::VectorXd tau_ext_;  ///< [k] τ_ext at the current stage
   Eigen::VectorXd acc_;      ///< [2k] [q̈; θ̈] of derivative()
+  Eigen::VectorXd tau_hold_;     ///< [k] the commanded τ_m of the current call
+  Eigen::VectorXd tau_applied_;  ///< [k] τ_m after the actuator limits at the current stage
+  bool derated_;             ///< some motor has a finite motor_speed_limit
   std::exception_ptr hook_error_;
 };
 
