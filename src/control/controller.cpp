@@ -2,6 +2,7 @@
 // feedback-linearising LQ torque loop, eq. 31) and Tomei's motor PD (docs/method.md §4).
 // configure = constructor (validates, designs, allocates); reset; update (noexcept, no allocation).
 // Gains staged by set_gains() are swapped in at a sample boundary through a one-slot handoff.
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -80,6 +81,10 @@ void validate_params(const Model& model, const ControllerParams& p) {
                         {&p.lambda, "lambda"}, {&p.D_a, "D_a"}})
     require_size(*v, k, key);
   require_finite_nonneg(p.D_a, "D_a");
+  if (p.K_T.size() != 0) {
+    require_size(p.K_T, k, "K_T");
+    require_finite_nonneg(p.K_T, "K_T");
+  }
   validate_sample_period(p.T);
   validate_qbar_options(p.qbar);
   if (!(p.max_speed > 0.0)) throw InputError("", "max_speed", "must be > 0");
@@ -108,6 +113,19 @@ void validate_params(const Model& model, const ControllerParams& p) {
 
 void validate_sample_period(double T) {
   if (!std::isfinite(T) || T <= 0.0) throw InputError("", "T", "sample period must be > 0 and finite");
+}
+
+Eigen::VectorXd passive_torque_gain(const Model& model, double T, const Eigen::VectorXd& D_a) {
+  Eigen::VectorXd K_T = Eigen::VectorXd::Zero(model.k);
+  for (int i = 0; i < model.k; ++i) {
+    const double B = model.B[i], Da = D_a.size() > i ? D_a[i] : 0.0;
+    // velocity gain of the shaped motor loop: (D_a (1 + K) + K D_t + D_m) T / B ≤ 0.5
+    const double kv = (0.5 * B / T - Da - model.D_m[i]) / (Da + model.D_t[i]);
+    // its stiffness mode: K_t (1 + K) T² / B ≤ 0.25
+    const double kw = 0.25 * B / (model.K_t[i] * T * T) - 1.0;
+    K_T[i] = std::clamp(std::min(Da + model.D_t[i] > 0.0 ? kv : kPassiveTorqueGainMax, kw), 0.0, kPassiveTorqueGainMax);
+  }
+  return K_T;
 }
 
 namespace {
@@ -316,7 +334,11 @@ class CascadeController : public ControllerBase, public DiscreteState {
         sigma_(Eigen::VectorXd::Zero(model.k)),
         e_(Eigen::VectorXd::Zero(model.k)),
         de_(Eigen::VectorXd::Zero(model.k)),
-        tau_I_(Eigen::VectorXd::Zero(model.k)) {
+        tau_I_(Eigen::VectorXd::Zero(model.k)),
+        dtau_I_(Eigen::VectorXd::Zero(model.k)),
+        K_T_(params.K_T.size() ? params.K_T : passive_torque_gain(model, params.T, params.D_a)),
+        passive_(params.torque_loop == ControllerParams::TorqueLoop::passive),
+        limited_(has_motor_limits(model)) {
     psmc_state_.reset(model.k);
     psmc_out_.resize(model.k);
     pd_state_.reset(model.k);
@@ -324,7 +346,8 @@ class CascadeController : public ControllerBase, public DiscreteState {
 
   std::string name() const override {
     const std::string law = params_.kind == ControllerParams::Kind::psmc ? "psmc" : "pd";
-    return law + (params_.form == ControllerParams::Form::continuous ? "(continuous)" : "(discrete)");
+    return law + (params_.form == ControllerParams::Form::continuous ? "(continuous" : "(discrete") +
+           (passive_ ? ", passive)" : ")");
   }
 
   // discrete state [a_{n−1}; ȧ_{n−1}; τ̃_I; ∫e] (4k)
@@ -363,10 +386,14 @@ class CascadeController : public ControllerBase, public DiscreteState {
     }
     if (!sized && latch(kFaultSizeMismatch)) return safe_state(s, out);
     reference_torque(s, out);
-    // τ̃_I(n) = τ̃_I(n−1) + T (τ_r(n) − τ_t(n))   (eq. 26, backward Euler, docs/method.md §6)
-    tau_I_ += params_.T * (out.tau_r - out.tau_t);
+    // τ̃_I(n) = τ̃_I(n−1) + T (τ_r(n) − τ_t(n))   (eq. 26, backward Euler, docs/method.md §6);
+    // the passive torque loop has no integral
+    if (!passive_) dtau_I_ = params_.T * (out.tau_r - out.tau_t);
+    tau_I_ += dtau_I_;
     out.tau_I = tau_I_;
     end_sample(s, out);
+    // anti-wind-up: the increment is undone where it drives a limited τ_m further out
+    if (!faults_ && limited_ && !passive_) hold_integral_at_limit(s, out, dtau_I_, true);
     check_oscillation(s, out);
   }
 
@@ -398,10 +425,12 @@ class CascadeController : public ControllerBase, public DiscreteState {
       out.p = r.q_d;
     }
     reference_torque(s, out);
-    // d τ̃_I / dt = τ_r − τ_t   (eq. 26)
-    dz.segment(2 * k, k) = out.tau_r - out.tau_t;
+    // d τ̃_I / dt = τ_r − τ_t   (eq. 26); 0 for the passive torque loop
+    if (!passive_) dz.segment(2 * k, k) = out.tau_r - out.tau_t;
     out.tau_I = z.segment(2 * k, k);
     end_sample(s, out);
+    // anti-wind-up: no integration where it drives a limited τ_m further out
+    if (!faults_ && limited_ && !passive_) hold_integral_at_limit(s, out, dz.segment(2 * k, k), false);
     // a fault raised by the output check freezes the controller state too
     if (faults_) dz.setZero();
   }
@@ -452,8 +481,34 @@ class CascadeController : public ControllerBase, public DiscreteState {
     out.faults = faults_;
   }
 
-  // Eq. (31): τ_m = τ_r + (D_m − D_a)θ̇ − B K_τI τ̃_I + B M⁻¹(q̄)(K_t φ + D_t φ̇ − g(q̄)) − B K_φ φ − B K_φ̇ φ̇
+  // Conditional integration (docs/controllers.md, "Anti-wind-up"): joint i's actuator cannot
+  // deliver τ_m,i (motor_torque_range at θ̇_i) and the integral's change d_i pushes τ_m,i further
+  // out (its term −B K_τI d_i has the sign of the excess) → d_i = 0. Discrete (`undo`): this
+  // sample's increment d is taken back from τ̃_I and from τ_m; continuous: the rate d is zeroed.
+  template <class V>
+  void hold_integral_at_limit(const Sensors& s, Command& out, V&& d, bool undo) noexcept {
+    for (int i = 0; i < model_.k; ++i) {
+      const MotorTorqueRange r = motor_torque_range(model_, i, s.dtheta[i]);
+      const double push = -model_.B[i] * lq_.K_tauI[i] * d[i];
+      if (!((out.tau_m[i] > r.hi && push > 0.0) || (out.tau_m[i] < r.lo && push < 0.0))) continue;
+      if (undo) {
+        tau_I_[i] -= d[i];
+        out.tau_I[i] = tau_I_[i];
+        out.tau_m[i] -= push;
+      }
+      d[i] = 0.0;
+    }
+  }
+
+  // Eq. (31): τ_m = τ_r + (D_m − D_a)θ̇ − B K_τI τ̃_I + B M⁻¹(q̄)(K_t φ + D_t φ̇ − g(q̄)) − B K_φ φ − B K_φ̇ φ̇;
+  // passive: τ_m = u + K_T (u − τ_t), u = τ_r − D_a θ̇ (docs/controllers.md, "Torque loops")
   void torque_loop(const Sensors& s, Command& out) noexcept {
+    if (passive_) {
+      // the motor's inertia shaped to B / (1 + K_T), driven by u
+      out.tau_m.array() = out.tau_r.array() - active_.gains.D_a.array() * s.dtheta.array();
+      out.tau_m.array() += K_T_.array() * (out.tau_m - out.tau_t).array();
+      return;
+    }
     // M⁻¹(q̄)(τ_t − g(q̄)) with M factored at the q̄ of this sample
     tmp_ = out.tau_t - qd_.g;
     factor_mass_at_qbar(model_, qd_).solve_in_place(tmp_);
@@ -468,6 +523,10 @@ class CascadeController : public ControllerBase, public DiscreteState {
   PdState pd_state_;
   Eigen::VectorXd sigma_, e_, de_;  // [k]
   Eigen::VectorXd tau_I_;           // [k] τ̃_I of the discrete form
+  Eigen::VectorXd dtau_I_;          // [k] this sample's increment of τ̃_I (0 for the passive loop)
+  Eigen::VectorXd K_T_;             // [k] torque feedback gain of the passive loop
+  bool passive_;                    // torque_loop = passive
+  bool limited_;                    // the model has actuator limits (anti-wind-up)
 };
 
 // Tomei (1991): θ_d = q_d + K_t⁻¹ g(q_d), τ_m = K_P(θ_d − θ) − K_D θ̇ + g(q_d), applied directly.

@@ -8,7 +8,7 @@ namespace psmc::io {
 const std::vector<std::string>& controller_param_keys() {
   static const std::vector<std::string> keys = {"kind", "form", "T", "K_P", "K_I", "K_D", "Gamma", "lambda",
                                                 "D_a", "lq", "qbar", "max_speed", "range_margin",
-                                                "oscillation"};
+                                                "oscillation", "torque_loop", "K_T"};
   return keys;
 }
 
@@ -28,10 +28,16 @@ ControllerParams parse_controller_params(const YamlCursor& node, const Model& mo
     else if (form == "continuous") p.form = ControllerParams::Form::continuous;
     else node["form"].fail("expected discrete or continuous, got '" + form + "'");
   }
+  if (node.has("torque_loop")) {
+    const std::string loop = node["torque_loop"].as_string();
+    if (loop == "fl_lq") p.torque_loop = ControllerParams::TorqueLoop::fl_lq;
+    else if (loop == "passive") p.torque_loop = ControllerParams::TorqueLoop::passive;
+    else node["torque_loop"].fail("expected fl_lq or passive, got '" + loop + "'");
+  }
   if (node.has("T")) p.T = node["T"].as_double();
   // per-joint vectors: one value for all joints, or k values
   for (auto [key, v] : {std::pair{"K_P", &p.K_P}, {"K_I", &p.K_I}, {"K_D", &p.K_D}, {"Gamma", &p.Gamma},
-                        {"lambda", &p.lambda}, {"D_a", &p.D_a}})
+                        {"lambda", &p.lambda}, {"D_a", &p.D_a}, {"K_T", &p.K_T}})
     if (node.has(key)) *v = node[key].as_vector(k);
   if (node.has("lq")) {
     const YamlCursor lq = node["lq"];
@@ -104,10 +110,12 @@ std::string controller_params_yaml(const ControllerParams& p, const std::vector<
   s += "controller:\n";
   s += std::string("  kind: ") + kind + "\n";
   s += std::string("  form: ") + (p.form == ControllerParams::Form::discrete ? "discrete" : "continuous") + "\n";
+  if (p.torque_loop == ControllerParams::TorqueLoop::passive) s += "  torque_loop: passive\n";
   s += "  T: " + yaml_number(p.T) + "\n";
   for (auto [key, v] : {std::pair{"K_P", &p.K_P}, {"K_I", &p.K_I}, {"K_D", &p.K_D}, {"Gamma", &p.Gamma},
                         {"lambda", &p.lambda}, {"D_a", &p.D_a}})
     s += std::string("  ") + key + ": " + yaml_vector(*v) + "\n";
+  if (p.K_T.size()) s += "  K_T: " + yaml_vector(p.K_T) + "\n";
   s += "  lq: {q_phi: " + yaml_number(p.lq.q_phi) + ", q_dphi: " + yaml_number(p.lq.q_dphi) +
        ", q_tauI: " + yaml_number(p.lq.q_tauI) + ", r: " + yaml_number(p.lq.r) + ", mu: " + yaml_number(p.lq.mu) + "}\n";
   s += "  qbar: {tolerance: " + yaml_number(p.qbar.tolerance) + ", residual_tolerance: " +

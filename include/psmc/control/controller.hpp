@@ -58,7 +58,7 @@ struct Command {
   Eigen::VectorXd tau_r;   ///< reference transmission torque τ_r = τ_c + g(q̄) (eq. 19) [N m]
   Eigen::VectorXd tau_c;   ///< position-loop torque, |τ_c| ≤ Γ [N m]
   Eigen::VectorXd tau_t;   ///< measured transmission torque K_t φ + D_t φ̇ (eq. 5) [N m]
-  Eigen::VectorXd tau_I;   ///< torque-error integral τ̃_I (eq. 26) [N m s]
+  Eigen::VectorXd tau_I;   ///< torque-error integral τ̃_I (eq. 26) [N m s]; 0 with the passive torque loop
   int nr_iterations = 0;   ///< Newton–Raphson steps of this sample
   double nr_residual = 0;  ///< ‖g(q̄) − K_t(θ − q̄)‖∞ [N m]
   std::uint32_t faults = kFaultNone;  ///< latched Fault bits
@@ -70,13 +70,21 @@ struct Command {
 struct ControllerParams {
   enum class Kind { psmc, pd, tomei };
   enum class Form { discrete, continuous };
+  /// The torque loop under PSMC and PD (docs/controllers.md, "Torque loops"): the paper's
+  /// feedback linearisation + LQ of eq. (31), or the passive torque feedback (motor inertia
+  /// shaping) that keeps the loop stable against any passive environment.
+  enum class TorqueLoop { fl_lq, passive };
   Kind kind = Kind::psmc;
   Form form = Form::discrete;  ///< continuous: states integrated by the simulator (eq. 18)
+  TorqueLoop torque_loop = TorqueLoop::fl_lq;
   double T = 1e-3;             ///< sample period [s]
   Eigen::VectorXd K_P, K_I, K_D;  ///< [k] position-loop gains (PSMC coupling, PD, Tomei's motor PD)
   Eigen::VectorXd Gamma;       ///< [k] torque limit Γ [N m] (default: the model's)
   Eigen::VectorXd lambda;      ///< [k] sliding time constant Λ [s]
   Eigen::VectorXd D_a;         ///< [k] active damping of eq. (31) [N m s/rad]
+  /// [k] torque feedback gain K_T of the passive torque loop (dimensionless, ≥ 0; the motor's
+  /// inertia appears as B / (1 + K_T)); empty: passive_torque_gain(model, T, D_a).
+  Eigen::VectorXd K_T;
   LqWeights lq;                ///< Q, R, μ of eq. (29)–(30)
   QbarOptions qbar;            ///< Newton–Raphson tolerance and r_max (docs/method.md §2)
   double max_speed = 100.0;    ///< |θ̇|, |q̇| above this [rad/s] are implausible → fault
@@ -104,6 +112,17 @@ void validate_params(const Model& model, const ControllerParams& params);
 
 /// The rule of ControllerParams::T: finite and > 0 [s]; InputError("", "T", …) otherwise.
 void validate_sample_period(double T);
+
+/// Largest default torque feedback gain of the passive torque loop: the motor's inertia is shaped
+/// to at most a quarter of B. A step of τ_r reaches τ_m amplified by 1 + K_T, so a larger gain
+/// mostly adds torque kicks; the free-space response barely changes (docs/controllers.md).
+inline constexpr double kPassiveTorqueGainMax = 3.0;
+
+/// Default torque feedback gain K_T [k] of the passive torque loop (docs/controllers.md,
+/// "Torque loops"): the largest K_T ≤ 3 with which the sampled motor loop keeps
+/// (D_a (1 + K_T) + K_T D_t + D_m) T / B ≤ 0.5 and √(K_t (1 + K_T) / B) T ≤ 0.5 per joint
+/// (0 where even K_T = 0 breaks the first bound). D_a [k].
+Eigen::VectorXd passive_torque_gain(const Model& model, double T, const Eigen::VectorXd& D_a);
 
 /// Gains that may change while the controller runs (set_gains): the position loop's K_P, K_I, K_D,
 /// Γ and Λ (the PsmcGains the per-sample laws take) and the active damping D_a of eq. (31). All [k].
