@@ -1,8 +1,11 @@
-// psmc analyze SCENARIO.yaml [--urdf F --actuators F] [--set key=value ...] [--table] [--step H] [--all-modes]: small-signal
-// stability of the scenario's sampled loop (controller at T + zero-order hold) and of the same
-// gains in continuous time, linearised about the initial state (docs/stability.md). JSON on
-// stdout by default; --table prints a human-readable summary instead.
+// psmc analyze SCENARIO.yaml [--urdf F --actuators F] [--set key=value ...] [--table] [--step H] [--all-modes]
+// [--clamp [--clamp-stiffness K] [--clamp-damping Z]]: small-signal stability of the scenario's
+// sampled loop (controller at T + zero-order hold) and of the same gains in continuous time,
+// linearised about the initial state (docs/stability.md); --clamp adds the sampled loop with the
+// links held, for each torque loop. JSON on stdout by default; --table prints a summary instead.
+#include <algorithm>
 #include <cstdio>
+#include <functional>
 #include <iostream>
 #include <memory>
 
@@ -45,7 +48,28 @@ void write_loop(io::JsonWriter& w, const LoopLinearisation& l, bool sampled, std
   w.end_array();
 }
 
-void print_json(const Scenario& sc, const StabilityReport& r, std::size_t max_modes) {
+// The clamped mode: the sampled loop with the links held, per torque loop (Tomei has none).
+struct ClampedResult {
+  std::string torque_loop;
+  SampledLoopReport report;
+};
+
+void write_clamped(io::JsonWriter& w, const JointClamp& c, int substeps, const std::vector<ClampedResult>& rs,
+                   std::size_t max_modes) {
+  w.key("clamped").begin_object();
+  w.field("stiffness", c.stiffness).field("damping_ratio", c.damping_ratio).field("substeps", substeps);
+  w.key("torque_loops").begin_array();
+  for (const ClampedResult& r : rs) {
+    w.begin_object().field("torque_loop", r.torque_loop).field("spectral_radius", r.report.spectral_radius);
+    write_loop(w, r.report, true, max_modes);
+    w.end_object();
+  }
+  w.end_array();
+  w.end_object();
+}
+
+void print_json(const Scenario& sc, const StabilityReport& r, std::size_t max_modes,
+                const std::function<void(io::JsonWriter&)>& extra) {
   io::JsonWriter w(std::cout);
   w.begin_object();
   w.field("scenario", sc.name).field("controller", r.controller).field("k", r.k);
@@ -64,6 +88,7 @@ void print_json(const Scenario& sc, const StabilityReport& r, std::size_t max_mo
   w.key("notes").begin_array();
   for (const std::string& n : r.notes) w.value(n);
   w.end_array();
+  if (extra) extra(w);
   w.end_object();
   std::cout << "\n";
 }
@@ -112,6 +137,8 @@ void add_analyze_command(CLI::App& app) {
     double step = 1e-6;
     std::size_t modes = 8;
     bool no_equilibrate = false;
+    bool clamp = false;
+    JointClamp joint_clamp;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand(
@@ -124,7 +151,15 @@ void add_analyze_command(CLI::App& app) {
   sub->add_flag("--no-equilibrate", o->no_equilibrate,
                 "keep the controller state at its reset value instead of solving it for the fixed point");
   sub->add_option("--modes", o->modes, "number of modes listed, slowest first (default 8)");
-  sub->callback([o]() {
+  sub->add_flag("--clamp", o->clamp,
+                "also linearise the sampled loop with every link joint held by a spring at the initial pose, "
+                "for each torque loop (fl_lq, passive)");
+  sub->add_option("--clamp-stiffness", o->joint_clamp.stiffness, "clamp stiffness K_c [N m/rad] (default 1e5; implies --clamp)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--clamp-damping", o->joint_clamp.damping_ratio,
+                  "damping ratio of each joint's clamp mode (default 0.2; implies --clamp)")
+      ->check(CLI::PositiveNumber);
+  sub->callback([o, sub]() {
     io::ScenarioReadOptions read;
     read.urdf = o->robot.urdf;
     read.actuators = o->robot.actuators;
@@ -133,10 +168,34 @@ void add_analyze_command(CLI::App& app) {
     opt.step = o->step;
     opt.equilibrate = !o->no_equilibrate;
     const StabilityReport rep = analyze_scenario(sc, opt);
-    if (o->table)
+    // the clamped mode, per torque loop (the scenario's kind and gains)
+    const bool clamp = o->clamp || sub->count("--clamp-stiffness") || sub->count("--clamp-damping");
+    std::vector<ClampedResult> clamped;
+    int substeps = 0;
+    if (clamp) {
+      using TL = ControllerParams::TorqueLoop;
+      const bool cascade = sc.controller.kind != ControllerParams::Kind::tomei;
+      for (auto [tl, name] : {std::pair{TL::fl_lq, "fl_lq"}, {TL::passive, "passive"}}) {
+        if (!cascade && tl == TL::passive) continue;
+        clamped.push_back({cascade ? name : "none (tomei)", analyze_scenario_clamped(sc, o->joint_clamp, tl, opt)});
+      }
+      SimOptions sim = sc.sim;
+      substeps = clamped_substeps(sc.model, sc.x0.head(sc.model.k), sc.controller.T, o->joint_clamp,
+                                  make_plant(sc.model, sim.plant)->substeps(sc.controller.T));
+    }
+    if (o->table) {
       print_table(sc, rep, o->modes);
-    else
-      print_json(sc, rep, o->modes);
+      for (const ClampedResult& c : clamped) {
+        std::printf("clamped (K_c = %g N m/rad, zeta_c = %g, %d RK4 sub-steps), torque loop %s: spectral radius %.6f -> %s\n",
+                    o->joint_clamp.stiffness, o->joint_clamp.damping_ratio, substeps, c.torque_loop.c_str(),
+                    c.report.spectral_radius, c.report.stable ? "stable" : "UNSTABLE");
+        print_modes(c.report.modes, true, std::min<std::size_t>(o->modes, 3));
+      }
+    } else {
+      print_json(sc, rep, o->modes, [&](io::JsonWriter& w) {
+        if (clamp) write_clamped(w, o->joint_clamp, substeps, clamped, o->modes);
+      });
+    }
   });
 }
 

@@ -2,6 +2,7 @@
 // linearisation (the maths is in include/psmc/analysis/stability.hpp and docs/stability.md).
 #include "psmc/analysis/stability.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
@@ -12,6 +13,7 @@
 #include <ctime>
 #include <limits>
 
+#include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 
 namespace psmc {
@@ -142,14 +144,21 @@ void linearise(const VectorMap& f, const VectorMap& g, const Eigen::VectorXd& y_
 
 }  // namespace
 
+Model small_signal_model(Model model) {
+  model.tau_m_max.resize(0);
+  model.dtheta_max.resize(0);
+  model.dtheta_knee.resize(0);
+  return model;
+}
+
 // ---- the sampled loop ---------------------------------------------------------------------
 
 SampledLoopMap::SampledLoopMap(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
                                const SimOptions& sim, const VecRef& x0)
-    : model_(&model),
-      controller_(make_controller(model, with_form(params, ControllerParams::Form::discrete))),
+    : model_(small_signal_model(model)),
+      controller_(make_controller(model_, with_form(params, ControllerParams::Form::discrete))),
       state_(discrete_state(*controller_)),
-      plant_(make_plant(model, sim.plant)),
+      plant_(make_plant(model_, sim.plant)),
       T_(params.T),
       delay_(sim.sensors.delay),
       nc_(0),
@@ -177,7 +186,7 @@ SampledLoopMap::SampledLoopMap(const Model& model, const ControllerParams& param
 }
 
 std::uint32_t SampledLoopMap::map(const VecRef& y, Eigen::VectorXd& y_next) {
-  const int k = model_->k;
+  const int k = model_.k;
   const int nx = delay_ ? 8 * k : 4 * k;
   y_next.resize(y.size());
   const std::uint32_t faults = control(y, io_.cmd.tau_m, c_);
@@ -191,7 +200,7 @@ std::uint32_t SampledLoopMap::map(const VecRef& y, Eigen::VectorXd& y_next) {
 }
 
 std::uint32_t SampledLoopMap::control(const VecRef& y, Eigen::VectorXd& tau_m, Eigen::VectorXd& c_next) {
-  const int k = model_->k;
+  const int k = model_.k;
   // sensors read x_n (or x_{n−1} with the delay); a fresh reset, then the state c_{n−1}
   SensorModel::ideal(delay_ ? y.segment(4 * k, 4 * k) : y.head(4 * k), io_.s);
   controller_->reset(io_.s);
@@ -208,9 +217,11 @@ void SampledLoopMap::advance(const VecRef& x, const VecRef& tau_m, Eigen::Vector
   plant_->advance(0.0, T_, tau_m, x_next);
 }
 
+void SampledLoopMap::set_external_torque(ExternalTorque f) { plant_->set_external_torque(std::move(f)); }
+
 void SampledLoopMap::hold_reference(const VecRef& q_d, const VecRef& dq_d) {
-  if (q_d.size() != model_->k || dq_d.size() != model_->k)
-    throw InputError("", "reference", "expected " + std::to_string(model_->k) + " joint references");
+  if (q_d.size() != model_.k || dq_d.size() != model_.k)
+    throw InputError("", "reference", "expected " + std::to_string(model_.k) + " joint references");
   io_.r.q_d = q_d;
   io_.r.dq_d = dq_d;
 }
@@ -219,10 +230,10 @@ void SampledLoopMap::hold_reference(const VecRef& q_d, const VecRef& dq_d) {
 
 ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerParams& params,
                                          const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0)
-    : model_(&model),
-      controller_(make_controller(model, with_form(params, ControllerParams::Form::continuous))),
+    : model_(small_signal_model(model)),
+      controller_(make_controller(model_, with_form(params, ControllerParams::Form::continuous))),
       form_(continuous_form(*controller_)),
-      plant_(make_plant(model, sim.plant)),
+      plant_(make_plant(model_, sim.plant)),
       nz_(0),
       io_(model.k) {
   const int k = model.k;
@@ -240,7 +251,7 @@ ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerPar
 }
 
 std::uint32_t ContinuousLoopField::rhs(const VecRef& y, Eigen::VectorXd& dy) {
-  const int k = model_->k;
+  const int k = model_.k;
   dy.resize(y.size());
   // a fresh reset so that q̄ is solved from a cold start at θ, then the loop's field
   SensorModel::ideal(y.head(4 * k), io_.s);
@@ -320,25 +331,34 @@ std::vector<Mode> least_damped(const std::vector<Mode>& modes, std::size_t count
 
 // ---- the analysis -------------------------------------------------------------------------
 
-SampledLoopReport linearise_sampled_loop(const Model& model, const ControllerParams& params,
-                                         const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0,
-                                         const StabilityOptions& opt, std::uint32_t& faults,
-                                         std::string* controller_name) {
+namespace {
+
+// Φ of `phi` linearised about its initial(): modes, ρ(A_d), the verdict; fault bits to `faults`.
+SampledLoopReport linearise_map(SampledLoopMap& phi, double T, const StabilityOptions& opt, std::uint32_t& faults) {
   SampledLoopReport rep;
-  SampledLoopMap phi(model, params, ref, sim, x0);
-  if (controller_name) *controller_name = phi.controller().name();
   faults = 0;
   const VectorMap f_d = [&](const VecRef& y, Eigen::VectorXd& out) { faults |= phi.map(y, out); };
   const VectorMap g_d = [&](const VecRef& y, Eigen::VectorXd& out) {
     faults |= phi.map(y, out);
     out -= y;
   };
-  rep.T = params.T;
+  rep.T = T;
   linearise(f_d, g_d, phi.initial(), phi.controller_state_size(), phi.state_names(), opt, rep,
-            [&](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return sampled_modes(A, params.T, n); });
+            [&](const Eigen::MatrixXd& A, const std::vector<std::string>& n) { return sampled_modes(A, T, n); });
   for (const Mode& m : rep.modes) rep.spectral_radius = std::max(rep.spectral_radius, m.magnitude);
   rep.stable = rep.spectral_radius < 1.0;
   return rep;
+}
+
+}  // namespace
+
+SampledLoopReport linearise_sampled_loop(const Model& model, const ControllerParams& params,
+                                         const ReferenceTrajectory& ref, const SimOptions& sim, const VecRef& x0,
+                                         const StabilityOptions& opt, std::uint32_t& faults,
+                                         std::string* controller_name) {
+  SampledLoopMap phi(model, params, ref, sim, x0);
+  if (controller_name) *controller_name = phi.controller().name();
+  return linearise_map(phi, params.T, opt, faults);
 }
 
 void linearise_continuous_loop(const Model& model, ContinuousLoopField& field, const StabilityOptions& opt,
@@ -351,6 +371,51 @@ void linearise_continuous_loop(const Model& model, ContinuousLoopField& field, c
   rep.max_real_part = -std::numeric_limits<double>::infinity();
   for (const Mode& m : rep.modes) rep.max_real_part = std::max(rep.max_real_part, m.z.real());
   rep.stable = rep.max_real_part < 0.0;
+}
+
+void validate_joint_clamp(const JointClamp& c) {
+  if (!std::isfinite(c.stiffness) || c.stiffness <= 0.0)
+    throw InputError("", "clamp", "stiffness must be a finite number > 0 [N m/rad], got " + std::to_string(c.stiffness));
+  if (!std::isfinite(c.damping_ratio) || c.damping_ratio <= 0.0)
+    throw InputError("", "clamp", "damping ratio must be a finite number > 0, got " + std::to_string(c.damping_ratio));
+}
+
+int clamped_substeps(const Model& model, const VecRef& q_c, double T, const JointClamp& clamp, int plant_substeps) {
+  Data d(model);
+  crba(model, d, q_c);
+  const Eigen::MatrixXd Minv = d.M.selfadjointView<Eigen::Lower>().llt().solve(Eigen::MatrixXd::Identity(model.k, model.k));
+  // the clamp's fastest mode, √(K_c max (M⁻¹)_ii), resolved like the plant's own
+  const double w = std::sqrt(clamp.stiffness * Minv.diagonal().maxCoeff());
+  const double n = std::ceil(w * T / kRk4MaxFrequencyStep);
+  return std::max(plant_substeps, n > 1e6 ? 1000000 : static_cast<int>(n));
+}
+
+SampledLoopReport analyze_clamped_loop(const Model& model, const ControllerParams& params, const SimOptions& sim,
+                                       const VecRef& x0, const JointClamp& clamp, const StabilityOptions& opt) {
+  validate_joint_clamp(clamp);
+  const int k = model.k;
+  if (x0.size() != 4 * k) throw InputError("", "initial", "state must have 4k = " + std::to_string(4 * k) + " entries");
+  const Eigen::VectorXd q_c = x0.head(k);
+  // D_c,i = 2 ζ_c √(K_c M_ii(q_c))
+  Data d(model);
+  crba(model, d, q_c);
+  const Eigen::VectorXd D_c = (2.0 * clamp.damping_ratio) * (clamp.stiffness * d.M.diagonal().array()).sqrt().matrix();
+  SimOptions s = sim;
+  s.plant.integrator.method = Integrator::rk4;
+  s.plant.integrator.substeps =
+      clamped_substeps(model, q_c, params.T, clamp, make_plant(model, sim.plant)->substeps(params.T));
+  SampledLoopMap phi(model, params, ReferenceTrajectory::held(q_c), s, x0);
+  // τ_ext = −K_c (q − q_c) − D_c q̇
+  const double K_c = clamp.stiffness;
+  phi.set_external_torque([q_c, D_c, K_c, k](double, const VecRef& x, VecMut tau) {
+    tau = -K_c * (x.head(k) - q_c) - D_c.cwiseProduct(x.segment(2 * k, k));
+  });
+  std::uint32_t faults = 0;
+  SampledLoopReport rep = linearise_map(phi, params.T, opt, faults);
+  if (faults != 0)
+    throw Error("stability: the controller faulted (bits " + hex(faults) +
+                ") while the clamped loop was linearised; the initial state is not a valid operating point");
+  return rep;
 }
 
 SampledLoopReport analyze_sampled_loop(const Model& model, const ControllerParams& params,

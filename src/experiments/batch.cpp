@@ -19,7 +19,7 @@ std::vector<ExperimentOutcome> load_batch(const std::vector<ExperimentRun>& runs
   for (const ExperimentRun& r : runs) {
     out.push_back({r, io::load_scenario(io::scenarios_dir() + "/" + r.scenario, r.overrides), {}});
     out.back().scenario.sim.stop = opt.stop;
-    if (!opt.allow_unstable) require_stable_loop(out.back().scenario);
+    if (!opt.allow_unstable && !r.unstable_on_purpose) require_stable_loop(out.back().scenario);
   }
   return out;
 }

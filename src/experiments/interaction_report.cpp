@@ -79,16 +79,6 @@ void table(std::ostream& md, const std::vector<const InteractionOutcome*>& runs)
   md << "\n";
 }
 
-// Largest |τ_m| over all joints and the samples before the run diverged (the whole run if it did
-// not): from the stored trace, since the run's peak_tau_m is null for a diverged run.
-double peak_tau(const InteractionOutcome& o) {
-  const SampleTrace& tr = o.result.sim.trace;
-  const RunHealth& h = o.result.sim.health();
-  const long end = h.divergence_sample ? std::min(*h.divergence_sample, tr.samples()) : tr.samples();
-  double m = 0.0;
-  for (long n = 0; n < end; ++n) m = std::max(m, tr.tau_m.row(n).cwiseAbs().maxCoeff());
-  return m;
-}
 
 
 // PSMC against PID after the release of one experiment, in words, from the numbers.
@@ -149,6 +139,114 @@ std::string stiffness_text(const std::vector<InteractionOutcome>& out, const std
   return num(it.stiffness) + " N/m, " + num(it.damping) + " N·s/m";
 }
 
+// Samples clamped by the actuator limits, summed over the joints.
+long saturated(const InteractionOutcome& o) {
+  long n = 0;
+  for (const JointMetrics& j : o.result.metrics.joints) n += j.saturated_samples;
+  return n;
+}
+
+// "a / b" of two optional numbers (scale applied), "never" for a missing settling time.
+std::string pair(const std::optional<double>& a, const std::optional<double>& b, double scale, bool settling) {
+  auto one = [&](const std::optional<double>& v) { return v ? num(*v * scale) : std::string(settling ? "never" : "—"); };
+  return one(a) + " / " + one(b);
+}
+
+// The two torque loops side by side (docs/controllers.md, "Torque loops"), and the held link.
+void torque_loop_section(std::ostream& md, const std::vector<InteractionOutcome>& out) {
+  md << "\n### The two torque loops\n\n"
+        "The cascade controllers run on the paper's torque loop (eq. 31, `fl_lq`) and on the passive torque loop "
+        "(`torque_loop: passive`, docs/controllers.md). The actuator limits of docs/model.md apply to both "
+        "(compact4: 150 N·m on joints 1–2, 75 N·m on joints 3–4). Each cell is `fl_lq / passive`.\n\n"
+        "| experiment | controller | peak contact force N | largest error after release mrad | overshoot after release mrad "
+        "| settling after release s | saturated samples | faults |\n|---|---|---|---|---|---|---|---|\n";
+  for (const char* e : {"wall", "push", "clamp"})
+    for (const char* c : {"pd", "pid", "psmc"}) {
+      const InteractionOutcome* a = find(out, std::string(e) + "_" + c);
+      const InteractionOutcome* b = find(out, std::string(e) + "_" + c + "_passive");
+      if (!a || !b || !a->result.interaction || !b->result.interaction) continue;
+      const auto& ia = *a->result.interaction;
+      const auto& ib = *b->result.interaction;
+      const InteractionItemMetrics* fa = item(*a);
+      const InteractionItemMetrics* fb = item(*b);
+      md << "| " << e << " | " << a->run.label << " | " << (fa ? num(fa->peak_force_N) : "—") << " / "
+         << (fb ? num(fb->peak_force_N) : "—") << " | "
+         << pair(ia.peak_error_after_release_rad, ib.peak_error_after_release_rad, 1e3, false) << " | "
+         << pair(ia.overshoot_after_release_rad, ib.overshoot_after_release_rad, 1e3, false) << " | "
+         << pair(ia.settling_time_after_release_s, ib.settling_time_after_release_s, 1.0, true) << " | "
+         << saturated(*a) << " / " << saturated(*b) << " | " << faults_text(a->result.sim.faults) << " / "
+         << faults_text(b->result.sim.faults) << " |\n";
+    }
+  md << "\n";
+  // the held link: eq. 31's FL term against B, predicted by the clamped mode
+  const InteractionOutcome* c = find(out, "clamp_psmc");
+  const InteractionOutcome* cp = find(out, "clamp_psmc_passive");
+  if (!c || !cp) return;
+  const Model& m = c->scenario.model;
+  Data d(m);
+  const Eigen::VectorXd q0 = c->scenario.x0.head(m.k);
+  const Eigen::MatrixXd& M = crba(m, d, q0);
+  std::string joints;
+  for (int j = 0; j < m.k; ++j)
+    if (M(j, j) < m.B(j)) {
+      if (!joints.empty()) joints.append(", ");
+      joints.append(fmt("joint %d (M = %.3g < B = %.3g kg·m²)", j + 1, M(j, j), m.B(j)));
+    }
+  const double rho_fl = analyze_scenario_clamped(c->scenario, JointClamp{}, ControllerParams::TorqueLoop::fl_lq).spectral_radius;
+  const double rho_pa = analyze_scenario_clamped(cp->scenario, JointClamp{}, ControllerParams::TorqueLoop::passive).spectral_radius;
+  double cmd = 0.0;
+  for (const JointMetrics& j : c->result.metrics.joints) cmd = std::max(cmd, j.peak_tau_m_commanded);
+  md << "- **The torque loop against a held link.** With the link held, the feedback-linearisation term "
+        "B M⁻¹(q̄)(τ_t − g) of eq. 31 is no longer matched by the link's motion, and the motor sees the effective "
+        "stiffness (B⁻¹ − M⁻¹)K_t, negative where M_ii < B_i. At the clamp pose that is "
+     << (joints.empty() ? std::string("no joint") : joints)
+     << ". The clamped mode (`psmc analyze --clamp`, every joint held by 10⁵ N·m/rad) gives spectral radius "
+     << num(rho_fl) << " for `fl_lq` and " << num(rho_pa)
+     << " for `passive`; the guard refuses `clamp` on eq. 31 (these three runs are run on purpose, to show it). "
+        "Measured: PSMC on eq. 31 commanded up to "
+     << num(cmd) << " N·m, the motors saturated on " << saturated(*c) << " samples, and the peak contact force was "
+     << (item(*c) ? num(item(*c)->peak_force_N) : "—") << " N; on the passive loop " << saturated(*cp)
+     << " samples and " << (item(*cp) ? num(item(*cp)->peak_force_N) : "—")
+     << " N. This is the torque loop, not the position loop: PSMC's proxy cannot prevent it.\n";
+}
+
+// ISO/TS 15066:2016, Table A.2: quasi-static force limits per body region [N]; transient contact
+// may reach twice these (the table's note). The body region each scenario stands for.
+struct BodyRegion {
+  const char* experiment;
+  const char* region;
+  double quasi_static_N;
+  const char* why;
+};
+constexpr BodyRegion kRegions[] = {
+    {"wall", "chest", 140.0, "the forearm's tip runs into a person's torso and stays pressed against it"},
+    {"push", "hands and fingers", 140.0, "a person's hand pushes the forearm"},
+    {"clamp", "hands and fingers", 140.0, "a person's hand grips and holds the forearm"},
+};
+
+void iso_section(std::ostream& md, const std::vector<InteractionOutcome>& out) {
+  md << "\n### Contact forces against ISO/TS 15066\n\n"
+        "ISO/TS 15066:2016, Table A.2, gives a quasi-static force limit per body region. A transient contact may "
+        "reach twice that value. Each scenario stands for one body region, named below. Its contact lasts longer "
+        "than a transient (wall 1.9 s, clamp 1.7 s), so the quasi-static limit is the one that applies once the "
+        "contact settles; the transient limit applies to the first impact. The push force is the person's own "
+        "60 N, so it is listed for completeness.\n\n"
+        "| experiment | body region | why | quasi-static limit N | transient limit N | run | peak contact force N | "
+        "verdict |\n|---|---|---|---|---|---|---|---|\n";
+  for (const BodyRegion& r : kRegions)
+    for (const InteractionOutcome* o : of_experiment(out, r.experiment)) {
+      const InteractionItemMetrics* it = item(*o);
+      if (!it) continue;
+      const double f = it->peak_force_N;
+      const char* verdict = f <= r.quasi_static_N         ? "within the quasi-static limit"
+                            : f <= 2.0 * r.quasi_static_N ? "transient only"
+                                                          : "**above both limits**";
+      md << "| " << r.experiment << " | " << r.region << " | " << r.why << " | " << num(r.quasi_static_N) << " | "
+         << num(2.0 * r.quasi_static_N) << " | `" << o->run.name << "` | " << num(f) << " | " << verdict << " |\n";
+    }
+  md << "\n";
+}
+
 }  // namespace
 
 void write_force_csv(const std::string& path, const ScenarioResult& r) {
@@ -174,16 +272,23 @@ const std::vector<ExperimentRun>& interaction_runs() {
     std::vector<ExperimentRun> r;
     for (const char* e : {"wall", "push", "clamp"}) {
       const std::string exp = e;
-      auto add = [&](const char* suffix, const char* label, std::vector<std::string> ov) {
+      auto add = [&](const char* suffix, const char* label, std::vector<std::string> ov, bool passive) {
         std::string name = exp;
         name.append("_").append(suffix);
+        if (passive) name.append("_passive");
         ov.insert(ov.begin(), "name=" + name);
-        r.push_back({name, exp, exp + ".yaml", label, std::move(ov)});
+        ov.push_back(std::string("controller.torque_loop=") + (passive ? "passive" : "fl_lq"));
+        // the clamp on eq. (31) is the documented instability of the held link
+        const bool unstable = exp == "clamp" && !passive;
+        r.push_back({name, exp, exp + ".yaml", std::string(label) + (passive ? ", passive" : ""), std::move(ov), unstable});
       };
-      add("pd", "PD", {"controller.kind=pd", "controller.K_I=0"});
-      add("pid", "PID", {"controller.kind=pd"});
-      add("psmc", "PSMC λ=0.1", {"controller.kind=psmc", "controller.lambda=0.1"});
-      add("tomei", "Tomei", {"controller.kind=tomei"});
+      // the three cascade controllers on both torque loops, then Tomei (no torque loop)
+      for (const bool passive : {false, true}) {
+        add("pd", "PD", {"controller.kind=pd", "controller.K_I=0"}, passive);
+        add("pid", "PID", {"controller.kind=pd"}, passive);
+        add("psmc", "PSMC λ=0.1", {"controller.kind=psmc", "controller.lambda=0.1"}, passive);
+      }
+      add("tomei", "Tomei", {"controller.kind=tomei"}, false);
     }
     return r;
   }();
@@ -234,34 +339,8 @@ void write_interaction_section(std::ostream& md, const std::vector<InteractionOu
     const std::string s = psmc_vs_pid(out, e);
     if (!s.empty()) md << "- " << s << "\n";
   }
-  // the torque loop under a blocked link: eq. 31's FL term against B (docs/controllers.md)
-  if (const InteractionOutcome* c = find(out, "clamp_psmc")) {
-    const Model& m = c->scenario.model;
-    Data d(m);
-    const Eigen::VectorXd q0 = c->scenario.x0.head(m.k);
-    const Eigen::MatrixXd& M = crba(m, d, q0);
-    std::string joints;
-    for (int j = 0; j < m.k; ++j)
-      if (M(j, j) < m.B(j)) {
-        if (!joints.empty()) joints.append(", ");
-        joints.append(fmt("joint %d (M = %.3g < B = %.3g kg·m²)", j + 1, M(j, j), m.B(j)));
-      }
-    int faulted = 0, cascade = 0;
-    for (const InteractionOutcome& o : out)
-      if (o.run.experiment == "clamp" && o.run.name != "clamp_tomei") {
-        ++cascade;
-        faulted += o.result.sim.faults != 0;
-      }
-    md << "- **The torque loop against a held link.** With the link held, the feedback-linearisation term "
-          "B M⁻¹(q̄)(τ_t − g) of eq. 31 is no longer matched by the link's motion, and the motor sees the effective "
-          "stiffness (B⁻¹ − M⁻¹)K_t, negative where M_ii < B_i. At the clamp pose that is "
-       << (joints.empty() ? std::string("no joint") : joints) << ". Measured: " << faulted << " of " << cascade
-       << " cascade runs (PD, PID, PSMC) latched a fault while clamped (peak |τ_m| before any divergence PD "
-       << num(find(out, "clamp_pd") ? peak_tau(*find(out, "clamp_pd")) : NAN) << diverged_note(find(out, "clamp_pd"))
-       << ", PSMC " << num(peak_tau(*c)) << diverged_note(c) << " N·m against Γ ≤ 30 N·m; Tomei, which has no torque loop, "
-       << num(find(out, "clamp_tomei") ? peak_tau(*find(out, "clamp_tomei")) : NAN)
-       << " N·m). This is the torque loop, not the position loop: PSMC's proxy cannot prevent it.\n";
-  }
+  torque_loop_section(md, out);
+  iso_section(md, out);
   md << "\n";
 }
 

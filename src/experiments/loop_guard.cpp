@@ -76,6 +76,54 @@ void guard_point(const Scenario& sc, const SimOptions& sim, const ReferenceTraje
 
 }  // namespace
 
+SampledLoopReport analyze_scenario_clamped(const Scenario& sc, const JointClamp& clamp,
+                                           ControllerParams::TorqueLoop torque_loop, const StabilityOptions& opt) {
+  if (sc.controller.form != ControllerParams::Form::discrete)
+    throw InputError(sc.file, "controller.form", "the clamped mode linearises the sampled loop: use form: discrete");
+  ControllerParams p = sc.controller;
+  p.torque_loop = torque_loop;
+  const Eigen::VectorXd q0 = sc.x0.head(sc.model.k);
+  try {
+    return analyze_clamped_loop(sc.model, p, sc.sim, equilibrium_state(sc.model, q0), clamp, opt);
+  } catch (const DesignError& e) {
+    if (sc.file.empty()) throw;
+    throw scenario_design_error(sc, e);
+  }
+}
+
+namespace {
+
+bool has_clamp(const Scenario& sc) {
+  for (const Interaction& it : sc.interaction.items)
+    if (it.kind == InteractionKind::clamp) return true;
+  return false;
+}
+
+// The clamped operating point of a scenario with a clamp into pt.
+void clamped_point(const Scenario& sc, const LoopGuardOptions& opt, LoopGuardPoint& pt) {
+  const int k = sc.model.k;
+  pt.where = "the links clamped at the initial pose (K_c = " + num(opt.clamp.stiffness) + " N m/rad on every joint)";
+  pt.clamped = true;
+  pt.q = sc.x0.head(k);
+  try {
+    const SampledLoopReport r = analyze_scenario_clamped(sc, opt.clamp, sc.controller.torque_loop, opt.stability);
+    pt.spectral_radius = r.spectral_radius;
+    pt.stable = r.stable;
+    if (!r.modes.empty()) {
+      pt.worst = r.modes.front();
+      pt.joint = joint_of_state(pt.worst.dominant_state, k);
+    }
+  } catch (const DesignError&) {
+    throw;
+  } catch (const Error& e) {
+    // the controller faulted at the clamped pose
+    pt.skipped = e.what();
+    pt.stable = true;
+  }
+}
+
+}  // namespace
+
 LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt) {
   const auto start = std::chrono::steady_clock::now();
   const std::clock_t cpu0 = std::clock();
@@ -133,6 +181,17 @@ LoopGuardReport check_loop_guard(const Scenario& sc, const LoopGuardOptions& opt
     if (rep.worst < 0 || pts[i].spectral_radius > pts[static_cast<std::size_t>(rep.worst)].spectral_radius)
       rep.worst = static_cast<int>(i);
   }
+  // a scenario that clamps the arm: its loop with the links held
+  if (has_clamp(sc) && sc.controller.form == ControllerParams::Form::discrete) {
+    LoopGuardPoint p;
+    clamped_point(sc, opt, p);
+    if (p.skipped.empty()) {
+      if (!p.stable) rep.stable = false;
+      if (rep.worst < 0 || p.spectral_radius > pts[static_cast<std::size_t>(rep.worst)].spectral_radius)
+        rep.worst = static_cast<int>(pts.size());
+    }
+    pts.push_back(std::move(p));
+  }
   rep.points = std::move(pts);
   rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   rep.cpu_time_s = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
@@ -173,6 +232,9 @@ std::string LoopGuardReport::message() const {
   }
   s += "  Unstable at " + std::to_string(n_bad) + " of " + std::to_string(n_done) + " operating points checked (" + bad +
        (n_bad > 4 ? "; ..." : "") + ").\n";
+  if (p.clamped)
+    s += "  With the links held, the torque loop of eq. (31) can be unstable wherever M_ii < B_i "
+         "(docs/controllers.md, \"Torque loops\"): use controller.torque_loop: passive.\n";
   s += "  Fixes: design gains for this robot and T with `psmc tune`; a smaller sample period (controller.T, now " +
        num(T * 1e3, 4) + " ms); lower gains (controller.K_P, K_D, D_a). `psmc analyze` lists every mode "
        "(docs/stability.md). Pass --allow-unstable to run it anyway.";

@@ -104,14 +104,22 @@ struct StabilityReport {
   std::vector<std::string> notes;  ///< what the analysis left out (quantisation, noise, …)
 };
 
+/// The model a linearisation uses: `model` without its actuator limits (docs/model.md). At an
+/// equilibrium inside the limits they are inactive and change no derivative; without them the
+/// equilibration's Newton steps from a reset state (which may briefly ask for more) stay smooth.
+Model small_signal_model(Model model);
+
 /// The one-sample map Φ of the sampled loop (see the file comment). Owns a discrete-form copy of
-/// the controller and a plant; not thread-safe.
+/// the controller and a plant on small_signal_model(model); not thread-safe.
 class SampledLoopMap {
  public:
   /// params.form is forced to discrete; T = params.T; from sim only the plant (make_plant) and
   /// the sensor delay flag are used. Throws InputError / DesignError like make_controller.
   SampledLoopMap(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
                  const SimOptions& sim, const VecRef& x0);
+  /// Not copied or moved: the plant refers to the map's own model.
+  SampledLoopMap(const SampledLoopMap&) = delete;
+  SampledLoopMap& operator=(const SampledLoopMap&) = delete;
   int size() const { return static_cast<int>(y0_.size()); }
   /// y0 = [x0; (x0 with the delay); c at reset].
   const Eigen::VectorXd& initial() const { return y0_; }
@@ -130,9 +138,11 @@ class SampledLoopMap {
   /// Replaces the reference map() holds by q_d, q̇_d [k] (one map linearised at many poses;
   /// initial() is not changed).
   void hold_reference(const VecRef& q_d, const VecRef& dq_d);
+  /// Sets the plant's external torque τ_ext(t, x) (Plant::set_external_torque), e.g. a clamp.
+  void set_external_torque(ExternalTorque f);
 
  private:
-  const Model* model_;
+  Model model_;  // the model without its actuator limits (small_signal_model)
   std::unique_ptr<Controller> controller_;
   DiscreteState* state_;  // controller_'s state access, nullptr when it has none
   std::unique_ptr<Plant> plant_;
@@ -152,6 +162,9 @@ class ContinuousLoopField {
   /// the gains have no continuous form.
   ContinuousLoopField(const Model& model, const ControllerParams& params, const ReferenceTrajectory& ref,
                       const SimOptions& sim, const VecRef& x0);
+  /// Not copied or moved: the plant refers to the field's own model.
+  ContinuousLoopField(const ContinuousLoopField&) = delete;
+  ContinuousLoopField& operator=(const ContinuousLoopField&) = delete;
   int size() const { return static_cast<int>(y0_.size()); }
   /// y0 = [x0; z at reset].
   const Eigen::VectorXd& initial() const { return y0_; }
@@ -161,7 +174,7 @@ class ContinuousLoopField {
   std::uint32_t rhs(const VecRef& y, Eigen::VectorXd& dy);
 
  private:
-  const Model* model_;
+  Model model_;  // the model without its actuator limits (small_signal_model)
   std::unique_ptr<Controller> controller_;
   ContinuousForm* form_;  // controller_'s continuous form
   std::unique_ptr<Plant> plant_;
@@ -216,6 +229,27 @@ SampledLoopReport linearise_sampled_loop(const Model& model, const ControllerPar
 /// into rep; the controller fault bits latched on the way to `faults`.
 void linearise_continuous_loop(const Model& model, ContinuousLoopField& field, const StabilityOptions& opt,
                                std::uint32_t& faults, ContinuousLoopReport& rep);
+
+/// The links held by joint springs, the clamped mode of the sampled-loop analysis (docs/stability.md,
+/// "Clamped mode"): τ_ext = −K_c (q − q_c) − D_c q̇ on every joint, q_c the pose analysed.
+struct JointClamp {
+  double stiffness = 1e5;       ///< K_c [N m/rad], every joint
+  double damping_ratio = 0.2;   ///< ζ_c of each joint's clamp mode: D_c,i = 2 ζ_c √(K_c M_ii(q_c)) [-]
+};
+
+/// Throws InputError(key "clamp") unless the stiffness is finite and > 0 and the damping ratio
+/// finite and > 0 (an undamped clamp puts a mode on |z| = 1 whatever the controller).
+void validate_joint_clamp(const JointClamp& clamp);
+
+/// RK4 sub-steps that resolve the clamp's mode ω_c = √(K_c max_i (M⁻¹(q_c))_ii) at T like the
+/// plant's own modes (kRk4MaxFrequencyStep), and never fewer than the plant would choose.
+int clamped_substeps(const Model& model, const VecRef& q_c, double T, const JointClamp& clamp, int plant_substeps);
+
+/// The sampled loop linearised with the links held at x0's q by `clamp` (the reference held at
+/// that q): ρ(A_d) and the modes, like analyze_sampled_loop, with the plant's sub-steps raised to
+/// clamped_substeps. Throws Error if the controller faults there.
+SampledLoopReport analyze_clamped_loop(const Model& model, const ControllerParams& params, const SimOptions& sim,
+                                       const VecRef& x0, const JointClamp& clamp, const StabilityOptions& opt = {});
 
 /// Joint (1-based) of a state name of the linearisation ("theta3", "dq3_prev", "tauI3"); 0 if
 /// the name carries no joint number ("c5" of a controller state of another layout).

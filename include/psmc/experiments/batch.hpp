@@ -19,6 +19,9 @@ struct ExperimentRun {
   std::string scenario;    ///< file name in the scenarios directory, e.g. "step.yaml"
   std::string label;       ///< controller label for reports, e.g. "PD", "PSMC λ=0.1", "Tomei"
   std::vector<std::string> overrides;  ///< handed to io::load_scenario; "name=NAME" first
+  /// The run exists to show an unstable loop (the clamp on the torque loop of eq. 31): the guard's
+  /// verdict is not enforced for it, and reports say so.
+  bool unstable_on_purpose = false;
 };
 
 /// A run of a batch with its scenario as loaded and, once run, its result.
@@ -31,7 +34,8 @@ struct ExperimentOutcome {
 /// How a batch is guarded and stopped.
 struct BatchOptions {
   /// false: every run's loop is checked before the first run (require_stable_loop), and an
-  /// unstable one stops the batch with UnstableLoopError; true: the check is skipped.
+  /// unstable one stops the batch with UnstableLoopError (except a run marked
+  /// unstable_on_purpose); true: the check is skipped.
   bool allow_unstable = false;
   /// Handed to every run (SimOptions::stop); a run stopped by it throws InterruptedError, its
   /// files unwritten.

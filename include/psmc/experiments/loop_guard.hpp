@@ -9,7 +9,10 @@
 // at q_d = q, q̇_d = 0, for q = the initial pose q0 and q = q_d(t_i) at m + 1 times
 // t_i = i · duration / m spread over the run. Identical operating points are linearised once. A discrete controller is judged by the sampled loop (ρ(A_d) < 1),
 // a continuous-form one by the continuous loop (max Re s < 0). Interactions (contacts, forces)
-// and the sensor models other than the delay are not part of the linearisation.
+// and the sensor models other than the delay are not part of the linearisation, with one
+// exception: a scenario with a clamp (a discrete controller) is also linearised with every link
+// joint held at the initial pose by the default JointClamp (analyze_clamped_loop) — stricter
+// than the scenario's point clamp, which holds only some directions.
 #include <string>
 #include <vector>
 
@@ -24,7 +27,14 @@ StabilityReport analyze_scenario(const Scenario& sc, const StabilityOptions& opt
 struct LoopGuardOptions {
   int reference_times = 8;       ///< m: the reference is held at t_i = i · duration / m, i = 0..m
   StabilityOptions stability;    ///< finite-difference step and equilibration of each linearisation
+  JointClamp clamp;              ///< the joints' clamp of the clamped point (scenarios with a clamp)
 };
+
+/// analyze_clamped_loop of a scenario at its initial pose (at rest there, the reference held), with
+/// its controller's torque loop replaced by `torque_loop`. Discrete controllers only (InputError).
+SampledLoopReport analyze_scenario_clamped(const Scenario& sc, const JointClamp& clamp,
+                                           ControllerParams::TorqueLoop torque_loop,
+                                           const StabilityOptions& opt = {});
 
 /// One operating point of the guard.
 struct LoopGuardPoint {
@@ -37,6 +47,7 @@ struct LoopGuardPoint {
   int joint = 0;                 ///< joint (1-based) of the worst mode's dominant state; 0 if none
   bool stable = true;
   std::string skipped;           ///< non-empty: not linearised here, and why (the controller faulted)
+  bool clamped = false;          ///< the links held by LoopGuardOptions::clamp (analyze_clamped_loop)
 };
 
 struct LoopGuardReport {
