@@ -1,18 +1,23 @@
-// The Python module psmc._psmc (docs/python.md): the robot model, its dynamics, q̄ and the LQ
-// design over NumPy arrays. Vectors cross the boundary as float64 arrays; a wrong length or a
-// bad value raises psmc.InputError naming the argument.
+// The Python module psmc._psmc (docs/python.md): the robot model, its dynamics, q̄, the LQ
+// design, the gain design, the controllers and scenario runs over NumPy arrays. Vectors cross the
+// boundary as float64 arrays; a wrong length or a bad value raises psmc.InputError naming the
+// argument.
 #include <pybind11/complex.h>
 #include <pybind11/eigen.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
+#include <filesystem>
 #include <optional>
 #include <string>
 
 #include <yaml-cpp/yaml.h>
 
+#include "psmc/analysis/gain_design.hpp"
 #include "psmc/control/controller.hpp"
 #include "psmc/control/lq_design.hpp"
+#include "psmc/io/controller_params.hpp"
 #include "psmc/experiments/scenario_file.hpp"
 #include "psmc/experiments/sim_output.hpp"
 #include "psmc/io/json.hpp"
@@ -108,15 +113,9 @@ struct RunResult {
   std::string name;
 };
 
-RunResult run_file(const std::string& path, const std::vector<std::string>& overrides) {
+// The result of a run (GIL held again): the log's rows move into a capsule the array keeps alive.
+RunResult to_result(psmc::ScenarioResult&& res) {
   RunResult out;
-  psmc::ScenarioResult res;
-  {
-    // the run does not touch Python objects: other Python threads go on meanwhile
-    py::gil_scoped_release release;
-    const psmc::Scenario sc = psmc::io::load_scenario(path, overrides);
-    res = psmc::run_scenario(sc);
-  }
   out.name = res.name;
   out.columns = psmc::log_columns(res.sim.log.k);
   out.status = psmc::to_string(res.sim.health().status);
@@ -124,7 +123,6 @@ RunResult run_file(const std::string& path, const std::vector<std::string>& over
   psmc::io::JsonWriter w(js);
   psmc::io::write_run_metrics(w, res.metrics, res.sim.controller, res.interaction ? &*res.interaction : nullptr);
   out.metrics_json = js.str();
-  // the rows move into a capsule the array keeps alive
   auto* rows = new std::vector<double>(std::move(res.sim.log.values));
   py::capsule owner(rows, [](void* p) { delete static_cast<std::vector<double>*>(p); });
   const py::ssize_t cols = static_cast<py::ssize_t>(out.columns.size());
@@ -132,6 +130,156 @@ RunResult run_file(const std::string& path, const std::vector<std::string>& over
   out.data = py::array_t<double>({n, cols}, {cols * static_cast<py::ssize_t>(sizeof(double)), static_cast<py::ssize_t>(sizeof(double))},
                                  rows->data(), owner);
   return out;
+}
+
+RunResult run_file(const std::string& path, const std::vector<std::string>& overrides) {
+  psmc::ScenarioResult res;
+  {
+    // the run does not touch Python objects: other Python threads go on meanwhile
+    py::gil_scoped_release release;
+    const psmc::Scenario sc = psmc::io::load_scenario(path, overrides);
+    res = psmc::run_scenario(sc);
+  }
+  return to_result(std::move(res));
+}
+
+// The name a scenario given as a dict has in messages (the file of a scenario file).
+constexpr const char* kDictFile = "<dict>";
+
+// A Python value of a scenario dict as the YAML node a scenario file would give: mappings with
+// string keys, lists and tuples (and NumPy arrays), numbers (floats in shortest round-trip form,
+// so they read back to the same doubles), booleans, strings, paths and None. `key` is the dotted
+// path for messages.
+YAML::Node to_yaml(py::handle v, const std::string& key) {
+  const auto child = [&key](const std::string& k) { return key.empty() ? k : key + "." + k; };
+  if (v.is_none()) return YAML::Node(YAML::NodeType::Null);
+  if (py::isinstance<py::bool_>(v)) return YAML::Node(v.cast<bool>() ? "true" : "false");
+  if (py::isinstance<py::str>(v)) return YAML::Node(v.cast<std::string>());
+  if (py::isinstance<py::dict>(v)) {
+    YAML::Node n(YAML::NodeType::Map);
+    for (auto item : py::reinterpret_borrow<py::dict>(v)) {
+      if (!py::isinstance<py::str>(item.first))
+        throw psmc::InputError(kDictFile, key, "expected string keys, got " + py::repr(item.first).cast<std::string>());
+      const std::string k = item.first.cast<std::string>();
+      n[k] = to_yaml(item.second, child(k));
+    }
+    return n;
+  }
+  py::module_ np = py::module_::import("numpy");
+  if (py::isinstance(v, np.attr("ndarray"))) return to_yaml(v.attr("tolist")(), key);
+  if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+    YAML::Node n(YAML::NodeType::Sequence);
+    std::size_t i = 0;
+    for (auto e : py::reinterpret_borrow<py::sequence>(v)) n.push_back(to_yaml(e, child(std::to_string(i++))));
+    return n;
+  }
+  if (py::isinstance(v, np.attr("bool_"))) return YAML::Node(v.cast<bool>() ? "true" : "false");
+  if (py::isinstance(v, np.attr("integer")) || py::isinstance<py::int_>(v))
+    return YAML::Node(py::str(py::reinterpret_borrow<py::object>(v).attr("__index__")()).cast<std::string>());
+  if (py::isinstance<py::float_>(v) || py::isinstance(v, np.attr("floating"))) {
+    const double d = v.cast<double>();
+    // the YAML spellings the scenario reader knows; NaN is then refused naming the key
+    if (std::isinf(d)) return YAML::Node(d > 0 ? ".inf" : "-.inf");
+    if (std::isnan(d)) return YAML::Node(".nan");
+    return YAML::Node(py::repr(py::float_(d)).cast<std::string>());
+  }
+  if (py::hasattr(v, "__fspath__")) return YAML::Node(py::module_::import("os").attr("fspath")(v).cast<std::string>());
+  throw psmc::InputError(kDictFile, key,
+                         "expected a mapping, list, number, string or None, got " +
+                             py::str(v.get_type().attr("__name__")).cast<std::string>());
+}
+
+// A scenario given as a dict with the structure of a scenario file: relative paths in it resolve
+// against base_dir; messages name the file "<dict>". Without a `name`, the run is called "scenario".
+RunResult run_dict(const py::dict& scenario, const std::string& base_dir, const std::vector<std::string>& overrides) {
+  psmc::io::YamlCursor root{to_yaml(scenario, ""), kDictFile, ""};
+  if (!static_cast<const YAML::Node&>(root.node)["name"]) root.node["name"] = "scenario";
+  psmc::ScenarioResult res;
+  {
+    py::gil_scoped_release release;
+    for (const auto& o : overrides) psmc::io::apply_override(root, o);
+    if (!overrides.empty()) root.sets = std::make_shared<const std::vector<std::string>>(overrides);
+    const psmc::Scenario sc = psmc::io::scenario_from_yaml(root, base_dir);
+    res = psmc::run_scenario(sc);
+  }
+  return to_result(std::move(res));
+}
+
+// ControllerParams as the dict of a scenario's `controller:` block: the keys and values
+// io::controller_params_yaml writes (`psmc tune --out`), as Python numbers and lists.
+py::dict params_dict(const psmc::ControllerParams& p) {
+  py::dict d;
+  d["kind"] = p.kind == psmc::ControllerParams::Kind::psmc ? "psmc" : p.kind == psmc::ControllerParams::Kind::pd ? "pd" : "tomei";
+  d["form"] = p.form == psmc::ControllerParams::Form::discrete ? "discrete" : "continuous";
+  d["T"] = p.T;
+  const auto list = [](const VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); };
+  d["K_P"] = list(p.K_P);
+  d["K_I"] = list(p.K_I);
+  d["K_D"] = list(p.K_D);
+  d["Gamma"] = list(p.Gamma);
+  d["lambda"] = list(p.lambda);
+  d["D_a"] = list(p.D_a);
+  py::dict lq;
+  lq["q_phi"] = p.lq.q_phi;
+  lq["q_dphi"] = p.lq.q_dphi;
+  lq["q_tauI"] = p.lq.q_tauI;
+  lq["r"] = p.lq.r;
+  lq["mu"] = p.lq.mu;
+  d["lq"] = lq;
+  py::dict qbar;
+  qbar["tolerance"] = p.qbar.tolerance;
+  qbar["residual_tolerance"] = p.qbar.residual_tolerance;
+  qbar["r_max"] = p.qbar.r_max;
+  d["qbar"] = qbar;
+  d["max_speed"] = p.max_speed;
+  d["range_margin"] = p.range_margin;
+  return d;
+}
+
+// The gain design of docs/gain_design.md for the robot at sample period T, with the options a
+// user is likely to change; the others keep GainDesignOptions' defaults (those of `psmc tune`).
+psmc::GainDesign design(const Robot& r, double T, int poses, const std::vector<VectorXd>& extra_poses, double margin,
+                        double min_damping, double dominance, double backoff, int max_backoff, int inertia_samples,
+                        bool strict) {
+  psmc::GainDesignOptions opt;
+  opt.poses = poses;
+  opt.margin = margin;
+  opt.backoff = backoff;
+  if (!(min_damping >= 0.0 && min_damping <= 1.0)) throw psmc::InputError("", "min_damping", "expected a damping ratio in [0, 1]");
+  opt.min_damping = min_damping;
+  if (!(dominance >= 1.0) || !std::isfinite(dominance)) throw psmc::InputError("", "dominance", "expected a finite factor >= 1");
+  opt.dominance = dominance;
+  if (max_backoff < 0) throw psmc::InputError("", "max_backoff", "expected a count >= 0");
+  opt.max_backoff = max_backoff;
+  if (inertia_samples < 1) throw psmc::InputError("", "inertia_samples", "expected at least 1 sample");
+  opt.inertia_samples = inertia_samples;
+  for (std::size_t i = 0; i < extra_poses.size(); ++i) {
+    const std::string key = "extra_poses[" + std::to_string(i) + "]";
+    if (extra_poses[i].size() != r.model.k)
+      throw psmc::InputError("", key, "expected " + std::to_string(r.model.k) + " entries, got " + std::to_string(extra_poses[i].size()));
+    if (!extra_poses[i].allFinite()) throw psmc::InputError("", key, "every entry must be finite");
+  }
+  opt.extra_poses = extra_poses;
+  psmc::GainDesign d;
+  {
+    // seconds of numerics on the model alone: other Python threads go on meanwhile
+    py::gil_scoped_release release;
+    d = psmc::design_gains(r.model, T, opt);
+  }
+  if (strict && !d.ok) {
+    std::string why = "the gain design for " + r.model.name + " missed its targets (try a smaller T):";
+    for (const auto& line : d.account) why += "\n  " + line;
+    throw psmc::DesignError(why);
+  }
+  return d;
+}
+
+// One field of every joint of a design, as a [k] array.
+template <double psmc::JointGainDesign::*field>
+VectorXd per_joint(const psmc::GainDesign& d) {
+  VectorXd v(static_cast<Eigen::Index>(d.joints.size()));
+  for (std::size_t i = 0; i < d.joints.size(); ++i) v[static_cast<Eigen::Index>(i)] = d.joints[i].*field;
+  return v;
 }
 
 }  // namespace
@@ -299,6 +447,57 @@ PYBIND11_MODULE(_psmc, m) {
       .def_readonly("data", &RunResult::data)
       .def_readonly("metrics_json", &RunResult::metrics_json)
       .def_readonly("status", &RunResult::status);
+  m.def("_run_dict", &run_dict, py::arg("scenario"), py::arg("base_dir"), py::arg("overrides") = std::vector<std::string>{},
+        "Runs a scenario given as a dict with a scenario file's structure (the GIL is released during the run)");
+
+  py::class_<psmc::JointGainDesign>(m, "JointGainDesign", "What the gain design found for one joint")
+      .def_readonly("K_P", &psmc::JointGainDesign::K_P)
+      .def_readonly("K_D", &psmc::JointGainDesign::K_D)
+      .def_readonly("D_a", &psmc::JointGainDesign::D_a)
+      .def_readonly("lambda_", &psmc::JointGainDesign::lambda)
+      .def_readonly("omega", &psmc::JointGainDesign::omega, "position bandwidth ω_i [rad/s] (after back-off)")
+      .def_readonly("omega_reduced", &psmc::JointGainDesign::omega_reduced, "ω_i of the reduced single-joint loop [rad/s]")
+      .def_readonly("M_min", &psmc::JointGainDesign::M_min, "smallest M_ii(q) over the sampled poses [kg m²]")
+      .def_readonly("M_max", &psmc::JointGainDesign::M_max, "largest M_ii(q) over the sampled poses [kg m²]")
+      .def_readonly("M_eff_min", &psmc::JointGainDesign::M_eff_min)
+      .def_readonly("damping", &psmc::JointGainDesign::damping, "smallest ζ of the dominant modes of this joint")
+      .def_readonly("backoffs", &psmc::JointGainDesign::backoffs);
+
+  py::class_<psmc::GainDesign>(m, "GainDesign", "The gain design of docs/gain_design.md: per-joint gains and the checks")
+      .def_readonly("ok", &psmc::GainDesign::ok, "every target met at every pose")
+      .def_readonly("joints", &psmc::GainDesign::joints)
+      .def_property_readonly("K_P", &per_joint<&psmc::JointGainDesign::K_P>)
+      .def_property_readonly("K_D", &per_joint<&psmc::JointGainDesign::K_D>)
+      .def_property_readonly("D_a", &per_joint<&psmc::JointGainDesign::D_a>)
+      .def_property_readonly("lambda_", &per_joint<&psmc::JointGainDesign::lambda>, "λ [s] (lambda is a Python keyword)")
+      .def_property_readonly("omega", &per_joint<&psmc::JointGainDesign::omega>)
+      .def_property_readonly("damping", &per_joint<&psmc::JointGainDesign::damping>)
+      .def_property_readonly("mu", [](const psmc::GainDesign& d) { return d.params.lq.mu; }, "the torque loop's μ (eq. 29) [1/s]")
+      .def_property_readonly("T", [](const psmc::GainDesign& d) { return d.params.T; })
+      .def_readonly("spectral_radius", &psmc::GainDesign::spectral_radius, "worst ρ(A_d) over the poses")
+      .def_readonly("spectral_radius_high", &psmc::GainDesign::spectral_radius_high, "worst ρ with every gain ×margin")
+      .def_readonly("spectral_radius_low", &psmc::GainDesign::spectral_radius_low, "worst ρ with every gain ×1/margin")
+      .def_readonly("worst_pose", &psmc::GainDesign::worst_pose)
+      .def_readonly("min_damping", &psmc::GainDesign::min_damping, "smallest ζ of the dominant modes over the poses")
+      .def_readonly("poses", &psmc::GainDesign::poses)
+      .def_readonly("seconds", &psmc::GainDesign::seconds)
+      .def_readonly("account", &psmc::GainDesign::account)
+      .def_property_readonly("params", [](const psmc::GainDesign& d) { return params_dict(d.params); },
+                             "the designed parameters as a scenario's controller block: psmc.Controller(robot, **params)")
+      .def(
+          "controller_block",
+          [](const psmc::GainDesign& d, const std::vector<std::string>& comment) {
+            return psmc::io::controller_params_yaml(d.params, comment);
+          },
+          py::arg("comment") = std::vector<std::string>{},
+          "The `controller:` block `psmc tune --out` writes (YAML text; comment lines first)");
+
+  m.def("design_gains", &design, py::arg("robot"), py::arg("T") = 1e-3, py::arg("poses") = 64,
+        py::arg("extra_poses") = std::vector<VectorXd>{}, py::arg("margin") = 2.0, py::arg("min_damping") = 0.5,
+        py::arg("dominance") = 4.0, py::arg("backoff") = 0.7, py::arg("max_backoff") = 8, py::arg("inertia_samples") = 512,
+        py::arg("strict") = true,
+        "K_P, K_D, D_a and λ per joint for the robot at sample period T (docs/gain_design.md), as `psmc tune`; "
+        "strict: a design that misses its targets raises psmc.Error (else .ok is False). The GIL is released.");
   m.def("_run_file", &run_file, py::arg("path"), py::arg("overrides") = std::vector<std::string>{},
         "Runs a scenario file with --set style overrides (the GIL is released during the run)");
 }

@@ -8,7 +8,7 @@ pkgs=(
   libmujoco-dev liborocos-kdl-dev libslicot-dev liblapack-dev libblas-dev gfortran
   libboost-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3-matplotlib python3-numpy python3-pytest pybind11-dev python3-pybind11
+  python3-matplotlib python3-numpy python3-pytest python3-yaml pybind11-dev python3-pybind11
   clang libclang-rt-14-dev
 )
 missing=()
