@@ -20,9 +20,22 @@ set(PSMC_PYTHON_INSTALL_DIR lib/python3/dist-packages/psmc)
 install(TARGETS _psmc LIBRARY DESTINATION ${PSMC_PYTHON_INSTALL_DIR})
 install(FILES ${PSMC_PYTHON_SOURCES} DESTINATION ${PSMC_PYTHON_INSTALL_DIR})
 
-# the package's tests (tests/python/) with pytest against the built package and the CLI
+# the package's tests (tests/python/) with pytest against the built package and the CLI; the
+# timing measurement (marker serial) runs alone, and each example of examples/python/ runs briefly
 if(PSMC_BUILD_TESTS)
-  add_test(NAME python COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
-  set_tests_properties(python PROPERTIES ENVIRONMENT
-    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PSMC_SOURCE_DIR=${CMAKE_SOURCE_DIR};PSMC_CLI=$<TARGET_FILE:psmc_cli>")
+  set(PSMC_PYTHON_TEST_ENV "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PSMC_SOURCE_DIR=${CMAKE_SOURCE_DIR};PSMC_CLI=$<TARGET_FILE:psmc_cli>;MPLBACKEND=Agg")
+  add_test(NAME python COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider -m "not serial" ${CMAKE_SOURCE_DIR}/tests/python)
+  add_test(NAME python_serial COMMAND ${Python_EXECUTABLE} -m pytest -q -s -p no:cacheprovider -m serial ${CMAKE_SOURCE_DIR}/tests/python)
+  set_tests_properties(python python_serial PROPERTIES ENVIRONMENT "${PSMC_PYTHON_TEST_ENV}")
+  set_tests_properties(python_serial PROPERTIES RUN_SERIAL TRUE)
+  set(PSMC_PYTHON_EXAMPLES ${CMAKE_SOURCE_DIR}/examples/python)
+  set(PSMC_PYTHON_EXAMPLE_OUT ${CMAKE_BINARY_DIR}/python_examples)
+  add_test(NAME python_example_lambda_sweep
+           COMMAND ${Python_EXECUTABLE} ${PSMC_PYTHON_EXAMPLES}/lambda_sweep.py ${PSMC_PYTHON_EXAMPLE_OUT}/lambda_sweep --check)
+  add_test(NAME python_example_numpy_plant
+           COMMAND ${Python_EXECUTABLE} ${PSMC_PYTHON_EXAMPLES}/numpy_plant.py ${PSMC_PYTHON_EXAMPLE_OUT}/numpy_plant --check)
+  add_test(NAME python_example_own_urdf
+           COMMAND ${Python_EXECUTABLE} ${PSMC_PYTHON_EXAMPLES}/own_urdf.py ${PSMC_PYTHON_EXAMPLE_OUT}/own_urdf --duration 2.0 --check)
+  set_tests_properties(python_example_lambda_sweep python_example_numpy_plant python_example_own_urdf
+                       PROPERTIES ENVIRONMENT "${PSMC_PYTHON_TEST_ENV}")
 endif()
