@@ -2,8 +2,8 @@
 """A λ sweep of the paper's step experiment (docs/method.md §8, Fig. 5) with psmc.run.
 
 Every joint of compact4 steps from 0 to 0.5 rad at t = 0.1 s; PSMC runs with several sliding time
-constants λ (eq. 14–16: the proxy approaches the reference on the sliding surface with time
-constant λ), and the PD controller of the same gains for comparison. The scenario is a dict with
+constants λ (the sliding error of eq. 14; below saturation the proxy follows q_d through the lag
+1/(1 + λs), docs/method.md §3), and the PD controller of the same gains for comparison. The scenario is a dict with
 the structure of scenarios/step.yaml. Writes OUT/lambda_sweep.png (joint 1's position and motor
 torque) and prints the rise, settling and overshoot of each run from its metrics.
 With --check (the test) it asserts that on every joint a larger λ rises more slowly and overshoots
@@ -73,7 +73,7 @@ def main():
     if args.check:
         assert os.path.getsize(png) > 10_000, "the figure is missing or empty"
         assert all(r.status == "ok" for _, r in runs), [r.status for _, r in runs]
-        # a larger λ makes the proxy approach the reference more slowly (eq. 14–16): on every joint
+        # a larger λ makes the proxy follow the reference more slowly (1/(1 + λs), eq. 14): on every joint
         # the rise is slower and the overshoot no larger
         psmc_runs = sorted(zip(args.lambdas, runs[:-1]))
         for i in range(robot_k(runs)):

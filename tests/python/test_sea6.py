@@ -1,6 +1,6 @@
 """The package on the 6-DOF sea6 of models/ against the command line: `psmc dynamics`' JSON for M,
 c, g, ∂g/∂q and q̄, and a `psmc run` log of scenarios/sea6_step.yaml that psmc.Controller must
-reproduce to the last bit (docs/python.md)."""
+reproduce to the last bit, as psmc.run's log must (docs/python.md)."""
 import json
 import os
 import subprocess
@@ -75,6 +75,9 @@ def test_the_controller_reproduces_a_sea6_run(robot, tmp_path):
     with open(out / "sea6_step.csv") as f:
         cols = f.readline().strip().split(",")
     data = np.loadtxt(out / "sea6_step.csv", delimiter=",", skiprows=1)
+    # psmc.run of the same scenario: the CLI's log to the last bit
+    r = psmc.run(STEP, ["duration=0.25"])
+    assert r.columns == cols and np.array_equal(r.data, data)
     with open(STEP) as f:
         block = yaml.safe_load(f)["controller"]
     c = psmc.Controller(robot, **block)
