@@ -104,3 +104,14 @@ def test_bad_design_input_raises_input_error(robot):
     with pytest.raises(psmc.InputError) as e:
         psmc.design_gains(robot, poses=1, min_damping=float("nan"))
     assert e.value.key == "min_damping"
+
+
+def test_a_design_that_misses_its_targets_raises_or_says_so(robot):
+    # ζ ≥ 0.95 of every dominant mode is more than the compact4 loop gives (0.77 with one back-off)
+    opts = dict(poses=2, min_damping=0.95, max_backoff=1)
+    with pytest.raises(psmc.Error) as e:
+        psmc.design_gains(robot, **opts)
+    assert "missed its targets" in str(e.value) and not isinstance(e.value, psmc.InputError)
+    d = psmc.design_gains(robot, strict=False, **opts)
+    assert not d.ok and d.min_damping < 0.95
+    assert any("NOT met" in line for line in d.account)
