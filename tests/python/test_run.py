@@ -57,7 +57,7 @@ def test_a_dict_with_the_files_content_gives_the_files_log():
     from_file = psmc.run(STEP, sets)
     from_dict = psmc.run(content, sets)
     assert from_dict.name == "step" and from_dict.columns == from_file.columns
-    assert from_dict.data.shape == (1001, 1 + 10 * 4)
+    assert from_dict.data.shape == (1001, 1 + 11 * 4)
     assert np.array_equal(from_dict.data, from_file.data)
     for m in (from_dict.metrics, from_file.metrics):
         del m["wall_time_s"]
@@ -79,7 +79,7 @@ def test_relative_paths_in_a_dict_resolve_against_base_dir_or_the_current_direct
          "initial": {"q": [0, -1.2, 1.4, -1.77, -1.5708, 0]}, "reference": [0, -1.2, 1.4, -1.77, -1.5708, 0]}
     models = os.path.join(SRC, "models")
     a = psmc.run(d, base_dir=models)
-    assert a.data.shape == (51, 1 + 10 * 6)
+    assert a.data.shape == (51, 1 + 11 * 6)
     monkeypatch.chdir(models)
     b = psmc.run(d)
     assert np.array_equal(a.data, b.data)
