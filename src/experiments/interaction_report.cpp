@@ -82,14 +82,15 @@ void table(std::ostream& md, const std::vector<const InteractionOutcome*>& runs)
 
 
 // PSMC against PID after the release of one experiment, in words, from the numbers.
-std::string psmc_vs_pid(const std::vector<InteractionOutcome>& out, const std::string& exp) {
-  const InteractionOutcome* pid = find(out, exp + "_pid");
-  const InteractionOutcome* ps = find(out, exp + "_psmc");
-  const InteractionOutcome* pd = find(out, exp + "_pd");
+// `suffix` picks the torque loop: "" (eq. 31) or "_passive".
+std::string psmc_vs_pid(const std::vector<InteractionOutcome>& out, const std::string& exp, const std::string& suffix) {
+  const InteractionOutcome* pid = find(out, exp + "_pid" + suffix);
+  const InteractionOutcome* ps = find(out, exp + "_psmc" + suffix);
+  const InteractionOutcome* pd = find(out, exp + "_pd" + suffix);
   if (!pid || !ps || !pid->result.interaction || !ps->result.interaction) return "";
   const auto& a = *pid->result.interaction;
   const auto& b = *ps->result.interaction;
-  std::string s = "**" + exp + ":** ";
+  std::string s = "**" + exp + (suffix.empty() ? ", eq. 31" : ", passive torque loop") + ":** ";
   if (pid->result.sim.faults || ps->result.sim.faults) {
     s.append("the cascade's torque loop faulted (PID ").append(faults_text(pid->result.sim.faults));
     s.append(", PSMC ").append(faults_text(ps->result.sim.faults)).append("), so the position loop never got to matter: ");
@@ -231,18 +232,20 @@ void iso_section(std::ostream& md, const std::vector<InteractionOutcome>& out) {
         "than a transient (wall 1.9 s, clamp 1.7 s), so the quasi-static limit is the one that applies once the "
         "contact settles; the transient limit applies to the first impact. The push force is the person's own "
         "60 N, so it is listed for completeness.\n\n"
-        "| experiment | body region | why | quasi-static limit N | transient limit N | run | peak contact force N | "
-        "verdict |\n|---|---|---|---|---|---|---|---|\n";
+        "| experiment | body region | why | quasi-static limit N | transient limit N |\n|---|---|---|---|---|\n";
+  for (const BodyRegion& r : kRegions)
+    md << "| " << r.experiment << " | " << r.region << " | " << r.why << " | " << num(r.quasi_static_N) << " | "
+       << num(2.0 * r.quasi_static_N) << " |\n";
+  md << "\n| run | peak contact force N | verdict |\n|---|---|---|\n";
   for (const BodyRegion& r : kRegions)
     for (const InteractionOutcome* o : of_experiment(out, r.experiment)) {
       const InteractionItemMetrics* it = item(*o);
       if (!it) continue;
       const double f = it->peak_force_N;
       const char* verdict = f <= r.quasi_static_N         ? "within the quasi-static limit"
-                            : f <= 2.0 * r.quasi_static_N ? "transient only"
+                            : f <= 2.0 * r.quasi_static_N ? "above the quasi-static limit, within the transient one"
                                                           : "**above both limits**";
-      md << "| " << r.experiment << " | " << r.region << " | " << r.why << " | " << num(r.quasi_static_N) << " | "
-         << num(2.0 * r.quasi_static_N) << " | `" << o->run.name << "` | " << num(f) << " | " << verdict << " |\n";
+      md << "| `" << o->run.name << "` | " << num(f) << " | " << verdict << " |\n";
     }
   md << "\n";
 }
@@ -336,8 +339,10 @@ void write_interaction_section(std::ostream& md, const std::vector<InteractionOu
   }
   md << "### What the numbers say\n\n";
   for (const char* e : {"wall", "push", "clamp"}) {
-    const std::string s = psmc_vs_pid(out, e);
-    if (!s.empty()) md << "- " << s << "\n";
+    for (const char* suffix : {"", "_passive"}) {
+      const std::string s = psmc_vs_pid(out, e, suffix);
+      if (!s.empty()) md << "- " << s << "\n";
+    }
   }
   torque_loop_section(md, out);
   iso_section(md, out);

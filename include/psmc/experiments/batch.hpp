@@ -2,7 +2,7 @@
 // A batch of experiments (docs/paper.md, docs/interaction.md): shipped scenarios with overrides,
 // read and checked before the first run, then run in order, each run's log written as it ends
 // and every run's metrics in one metrics.json. `psmc paper` runs two batches, the paper's nine
-// runs (experiments/paper.hpp) and the twelve interaction runs (experiments/interaction_report.hpp).
+// runs (experiments/paper.hpp) and the 21 interaction runs (experiments/interaction_report.hpp).
 #include <atomic>
 #include <functional>
 #include <string>

@@ -12,8 +12,10 @@
 
 namespace psmc::io {
 
-/// The twelve runs: {wall, push, clamp} × {PD (K_I = 0), PID (the scenario's K_I), PSMC with the
-/// same gains and K_I, Tomei}; run names e.g. "wall_pid" (DIR/interaction/NAME.csv).
+/// The 21 runs: {wall, push, clamp} × ({PD (K_I = 0), PID (the scenario's K_I), PSMC with the
+/// same gains and K_I} × {torque loop of eq. 31, passive torque loop} + Tomei); run names e.g.
+/// "wall_pid", "wall_pid_passive" (DIR/interaction/NAME.csv). The clamp on eq. (31) is marked
+/// unstable_on_purpose (docs/stability.md).
 const std::vector<ExperimentRun>& interaction_runs();
 
 /// An interaction run with its scenario and result (a run of the interaction batch).
