@@ -12,6 +12,7 @@
 
 #include "psmc/analysis/stability.hpp"
 #include "psmc/control/controller.hpp"
+#include "psmc/control/controller_forms.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
@@ -218,6 +219,24 @@ TEST(AntiWindup, IntegralHeldAtTheLimitAndUnwindsAfter) {
     s.theta << 0.5, 0.5, 0.5, 0.5;
     c_lim->update(3000 * p.T, p.T, s, r, o_lim);
     EXPECT_LT(o_lim.tau_I[0], before);
+  }
+  // the continuous form: dτ̃_I/dt = 0 on a joint held at its limit, τ_r − τ_t without limits
+  p.form = ControllerParams::Form::continuous;
+  for (const Model* m : std::initializer_list<const Model*>{&lim, &free}) {
+    auto c = make_controller(*m, p);
+    Sensors s(4);
+    Reference r(4);
+    r.q_d << 1.0, 1.0, 1.0, 1.0;
+    Command o(4);
+    c->reset(s);
+    ContinuousForm* f = continuous_form(*c);
+    ASSERT_NE(f, nullptr);
+    const Eigen::VectorXd z = Eigen::VectorXd::Zero(f->state_size());
+    Eigen::VectorXd dz(f->state_size());
+    f->evaluate(0.0, s, r, z, dz, o);
+    ASSERT_EQ(o.faults, 0u);
+    if (m == &lim) EXPECT_EQ(dz[8], 0.0);
+    else EXPECT_NEAR(dz[8], o.tau_r[0] - o.tau_t[0], tol::few_ulps * 100);
   }
 }
 
