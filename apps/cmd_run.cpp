@@ -6,6 +6,7 @@
 // exits 4; SIGINT/SIGTERM stop the run at a sample boundary, remove its temporaries and exit
 // 128 + the signal (docs/errors.md).
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -130,6 +131,16 @@ void add_run_command(CLI::App& app) {
                   fmt(m.overshoot_pct, "%.3g").c_str(), fmt(m.settling_time_s, "%.4g").c_str(),
                   fmt(m.peak_tau_m, "%.4g").c_str());
     }
+    // the actuator limits (docs/model.md): samples clamped and the largest command
+    long clamped = 0;
+    double commanded = 0.0;
+    for (const JointMetrics& m : res.metrics.joints) {
+      clamped += m.saturated_samples;
+      commanded = std::max(commanded, m.peak_tau_m_commanded);
+    }
+    if (clamped > 0)
+      std::printf("actuator limits: tau_m clamped on %ld joint-samples (largest command %s N m)\n", clamped,
+                  fmt(commanded, "%.4g").c_str());
     // interaction safety metrics (docs/interaction.md)
     if (res.interaction) {
       const InteractionMetrics& im = *res.interaction;
