@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import psmc
+from log_replay import replay
 
 SRC = os.environ.get("PSMC_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
 CLI = os.environ.get("PSMC_CLI", "psmc")
@@ -30,14 +31,7 @@ def test_the_controller_reproduces_the_command_lines_torques(tmp_path, kind):
     params = {"lambda": 0.1} if kind == "psmc" else {}
     c = psmc.Controller(robot, kind=kind, **params)
     k = robot.k
-    col = lambda s: [cols.index(f"{s}{i}") for i in range(1, k + 1)]
-    q, dq, th, dth, qd, tau = (data[:, col(s)] for s in ("q", "dq", "theta", "dtheta", "qd", "tau_m"))
-    T = c.period
-    c.reset(th[0], dth[0], q[0], dq[0])
-    for n in range(data.shape[0]):
-        got = c.update(n * T, T, th[n], dth[n], q[n], dq[n], qd[n], np.zeros(k))
-        assert np.array_equal(got, tau[n]), (n, got, tau[n])
-    assert c.faults == 0
+    replay(c, cols, data, k)
     if kind != "tomei":
         assert np.all(np.isfinite(c.qbar)) and c.qbar.shape == (k,)
 

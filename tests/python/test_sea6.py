@@ -10,6 +10,7 @@ import pytest
 import yaml
 
 import psmc
+from log_replay import replay
 
 SRC = os.environ.get("PSMC_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
 CLI = os.environ.get("PSMC_CLI", "psmc")
@@ -81,14 +82,6 @@ def test_the_controller_reproduces_a_sea6_run(robot, tmp_path):
     with open(STEP) as f:
         block = yaml.safe_load(f)["controller"]
     c = psmc.Controller(robot, **block)
-    k = robot.k
-    col = lambda s: [cols.index(f"{s}{i}") for i in range(1, k + 1)]
-    q, dq, th, dth, qd, tau = (data[:, col(s)] for s in ("q", "dq", "theta", "dtheta", "qd", "tau_m"))
-    T = c.period
-    c.reset(th[0], dth[0], q[0], dq[0])
-    for n in range(data.shape[0]):
-        got = c.update(n * T, T, th[n], dth[n], q[n], dq[n], qd[n], np.zeros(k))
-        assert np.array_equal(got, tau[n]), (n, got, tau[n])
-    assert c.faults == 0
+    tau = replay(c, cols, data, robot.k)
     # the step at 0.1 s moved the references: the controller pushed
     assert np.max(np.abs(tau[-1] - tau[0])) > 0
