@@ -1,4 +1,4 @@
-// psmc tune [--urdf F --actuators F | SCENARIO] [--T s] [--out FILE.yaml] [--poses N]: designs
+// psmc tune [--urdf F --actuators F | SCENARIO] [--T s] [--out FILE.yaml] [--poses N] [-j N]: designs
 // K_P, K_D, D_a and λ per joint for a robot at sample period T (docs/gain_design.md), prints the
 // gains, the worst spectral radius over the poses, the margins and the damping, and writes them
 // as a scenario's `controller:` block with --out.
@@ -22,6 +22,7 @@ void add_tune_command(CLI::App& app) {
     std::vector<std::string> sets;
     double T = 0.0;
     int poses = 64;
+    int threads = 0;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand(
@@ -33,6 +34,9 @@ void add_tune_command(CLI::App& app) {
   sub->add_option("--T", o->T, "sample period [s] (default: the scenario's, else 0.001)")->check(CLI::PositiveNumber);
   sub->add_option("--out", o->out, "write the gains as a scenario `controller:` block (YAML)");
   sub->add_option("--poses", o->poses, "poses spread over the joint ranges (default 64)")->check(CLI::Range(1, 100000));
+  sub->add_option("-j,--threads", o->threads, "threads of the design's searches and checks (default: one per core; "
+                                               "the gains do not depend on it)")
+      ->check(CLI::Range(1, 1024));
   sub->callback([o]() {
     const auto t0 = std::chrono::steady_clock::now();
     if (!o->scenario.empty() && !o->robot.urdf.empty())
@@ -40,6 +44,7 @@ void add_tune_command(CLI::App& app) {
     if (o->scenario.empty() && !o->sets.empty()) throw InputError("", "--set", "only with a scenario");
     GainDesignOptions opt;
     opt.poses = o->poses;
+    opt.threads = o->threads;
     Model model;
     double T = o->T > 0 ? o->T : 1e-3;
     if (!o->scenario.empty()) {

@@ -319,6 +319,27 @@ TEST(GainDesign, VerificationAgreesWithAnalyzeStability) {
   EXPECT_GT(g.spectral_radius, 1.0);
 }
 
+// The verification runs its poses on several threads; every pose's check is a pure function of
+// the gains, so one thread and three give the same design to the last bit.
+TEST(GainDesign, ThreadsDoNotChangeTheDesign) {
+  const Model m = compact4_heavy_elbow();
+  GainDesignOptions one, three;
+  one.poses = three.poses = 8;
+  one.threads = 1;
+  three.threads = 3;
+  const GainDesign a = design_gains(m, 1e-3, one), b = design_gains(m, 1e-3, three);
+  EXPECT_EQ(a.params.K_P, b.params.K_P);
+  EXPECT_EQ(a.params.K_D, b.params.K_D);
+  EXPECT_EQ(a.params.D_a, b.params.D_a);
+  EXPECT_EQ(a.params.lambda, b.params.lambda);
+  EXPECT_EQ(a.params.lq.mu, b.params.lq.mu);
+  EXPECT_EQ(a.spectral_radius, b.spectral_radius);
+  EXPECT_EQ(a.spectral_radius_high, b.spectral_radius_high);
+  EXPECT_EQ(a.spectral_radius_low, b.spectral_radius_low);
+  EXPECT_EQ(a.min_damping, b.min_damping);
+  EXPECT_EQ(a.ok, b.ok);
+}
+
 // `psmc tune --out` writes a `controller:` block: it loads as a scenario's controller and as a
 // parameter file, giving the doubles back exactly. The CLI exits 0 and writes it when the design
 // meets its targets, 2 with the account otherwise.

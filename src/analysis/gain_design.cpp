@@ -7,7 +7,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <functional>
 #include <limits>
+#include <thread>
 #include <utility>
 
 #include "psmc/control/lq_design.hpp"
@@ -345,6 +348,28 @@ std::vector<Eigen::VectorXd> design_poses(const Model& model, int n, const std::
 
 namespace {
 
+// work(first, stride) on `threads` threads (0: one per core, at most n), worker w taking
+// first = w and stride = the number of workers; the calling thread is worker 0. The first
+// exception of any worker is rethrown after all have finished.
+void parallel_strided(std::size_t n, int threads, const std::function<void(std::size_t, std::size_t)>& work) {
+  std::size_t nw = threads > 0 ? static_cast<std::size_t>(threads) : std::max(1u, std::thread::hardware_concurrency());
+  nw = std::max<std::size_t>(1, std::min(nw, n));
+  std::vector<std::exception_ptr> errors(nw);
+  auto run = [&](std::size_t w) {
+    try {
+      work(w, nw);
+    } catch (...) {
+      errors[w] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t w = 1; w < nw; ++w) pool.emplace_back(run, w);
+  run(0);
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
 // One pass of the verification: ρ and dominant damping at every pose for the gains ×1, ×margin,
 // ×1/margin (out's figures); blame[i] counts the failures whose mode is dominated by joint i.
 bool verify(const Model& model, const ControllerParams& params, const std::vector<Eigen::VectorXd>& poses,
@@ -373,11 +398,25 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
     for (int j = 0; j < k; ++j) blame[static_cast<std::size_t>(j)] += hit[static_cast<std::size_t>(j)] ? 1 : 0;
   };
   const ControllerParams p_hi = scaled(params, opt.margin), p_lo = scaled(params, 1.0 / opt.margin);
-  SampledLoopMap phi = make_map(model, params, opt.integrator), phi_hi = make_map(model, p_hi, opt.integrator),
-                 phi_lo = make_map(model, p_lo, opt.integrator);
+  // every pose at ×1, ×margin, ×1/margin, spread over the threads (each with its own maps; every
+  // map evaluation starts from a reset, so a pose's result does not depend on which thread or
+  // in which order), then reduced below in pose order
+  struct PoseResult {
+    PoseCheck c, hi, lo;
+  };
+  std::vector<PoseResult> results(poses.size());
+  parallel_strided(poses.size(), opt.threads, [&](std::size_t first, std::size_t stride) {
+    SampledLoopMap phi = make_map(model, params, opt.integrator), phi_hi = make_map(model, p_hi, opt.integrator),
+                   phi_lo = make_map(model, p_lo, opt.integrator);
+    for (std::size_t i = first; i < poses.size(); i += stride) {
+      results[i].c = check_pose(model, phi, params, lq, poses[i], opt.integrator, plants[i]);
+      results[i].hi = check_pose(model, phi_hi, p_hi, lq, poses[i], opt.integrator, plants[i]);
+      results[i].lo = check_pose(model, phi_lo, p_lo, lq, poses[i], opt.integrator, plants[i]);
+    }
+  });
   for (const Eigen::VectorXd& q : poses) {
-    PlantLinearisation& plant = plants[static_cast<std::size_t>(&q - poses.data())];
-    const PoseCheck c = check_pose(model, phi, params, lq, q, opt.integrator, plant);
+    const PoseResult& r = results[static_cast<std::size_t>(&q - poses.data())];
+    const PoseCheck& c = r.c;
     if (c.rho > out.spectral_radius) {
       out.spectral_radius = c.rho;
       out.worst_pose = q;
@@ -387,8 +426,7 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
     if (!(c.rho < 1.0)) blame_mode(c.modes, false);
     else if (z < opt.min_damping) blame_mode(c.modes, true);
     for (double f : {opt.margin, 1.0 / opt.margin}) {
-      const PoseCheck cf = f > 1.0 ? check_pose(model, phi_hi, p_hi, lq, q, opt.integrator, plant)
-                                   : check_pose(model, phi_lo, p_lo, lq, q, opt.integrator, plant);
+      const PoseCheck& cf = f > 1.0 ? r.hi : r.lo;
       (f > 1.0 ? out.spectral_radius_high : out.spectral_radius_low) =
           std::max(f > 1.0 ? out.spectral_radius_high : out.spectral_radius_low, cf.rho);
       if (!(cf.rho < 1.0)) blame_mode(cf.modes, false);
@@ -439,7 +477,19 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
   if (mus.empty()) mus.push_back(opt.lq.mu);
   double best_score = -std::numeric_limits<double>::infinity();
   std::vector<JointGainDesign> best_joints;
-  for (double mu : mus) {
+  // every (μ, joint) search is independent: spread over the threads, read back in order
+  const std::size_t nk = static_cast<std::size_t>(k);
+  std::vector<std::pair<double, double>> searched(mus.size() * nk);
+  parallel_strided(searched.size(), opt.threads, [&](std::size_t first, std::size_t stride) {
+    for (std::size_t t = first; t < searched.size(); t += stride) {
+      LqWeights w = opt.lq;
+      w.mu = mus[t / nk];
+      const int i = static_cast<int>(t % nk);
+      searched[t] = search_joint(model, i, out.joints[t % nk], T, w, opt, opt.omega_max_T / T);
+    }
+  });
+  for (std::size_t m = 0; m < mus.size(); ++m) {
+    const double mu = mus[m];
     LqWeights w = opt.lq;
     w.mu = mu;
     std::vector<JointGainDesign> joints = out.joints;
@@ -447,7 +497,7 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
     int failed = 0;
     for (int i = 0; i < k; ++i) {
       JointGainDesign& jd = joints[static_cast<std::size_t>(i)];
-      const auto [best_w, best_d] = search_joint(model, i, jd, T, w, opt, opt.omega_max_T / T);
+      const auto [best_w, best_d] = searched[m * nk + static_cast<std::size_t>(i)];
       jd.D_a = best_d;
       jd.omega_reduced = jd.omega = best_w;
       if (best_w == 0.0) ++failed;

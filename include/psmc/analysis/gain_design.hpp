@@ -48,6 +48,9 @@ struct GainDesignOptions {
   LqWeights lq;                   ///< the torque loop's LQ weights Q, R (kept); μ is chosen from mu_T
   std::vector<double> mu_T = {0.01, 0.03, 0.1};  ///< candidate degrees of stability μ·T of the torque loop (empty: lq.mu)
   std::vector<double> damping_factors = {0.0, 0.25, 1.0, 4.0, 16.0};  ///< candidate D_a / √(K_t B)
+  /// Threads of the full-loop verification over the poses (0: one per core). Each pose's check
+  /// is a pure function of the gains, so the design does not depend on this number.
+  int threads = 0;
 };
 
 /// What the design found for one joint.
