@@ -179,9 +179,8 @@ void add_analyze_command(CLI::App& app) {
         if (!cascade && tl == TL::passive) continue;
         clamped.push_back({cascade ? name : "none (tomei)", analyze_scenario_clamped(sc, o->joint_clamp, tl, opt)});
       }
-      SimOptions sim = sc.sim;
       substeps = clamped_substeps(sc.model, sc.x0.head(sc.model.k), sc.controller.T, o->joint_clamp,
-                                  make_plant(sc.model, sim.plant)->substeps(sc.controller.T));
+                                  resolve_integrator(sc.model, sc.controller.T, sc.sim.plant.integrator).substeps);
     }
     if (o->table) {
       print_table(sc, rep, o->modes);

@@ -91,13 +91,17 @@ TEST(RealTime, ResetAndUpdateMakeNoHeapCall) {
   struct Case {
     Kind kind;
     Form form;
+    bool passive = false;  // the passive torque loop instead of eq. (31)
   };
   const Case cases[] = {{Kind::psmc, Form::discrete}, {Kind::pd, Form::discrete}, {Kind::tomei, Form::discrete},
-                        {Kind::psmc, Form::continuous}, {Kind::pd, Form::continuous}};
+                        {Kind::psmc, Form::continuous}, {Kind::pd, Form::continuous},
+                        {Kind::psmc, Form::discrete, true}, {Kind::psmc, Form::continuous, true}};
   for (const Model& m : robots()) {
     for (const Case& cs : cases) {
-      SCOPED_TRACE(m.name + " " + std::to_string(static_cast<int>(cs.kind)) + "/" + std::to_string(static_cast<int>(cs.form)));
-      const ControllerParams p = gains_for(m, cs.kind, cs.form);
+      SCOPED_TRACE(m.name + " " + std::to_string(static_cast<int>(cs.kind)) + "/" + std::to_string(static_cast<int>(cs.form)) +
+                   (cs.passive ? " passive" : ""));
+      ControllerParams p = gains_for(m, cs.kind, cs.form);
+      if (cs.passive) p.torque_loop = ControllerParams::TorqueLoop::passive;
       auto c = make_controller(m, p);
       ContinuousForm* form = continuous_form(*c);
       // everything the loop touches, prepared before counting

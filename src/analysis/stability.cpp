@@ -403,7 +403,7 @@ SampledLoopReport analyze_clamped_loop(const Model& model, const ControllerParam
   SimOptions s = sim;
   s.plant.integrator.method = Integrator::rk4;
   s.plant.integrator.substeps =
-      clamped_substeps(model, q_c, params.T, clamp, make_plant(model, sim.plant)->substeps(params.T));
+      clamped_substeps(model, q_c, params.T, clamp, resolve_integrator(model, params.T, sim.plant.integrator).substeps);
   SampledLoopMap phi(model, params, ReferenceTrajectory::held(q_c), s, x0);
   // τ_ext = −K_c (q − q_c) − D_c q̇
   const double K_c = clamp.stiffness;
