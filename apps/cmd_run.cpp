@@ -5,13 +5,14 @@
 // loop guard (check_loop_guard) refuses an unstable loop (exit 3); a run that faulted or diverged
 // exits 4; SIGINT/SIGTERM stop the run at a sample boundary, remove its temporaries and exit
 // 128 + the signal (docs/errors.md).
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 
 #include "commands.hpp"
+#include "psmc/experiments/interaction_report.hpp"
 #include "psmc/experiments/scenario_file.hpp"
 #include "psmc/experiments/sim_output.hpp"
 #include "psmc/analysis/stability.hpp"
@@ -88,7 +89,10 @@ void add_run_command(CLI::App& app) {
       std::fprintf(stderr, "psmc: warning (--allow-unstable): %s\n", guard.message().c_str());
     }
     // refuse a bad --out before spending time on the simulation
-    io::prepare_output_directory(dir, {sc.name + ".csv"}, o->force);
+    const bool interaction = !sc.interaction.empty();
+    std::vector<std::string> files = {sc.name + ".csv"};
+    if (interaction) files.push_back(sc.name + "_force.csv");
+    io::prepare_output_directory(dir, files, o->force);
     // SIGINT / SIGTERM stop the loop at a sample boundary
     const StopOnSignal stop;
     // metrics on the fly, no per-sample trace, the log streamed to the CSV's temporary as it is
@@ -110,6 +114,8 @@ void add_run_command(CLI::App& app) {
       stop.throw_interrupted(buf);
     }
     csv.commit();
+    // an interaction run's contact force and point speed per sample (docs/interaction.md)
+    if (interaction) io::write_force_csv(dir + "/" + sc.name + "_force.csv", res);
     io::write_metrics_json(dir + "/metrics.json", {&res});
     // plant and integrator: the MuJoCo plant steps with MuJoCo's RK4 at T / substeps
     const IntegratorOptions& io = sc.sim.plant.integrator;
@@ -163,7 +169,11 @@ void add_run_command(CLI::App& app) {
     }
     if (health.status == RunStatus::diverged)
       std::printf("metrics that need samples from the divergence on are null (docs/simulator.md)\n");
-    std::printf("wrote %s/%s.csv and %s/metrics.json\n", dir.c_str(), sc.name.c_str(), dir.c_str());
+    if (interaction)
+      std::printf("wrote %s/%s.csv, %s/%s_force.csv and %s/metrics.json\n", dir.c_str(), sc.name.c_str(), dir.c_str(),
+                  sc.name.c_str(), dir.c_str());
+    else
+      std::printf("wrote %s/%s.csv and %s/metrics.json\n", dir.c_str(), sc.name.c_str(), dir.c_str());
     if (health.status != RunStatus::ok && !o->allow_faults)
       throw ExitStatus{kExitFailedRun, "run " + sc.name + " " + status_text(health) +
                                            " (results written, \"status\" in metrics.json; --allow-faults exits 0)"};

@@ -121,7 +121,7 @@ RunResult to_result(psmc::ScenarioResult&& res) {
   out.status = psmc::to_string(res.sim.health().status);
   std::ostringstream js;
   psmc::io::JsonWriter w(js);
-  psmc::io::write_run_metrics(w, res.metrics, res.sim.controller, res.interaction ? &*res.interaction : nullptr);
+  psmc::io::write_run_metrics(w, res);
   out.metrics_json = js.str();
   auto* rows = new std::vector<double>(std::move(res.sim.log.values));
   py::capsule owner(rows, [](void* p) { delete static_cast<std::vector<double>*>(p); });

@@ -80,6 +80,12 @@ echo "install_test: $version"
   { cat "$tmp/run.log"; fail "psmc run of the installed step.yaml"; }
 [ -s "$tmp/run/step.csv" ] || { ls -l "$tmp/run"; fail "psmc run wrote no step.csv"; }
 echo "install_test: psmc run step.yaml (0.2 s) from the moved prefix: ok"
+# psmc plot draws with the installed tools/plot_run.py (when a Python with matplotlib is there)
+if /usr/bin/python3 -c 'import matplotlib' 2>/dev/null; then
+  "$p/bin/psmc" plot "$tmp/run" > "$tmp/plot.log" 2>&1 || { cat "$tmp/plot.log"; fail "psmc plot of the run from the moved prefix"; }
+  [ -s "$tmp/run/plots/step_positions.png" ] || { ls -l "$tmp/run/plots"; fail "psmc plot drew no step_positions.png"; }
+  echo "install_test: psmc plot from the moved prefix: ok"
+fi
 # the Python package (when it was built) from the moved prefix
 pydir="$p/lib/python3/dist-packages"
 if [ -d "$pydir/psmc" ]; then

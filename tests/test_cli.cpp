@@ -283,4 +283,55 @@ TEST(Cli, RobotFileOptionsAreCheckedAndNamed) {
   EXPECT_FALSE(fs::exists(d));
 }
 
+// ---- psmc plot and psmc analyze --clamp ---------------------------------------------------
+
+TEST(Cli, PlotDrawsEveryFigureOfPlainNoisyAndInteractionRuns) {
+  // each run folder: its figures, PNG and SVG, non-empty; an interaction run also its force figure
+  for (auto [scenario, interaction] : {std::pair{"step.yaml", false}, {"noisy_step.yaml", false}, {"push.yaml", true}}) {
+    const fs::path d = fresh_dir(std::string("plot_") + scenario);
+    std::string out, err;
+    ASSERT_EQ(cli("run " + kScenarios + "/" + scenario + " --set duration=1.5 --out '" + d.string() + "'", err), 0) << err;
+    const std::string name = psmc::io::load_scenario(kScenarios + "/" + scenario).name;
+    EXPECT_EQ(fs::exists(d / (name + "_force.csv")), interaction) << scenario;
+    ASSERT_EQ(cli("plot '" + d.string() + "' --out '" + (d / "fig").string() + "'", out, err), 0) << err;
+    std::vector<std::string> figures = {"positions", "qbar", "velocities", "torques"};
+    if (interaction) figures.push_back("interaction");
+    for (const std::string& f : figures)
+      for (const char* ext : {".png", ".svg"}) {
+        const fs::path p = d / "fig" / (name + "_" + f + ext);
+        EXPECT_TRUE(fs::exists(p) && fs::file_size(p) > 1000) << p;
+      }
+    fs::remove_all(d);
+  }
+}
+
+TEST(Cli, PlotOfAFolderWithoutARunIsBadInput) {
+  const fs::path d = fresh_dir("plot_empty");
+  fs::create_directories(d);
+  std::string err;
+  EXPECT_EQ(cli("plot '" + d.string() + "'", err), 2);
+  EXPECT_TRUE(has(err, "no metrics.json")) << err;
+  // a metrics.json whose runs have no log
+  std::ofstream(d / "metrics.json") << "{\"schema_version\": 1, \"runs\": {\"gone\": {}}}\n";
+  EXPECT_EQ(cli("plot '" + d.string() + "'", err), 2);
+  EXPECT_TRUE(has(err, "no run whose log")) << err;
+  EXPECT_EQ(cli("plot '" + (d / "missing").string() + "'", err), 2);
+  EXPECT_TRUE(has(err, "not a directory")) << err;
+  fs::remove_all(d);
+}
+
+TEST(Cli, AnalyzeClampReportsBothTorqueLoops) {
+  std::string out, err;
+  ASSERT_EQ(cli("analyze " + kScenarios + "/clamp.yaml --clamp --clamp-stiffness 1e4", out, err), 0) << err;
+  EXPECT_TRUE(has(out, "\"clamped\"")) << out.substr(0, 300);
+  EXPECT_TRUE(has(out, "\"torque_loop\": \"fl_lq\"")) << out.substr(0, 300);
+  EXPECT_TRUE(has(out, "\"torque_loop\": \"passive\"")) << out.substr(0, 300);
+  EXPECT_TRUE(has(out, "\"stiffness\": 10000")) << out.substr(0, 300);
+  ASSERT_EQ(cli("analyze " + kScenarios + "/clamp.yaml --table --clamp", out, err), 0) << err;
+  EXPECT_TRUE(has(out, "torque loop fl_lq: spectral radius")) << out;
+  EXPECT_TRUE(has(out, "torque loop passive: spectral radius")) << out;
+  EXPECT_TRUE(has(out, "UNSTABLE")) << out;
+  EXPECT_EQ(cli("analyze " + kScenarios + "/clamp.yaml --clamp-stiffness -1", err), 2);
+}
+
 }  // namespace

@@ -157,12 +157,9 @@ TEST(UnitsDoc, EveryColumnAndMetricsKeyOfRealRunsHasAUnit) {
   }
   EXPECT_EQ(columns, 2u * (1 + 11 * 4));
   EXPECT_GT(keys, 50u);
-  // the force CSV of an interaction run (psmc paper writes it for the interaction batch)
-  const psmc::Scenario sc = psmc::io::load_scenario(scen + "wall.yaml", {"duration=0.5"});
-  const psmc::ScenarioResult res = psmc::run_scenario(sc);
-  psmc::io::write_force_csv((d / "wall_force.csv").string(), res);
-  const std::vector<std::string> force = header_patterns(d / "wall_force.csv");
-  ASSERT_EQ(force.size(), 2u);
+  // the force CSV psmc run writes beside an interaction run's log (t, force{i}, speed{i})
+  const std::vector<std::string> force = header_patterns(d / "wall" / "wall_force.csv");
+  ASSERT_EQ(force.size(), 3u);
   for (const std::string& c : force) EXPECT_TRUE(table.at("force CSV").count(c)) << "force CSV column " << c;
   fs::remove_all(d);
 }

@@ -45,12 +45,14 @@ InteractionMetrics compute_interaction_metrics(InteractionModel& model, const Sa
     long first = -1, last = -1;
     const auto anchor = model.anchor(i);
     im.force_N.assign(static_cast<std::size_t>(N), 0.0);
+    im.speed_mps.assign(static_cast<std::size_t>(N), 0.0);
     for (long n = 0; n < N; ++n) {
       const double t = static_cast<double>(n) * T;
       q = tr.q.row(n).transpose();
       dq = tr.dq.row(n).transpose();
       const double f = model.force(i, t, q, dq).norm();
       im.force_N[static_cast<std::size_t>(n)] = f;
+      im.speed_mps[static_cast<std::size_t>(n)] = model.velocity(i, q, dq).norm();
       if (!(f == 0.0)) {  // NaN counts as contact, so that a diverged run is not reported as released
         if (first < 0) first = n;
         last = n;

@@ -258,12 +258,14 @@ void write_force_csv(const std::string& path, const ScenarioResult& r) {
   write_file_atomically(path, [&](std::FILE* f) {
     std::string line = "t";
     for (std::size_t i = 0; i < items.size(); ++i) line.append(",force").append(std::to_string(i + 1));
+    for (std::size_t i = 0; i < items.size(); ++i) line.append(",speed").append(std::to_string(i + 1));
     line.push_back('\n');
     std::fputs(line.c_str(), f);
     const long N = r.sim.trace.samples();
     for (long n = 0; n < N; ++n) {
       line = fmt("%.12g", static_cast<double>(n) * r.sim.trace.T);  // 1 µs resolution beyond 10⁵ s
       for (const auto& it : items) line.append(fmt(",%.9g", it.force_N[static_cast<std::size_t>(n)]));
+      for (const auto& it : items) line.append(fmt(",%.9g", it.speed_mps[static_cast<std::size_t>(n)]));
       line.push_back('\n');
       std::fputs(line.c_str(), f);
     }

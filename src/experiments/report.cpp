@@ -223,8 +223,10 @@ std::optional<std::string> find_plot_python() {
   return std::nullopt;
 }
 
-int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script) {
-  const std::string cmd = shell_quote(python) + " " + shell_quote(tools_dir() + "/" + script) + " " + shell_quote(dir);
+int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script,
+                  const std::vector<std::string>& more_args) {
+  std::string cmd = shell_quote(python) + " " + shell_quote(tools_dir() + "/" + script) + " " + shell_quote(dir);
+  for (const std::string& a : more_args) cmd += " " + shell_quote(a);
   // system() returns a wait status: the tool's exit code, or 128 + signal as a shell reports it
   const int st = std::system(cmd.c_str());
   if (st == -1) return -1;

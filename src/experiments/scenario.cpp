@@ -24,6 +24,7 @@ DesignError scenario_design_error(const Scenario& sc, const DesignError& e) {
 ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   ScenarioResult out;
   out.name = sc.name;
+  out.Gamma = sc.controller.Gamma;
   std::unique_ptr<Controller> controller;
   try {
     controller = make_controller(sc.model, sc.controller);

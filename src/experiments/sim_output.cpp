@@ -122,10 +122,12 @@ void write_run_health(JsonWriter& w, const RunHealth& h) {
   else w.field("divergence", h.divergence);
 }
 
-void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
-                       const InteractionMetrics* interaction) {
+void write_run_metrics(JsonWriter& w, const ScenarioResult& run) {
+  const RunMetrics& m = run.metrics;
+  const InteractionMetrics* interaction = run.interaction ? &*run.interaction : nullptr;
   w.begin_object();
-  w.field("controller", controller);
+  w.field("controller", run.sim.controller);
+  if (run.Gamma.size() != 0) w.field("Gamma", run.Gamma);
   // ok / faulted / diverged, with the first fault and the first divergence (docs/simulator.md)
   write_run_health(w, m.health);
   w.key("joints").begin_array();
@@ -173,7 +175,7 @@ void write_metrics_json(const std::string& path, const std::vector<const Scenari
   w.key("runs").begin_object();
   for (const ScenarioResult* r : runs) {
     w.key(r->name);
-    write_run_metrics(w, r->metrics, r->sim.controller, r->interaction ? &*r->interaction : nullptr);
+    write_run_metrics(w, *r);
   }
   w.end_object();
   w.end_object();

@@ -21,6 +21,7 @@ struct InteractionItemMetrics {
   std::optional<double> contact_end_s;    ///< first sample after the last with F ≠ 0 (null: still in contact at the end)
   double peak_penetration_m = 0.0;      ///< wall: max penetration d; clamp: max ‖p − p_a‖ in the window; push: 0
   std::vector<double> force_N;          ///< ‖F(t_n)‖ at every sample (for plots; not in metrics.json)
+  std::vector<double> speed_mps;        ///< ‖v(t_n)‖ of the item's point at every sample [m/s] (for plots)
 };
 
 /// Per-joint measures after the release.

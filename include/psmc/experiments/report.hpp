@@ -23,9 +23,11 @@ std::string tools_dir();
 /// PATH; std::nullopt if neither can.
 std::optional<std::string> find_plot_python();
 
-/// Runs `PYTHON tools_dir()/SCRIPT DIR` (plot_paper.py, plot_interaction.py); returns its exit
+/// Runs `PYTHON tools_dir()/SCRIPT DIR [MORE_ARGS...]` (plot_paper.py, plot_interaction.py,
+/// plot_run.py); returns its exit
 /// code (0 = figures drawn), 128 + N if signal N ended it, -1 if it could not be started.
-int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script = "plot_paper.py");
+int run_plot_tool(const std::string& python, const std::string& dir, const std::string& script = "plot_paper.py",
+                  const std::vector<std::string>& more_args = {});
 
 /// The figures `psmc paper` draws, without extension (.png and .svg exist for each).
 const std::vector<std::string>& paper_figure_names();

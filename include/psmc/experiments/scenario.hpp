@@ -35,6 +35,7 @@ struct ScenarioResult {
   SimResult sim;
   RunMetrics metrics;  ///< docs/method.md §9 (wall_time_s = sim.wall_time_s)
   std::optional<InteractionMetrics> interaction;  ///< set when the scenario has interactions
+  Eigen::VectorXd Gamma;  ///< [k] the controller's Γ [N m] (metrics.json, for plots)
 };
 
 /// A DesignError raised while building the scenario's controller, named by its key: "FILE:

@@ -69,11 +69,11 @@ class CsvLogStream {
 /// "divergence_time_s", "divergence" (what diverged); null where unset (docs/simulator.md).
 void write_run_health(JsonWriter& w, const RunHealth& h);
 
-/// One run's metrics as a JSON object: {"controller", the run status keys (write_run_health), "joints": [{"joint": i, docs/method.md §9 keys…}],
+/// One run's metrics as a JSON object: {"controller", "Gamma" (the controller's Γ per joint, for
+/// plots; omitted when unknown), the run status keys (write_run_health), "joints": [{"joint": i, docs/method.md §9 keys…}],
 /// "nr_iterations_max", "substeps" (RK4 sub-steps per sample, 0 for dopri5), "faults" (latched bits), "fault_names", "non_finite_samples", "wall_time_s"}; null where a metric is undefined. With interaction
 /// metrics the object also holds "interaction": {...} (docs/interaction.md).
-void write_run_metrics(JsonWriter& w, const RunMetrics& m, const std::string& controller,
-                       const InteractionMetrics* interaction = nullptr);
+void write_run_metrics(JsonWriter& w, const ScenarioResult& run);
 
 /// The "interaction" object of a run (docs/interaction.md); null where a metric is undefined.
 void write_interaction_metrics(JsonWriter& w, const InteractionMetrics& m);
