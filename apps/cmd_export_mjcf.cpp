@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "psmc/errors.hpp"
+#include "psmc/sim/interaction.hpp"
 #include "psmc/sim/mujoco/mujoco_model.hpp"
 #include "psmc/experiments/scenario_file.hpp"
 
@@ -31,6 +32,12 @@ void add_export_mjcf_command(CLI::App& app) {
       const Scenario sc = io::load_scenario(o->scenario, o->sets);
       sim::MjcfOptions mjcf = sc.sim.plant.mujoco;
       mjcf.timestep = sc.controller.T / resolve_integrator(sc.model, sc.controller.T, sc.sim.plant.integrator).substeps;
+      // for viewing: floor, lights, cameras, the interactions' obstacles and the initial state
+      const Eigen::VectorXd q0 = sc.x0.head(sc.model.k);
+      mjcf.scene = true;
+      mjcf.pose = q0;
+      mjcf.keyframe = sc.x0;
+      mjcf.extra_worldbody += obstacles_mjcf(sc.model, sc.interaction, q0);
       std::cout << sim::mjcf_from_model(sc.model, mjcf);
       return;
     }
@@ -40,6 +47,7 @@ void add_export_mjcf_command(CLI::App& app) {
     sim::MjcfOptions mjcf;
     const double T = ControllerParams{}.T;
     mjcf.timestep = T / auto_substeps(model, T);
+    mjcf.scene = true;
     std::cout << sim::mjcf_from_model(model, mjcf);
   });
 }

@@ -2,6 +2,7 @@
 // subcommands and options, option names in LQ messages, --set values named in messages, and
 // --urdf/--actuators on run and analyze (docs/errors.md, section 1; README).
 #include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +19,7 @@
 #include "psmc/control/lq_design.hpp"
 #include "psmc/io/suggest.hpp"
 #include "psmc/experiments/scenario_file.hpp"
+#include "psmc/sim/mujoco/mujoco_model.hpp"
 #include "test_files.hpp"
 
 namespace {
@@ -332,6 +334,31 @@ TEST(Cli, AnalyzeClampReportsBothTorqueLoops) {
   EXPECT_TRUE(has(out, "torque loop passive: spectral radius")) << out;
   EXPECT_TRUE(has(out, "UNSTABLE")) << out;
   EXPECT_EQ(cli("analyze " + kScenarios + "/clamp.yaml --clamp-stiffness -1", err), 2);
+}
+
+TEST(Cli, ExportedSceneHasTheObstaclesAndTheInitialStateAndLoadsInMujoco) {
+  std::string wall, bare, err;
+  ASSERT_EQ(cli("export-mjcf --scenario " + kScenarios + "/wall.yaml --set 'initial.q=[0.1, 0, 0, 0.3]'", wall, err), 0) << err;
+  ASSERT_EQ(cli("export-mjcf", bare, err), 0) << err;
+  // the wall as a visual geom, the viewing scene, the keyframe of the scenario's initial state
+  EXPECT_TRUE(has(wall, "name=\"obstacle1\" type=\"box\"")) << wall;
+  for (const char* part : {"name=\"floor\"", "<light", "name=\"overview\"", "name=\"front\"", "name=\"side\"", "name=\"top\""})
+    EXPECT_TRUE(has(wall, part) && has(bare, part)) << part;
+  EXPECT_FALSE(has(bare, "obstacle"));
+  EXPECT_FALSE(has(bare, "<keyframe>"));
+  const psmc::Scenario sc = psmc::io::load_scenario(kScenarios + "/wall.yaml", {"initial.q=[0.1, 0, 0, 0.3]"});
+  psmc::sim::MjModelHandle a(wall, "wall.xml"), b(bare, "bare.xml");
+  ASSERT_EQ(a.model->nkey, 1);
+  const int k = sc.model.k;
+  for (int i = 0; i < k; ++i) {
+    EXPECT_EQ(a.model->key_qpos[a.index.q_qpos[i]], sc.x0[i]) << i;
+    EXPECT_EQ(a.model->key_qpos[a.index.theta_qpos[i]], sc.x0[k + i]) << i;
+    EXPECT_EQ(a.model->key_qvel[a.index.q_dof[i]], sc.x0[2 * k + i]) << i;
+  }
+  EXPECT_EQ(a.index.k, k);
+  EXPECT_EQ(b.index.k, k);
+  EXPECT_EQ(b.model->nkey, 0);
+  EXPECT_EQ(mj_name2id(a.model, mjOBJ_CAMERA, "overview") >= 0, true);
 }
 
 }  // namespace

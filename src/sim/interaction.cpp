@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 namespace psmc {
 
@@ -150,6 +152,41 @@ std::optional<Eigen::Vector3d> InteractionModel::anchor(std::size_t i) const {
 
 ExternalTorque make_external_torque(std::shared_ptr<InteractionModel> model) {
   return [m = std::move(model)](double t, const VecRef& x, VecMut tau) { m->evaluate(t, x, tau); };
+}
+
+std::string obstacles_mjcf(const Model& model, const InteractionSpec& spec, const VecRef& q) {
+  Data d(model);
+  forward_kinematics(model, d, q);
+  auto v3 = [](const Eigen::Vector3d& v) {
+    char b[96];
+    std::snprintf(b, sizeof b, "%.9g %.9g %.9g", v.x(), v.y(), v.z());
+    return std::string(b);
+  };
+  std::string x;
+  for (std::size_t i = 0; i < spec.items.size(); ++i) {
+    const Interaction& it = spec.items[i];
+    const std::string name = "obstacle" + std::to_string(i + 1);
+    const std::string visual = "\" contype=\"0\" conaffinity=\"0\"/>\n";
+    if (it.kind == InteractionKind::wall && it.shape == WallShape::plane) {
+      // a 1.2 m square, 2 cm thick, on the obstacle's side of the plane
+      const Eigen::Vector3d n = it.normal.normalized();
+      x += "    <geom name=\"" + name + "\" type=\"box\" size=\"0.6 0.6 0.01\" pos=\"" + v3(it.position - 0.01 * n) +
+           "\" zaxis=\"" + v3(n) + "\" rgba=\"0.3 0.5 0.8 0.5" + visual;
+    } else if (it.kind == InteractionKind::wall) {
+      x += "    <geom name=\"" + name + "\" type=\"sphere\" size=\"" + std::to_string(it.radius) + "\" pos=\"" +
+           v3(it.position) + "\" rgba=\"0.3 0.5 0.8 0.5" + visual;
+    } else {
+      // the hand of a clamp or a push, where the point is at q
+      const Eigen::Vector3d p = point_position(d, it.point);
+      x += "    <geom name=\"" + name + "\" type=\"sphere\" size=\"0.04\" pos=\"" + v3(p) + "\" rgba=\"0.9 0.7 0.6 0.8" + visual;
+      if (it.kind == InteractionKind::push && it.force.norm() > 0.0) {
+        const Eigen::Vector3d from = p - 0.25 * it.force.normalized();
+        x += "    <geom name=\"" + name + "_push\" type=\"capsule\" size=\"0.01\" fromto=\"" + v3(from) + " " + v3(p) +
+             "\" rgba=\"0.9 0.3 0.2 0.8" + visual;
+      }
+    }
+  }
+  return x;
 }
 
 }  // namespace psmc

@@ -152,4 +152,10 @@ class InteractionModel {
 /// state can be read after the run.
 ExternalTorque make_external_torque(std::shared_ptr<InteractionModel> model);
 
+/// MJCF <worldbody> elements that show the interactions of `spec` (visual only: contype =
+/// conaffinity = 0, psmc computes the contact): a plane wall as a thin box behind its plane, a
+/// sphere wall as a sphere, a clamp as a hand-sized sphere and a push as a sphere with a rod
+/// along the force, both at the point's position at pose q [k] (docs/mujoco.md).
+std::string obstacles_mjcf(const Model& model, const InteractionSpec& spec, const VecRef& q);
+
 }  // namespace psmc

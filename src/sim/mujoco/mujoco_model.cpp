@@ -3,15 +3,17 @@
 
 #include <mujoco/mujoco.h>
 
-#include <cmath>
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <iomanip>
 #include <memory>
 #include <sstream>
 
+#include "psmc/dynamics/data.hpp"
+#include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 
 namespace psmc::sim {
@@ -61,6 +63,38 @@ std::string inertial_element(const Link& L) {
   const Eigen::Vector3d ev = es.eigenvalues();
   s << "quat=\"" << quat(V) << "\" diaginertia=\"" << vec3(ev) << "\"/>";
   return s.str();
+}
+
+// Floor, lights and cameras for viewing the arm at pose q (q = 0 when empty): the floor 5 cm below
+// the lowest joint origin or tip (at most at the base), cameras at 2.5 times the reach, aimed at
+// the arm's subtree centre of mass.
+std::string scene_elements(const Model& model, const Eigen::VectorXd& pose) {
+  const int k = model.k;
+  Data d(model);
+  forward_kinematics(model, d, pose.size() == k ? pose : Eigen::VectorXd::Zero(k));
+  double z_low = 0.0, reach = 0.1;
+  for (int i = 0; i < k; ++i) {
+    z_low = std::min(z_low, d.p_w[i].z());
+    reach += model.links[i].p0.norm();
+  }
+  const Link& last = model.links[k - 1];
+  const Eigen::Vector3d tip = d.p_w[k - 1] + d.R_w[k - 1] * (2.0 * last.com);
+  z_low = std::min(z_low, tip.z());
+  reach += 2.0 * last.com.norm();
+  const double r = 2.5 * reach, zc = 0.5 * z_low;
+  std::ostringstream x;
+  x << "    <geom name=\"floor\" type=\"plane\" pos=\"0 0 " << num(z_low - 0.05) << "\" size=\"" << num(2.0 * reach) << " "
+    << num(2.0 * reach) << " 0.01\" rgba=\"0.85 0.85 0.8 1\" contype=\"0\" conaffinity=\"0\"/>\n";
+  x << "    <light name=\"key\" directional=\"true\" pos=\"0 0 " << num(3.0 * reach) << "\" dir=\"0.3 0.2 -1\"/>\n";
+  x << "    <light name=\"fill\" directional=\"true\" pos=\"0 0 " << num(3.0 * reach) << "\" dir=\"-0.4 -0.3 -1\" diffuse=\"0.4 0.4 0.4\"/>\n";
+  struct Cam {
+    const char* name;
+    Eigen::Vector3d pos;
+  };
+  for (const Cam& c : {Cam{"overview", {r * 0.7, -r * 0.7, zc + 0.5 * r}}, Cam{"front", {r, 0, zc}}, Cam{"side", {0, -r, zc}},
+                       Cam{"top", {0, -1e-3, zc + r}}})
+    x << "    <camera name=\"" << c.name << "\" pos=\"" << vec3(c.pos) << "\" mode=\"targetbodycom\" target=\"link1\"/>\n";
+  return x.str();
 }
 
 }  // namespace
@@ -120,6 +154,7 @@ std::string mjcf_from_model(const Model& model, const MjcfOptions& options) {
     x << "    </body>\n";
   }
   if (!options.extra_worldbody.empty()) x << options.extra_worldbody << "\n";
+  if (options.scene) x << scene_elements(model, options.pose);
   x << "  </worldbody>\n";
 
   // transmissions (eq. 5): tendon length θ_i − q_i, force −K_t φ − D_t φ̇ on it
@@ -145,6 +180,17 @@ std::string mjcf_from_model(const Model& model, const MjcfOptions& options) {
     else x << " ctrllimited=\"false\"/>\n";
   }
   x << "  </actuator>\n";
+  // the state to start from in MuJoCo's tools: qpos = [q; θ], qvel = [q̇; θ̇] (the bodies' order)
+  if (options.keyframe.size() != 0) {
+    if (options.keyframe.size() != 4 * k) throw Error("mjcf_from_model: keyframe must have 4k entries");
+    auto list = [&](Eigen::Index from, Eigen::Index n) {
+      std::string s;
+      for (Eigen::Index i = 0; i < n; ++i) s += (i ? " " : "") + num(options.keyframe[from + i]);
+      return s;
+    };
+    x << "  <keyframe>\n    <key name=\"initial\" qpos=\"" << list(0, 2 * k) << "\" qvel=\"" << list(2 * k, 2 * k)
+      << "\"/>\n  </keyframe>\n";
+  }
   x << "</mujoco>\n";
   return x.str();
 }

@@ -32,6 +32,14 @@ struct MjcfOptions {
   bool contacts = false;
   /// MJCF text pasted inside <worldbody> after the arm (e.g. an obstacle for interaction runs).
   std::string extra_worldbody;
+  /// For viewing (psmc export-mjcf): a floor below the arm's lowest point at `pose`, lights, and
+  /// the cameras "overview", "front", "side", "top" aimed at the arm (visual only; the plant's
+  /// model has none). Off: the arm alone.
+  bool scene = false;
+  /// [4k] a state x = [q; θ; q̇; θ̇] written as the <keyframe> "initial" (empty: no keyframe).
+  Eigen::VectorXd keyframe;
+  /// [k] the pose the scene's floor and cameras are placed for (empty: q = 0).
+  Eigen::VectorXd pose;
 };
 
 /// MJCF XML of the SEA arm (eq. 3–5) for `model`; gravity from model.gravity.
