@@ -30,8 +30,8 @@ void add_export_mjcf_command(CLI::App& app) {
       // the scenario's MJCF options (contacts, extra_worldbody for obstacles), the step T / substeps
       const Scenario sc = io::load_scenario(o->scenario, o->sets);
       sim::MjcfOptions mjcf = sc.sim.plant.mujoco;
-      mjcf.timestep = sc.controller.T / resolve_integrator(sc.model, sc.controller.T, sc.sim.plant.integrator).substeps;
-      std::cout << sim::mjcf_from_model(sc.model, mjcf);
+      mjcf.timestep = sc.controller.T / resolve_integrator(sc.plant(), sc.controller.T, sc.sim.plant.integrator).substeps;
+      std::cout << sim::mjcf_from_model(sc.plant(), mjcf);
       return;
     }
     // the robot alone, at the default plant step (T = 1 ms, the model's default RK4 sub-steps);

@@ -39,11 +39,13 @@ ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext) {
   opt.divergence.max_speed = sc.controller.max_speed;
   // the interaction metrics are computed from the samples
   if (!sc.interaction.empty()) opt.keep_trace = true;
-  Simulator sim(sc.model, opt);
+  // the plant may be another robot than the controller's (plant_model:, docs/scenarios.md)
+  const Model& plant = sc.plant();
+  Simulator sim(plant, opt);
   // contacts and forces of the scenario (docs/interaction.md), plus the caller's hook
   std::shared_ptr<InteractionModel> inter;
   if (!sc.interaction.empty()) {
-    inter = std::make_shared<InteractionModel>(sc.model, sc.interaction, T, std::lround(opt.duration / T) + 1);
+    inter = std::make_shared<InteractionModel>(plant, sc.interaction, T, std::lround(opt.duration / T) + 1);
     if (tau_ext)
       sim.set_external_torque([inter, tau_ext, extra = Eigen::VectorXd(Eigen::VectorXd::Zero(sc.model.k))](
                                   double t, const VecRef& x, VecMut tau) mutable {

@@ -43,7 +43,7 @@ ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Mo
 const std::vector<std::string>& scenario_keys() {
   static const std::vector<std::string> keys = {"name",       "description", "model",   "controller", "reference",
                                                 "duration",   "integrator",  "substeps", "tolerances", "initial",
-                                                "sensors",    "output",      "event",      "plant",   "interaction"};
+                                                "sensors",    "output",      "event",      "plant",   "interaction", "plant_model"};
   return keys;
 }
 
@@ -109,6 +109,103 @@ Model parse_model(const YamlCursor& root, const std::string& base_dir, const Sce
     }
   }
   return model;
+}
+
+// ---- plant_model --------------------------------------------------------------------------
+
+// The keys of plant_model: those of model (without the robot files) plus the links' inertial data.
+const std::vector<std::string>& plant_model_keys() {
+  static const std::vector<std::string> keys = {"K_t",          "D_t",        "B",           "D_m",
+                                                "Gamma",        "gravity",    "motor_torque_limit",
+                                                "motor_speed_limit", "motor_speed_knee", "link_mass",
+                                                "link_com",     "link_inertia"};
+  return keys;
+}
+
+// {scale: s} with s one number or n numbers, each finite and >= 0; nullopt for a set value.
+std::optional<Eigen::VectorXd> scale_of(const YamlCursor& c, int n) {
+  if (!c.node.IsDefined() || !c.node.IsMap()) return std::nullopt;
+  c.only_keys({"scale"});
+  const Eigen::VectorXd s = c.required("scale").as_vector(n);
+  if (!s.allFinite() || (s.array() < 0).any()) c["scale"].fail("expected finite factors >= 0 (one number or " + std::to_string(n) + ")");
+  return s;
+}
+
+// k lists of `width` finite numbers (link_com: 3, link_inertia: 6).
+std::vector<Eigen::VectorXd> per_link_rows(const YamlCursor& c, int k, int width, const std::string& what) {
+  const std::string expected = "expected {scale: s} or " + std::to_string(k) + " lists (one per link) of " + what;
+  if (!c.node.IsDefined() || !c.node.IsSequence() || static_cast<int>(c.node.size()) != k) c.fail(expected);
+  std::vector<Eigen::VectorXd> rows;
+  for (int i = 0; i < k; ++i) {
+    const YamlCursor r = c[static_cast<std::size_t>(i)];
+    if (!r.node.IsSequence()) r.fail(expected);
+    const Eigen::VectorXd v = r.as_vector(width, false);
+    if (!v.allFinite()) r.fail("expected finite numbers: " + what);
+    rows.push_back(v);
+  }
+  return rows;
+}
+
+// The plant's robot: the nominal model with the plant_model overrides (docs/scenarios.md), validated.
+Model parse_plant_model(const YamlCursor& p, const Model& nominal) {
+  p.require_map();
+  p.only_keys(plant_model_keys());
+  Model plant = nominal;
+  const int k = plant.k;
+  for (auto [key, v] : {std::pair{"K_t", &plant.K_t}, {"D_t", &plant.D_t}, {"B", &plant.B}, {"D_m", &plant.D_m},
+                        {"Gamma", &plant.Gamma}, {"motor_torque_limit", &plant.tau_m_max},
+                        {"motor_speed_limit", &plant.dtheta_max}, {"motor_speed_knee", &plant.dtheta_knee}}) {
+    if (!p.has(key)) continue;
+    const YamlCursor c = p[key];
+    if (const auto s = scale_of(c, k)) {
+      // a model built in code may have no limits (empty vectors): nothing to scale
+      if (v->size() == k) *v = v->cwiseProduct(*s);
+    } else {
+      *v = c.as_vector(k);
+    }
+  }
+  // a new no-load speed without its own knee keeps the actuator file's rule: half of it
+  if (p.has("motor_speed_limit") && !p.has("motor_speed_knee") && plant.dtheta_max.size() == k)
+    plant.dtheta_knee = 0.5 * plant.dtheta_max;
+  if (p.has("gravity")) {
+    if (const auto s = scale_of(p["gravity"], 3)) plant.gravity = plant.gravity.cwiseProduct(*s);
+    else plant.gravity = p["gravity"].as_vector(3, false);
+  }
+  if (p.has("link_mass")) {
+    const YamlCursor c = p["link_mass"];
+    const auto s = scale_of(c, k);
+    const Eigen::VectorXd m = s ? *s : c.as_vector(k);
+    for (int i = 0; i < k; ++i) plant.links[static_cast<std::size_t>(i)].mass = s ? m[i] * plant.links[static_cast<std::size_t>(i)].mass : m[i];
+  }
+  if (p.has("link_com")) {
+    const YamlCursor c = p["link_com"];
+    if (const auto s = scale_of(c, k)) {
+      for (int i = 0; i < k; ++i) plant.links[static_cast<std::size_t>(i)].com *= (*s)[i];
+    } else {
+      const auto rows = per_link_rows(c, k, 3, "[x, y, z] [m] in the body frame");
+      for (int i = 0; i < k; ++i) plant.links[static_cast<std::size_t>(i)].com = rows[static_cast<std::size_t>(i)];
+    }
+  }
+  if (p.has("link_inertia")) {
+    const YamlCursor c = p["link_inertia"];
+    if (const auto s = scale_of(c, k)) {
+      for (int i = 0; i < k; ++i) plant.links[static_cast<std::size_t>(i)].inertia *= (*s)[i];
+    } else {
+      const auto rows = per_link_rows(c, k, 6, "[ixx, ixy, ixz, iyy, iyz, izz] [kg m^2] about the CoM (URDF order)");
+      for (int i = 0; i < k; ++i) {
+        const Eigen::VectorXd& r = rows[static_cast<std::size_t>(i)];
+        Eigen::Matrix3d I;
+        I << r[0], r[1], r[2], r[1], r[3], r[4], r[2], r[4], r[5];
+        plant.links[static_cast<std::size_t>(i)].inertia = I;
+      }
+    }
+  }
+  try {
+    require_valid_model(plant);
+  } catch (const Error& e) {
+    p.fail(std::string("the plant model is invalid: ") + e.what());
+  }
+  return plant;
 }
 
 // ---- reference ----------------------------------------------------------------------------
@@ -351,6 +448,8 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
   if (root.has("description")) sc.description = root["description"].as_string();
   sc.model = parse_model(root, base_dir, read);
   const int k = sc.model.k;
+  // the plant's robot, when it differs from the controller's (the controller keeps sc.model)
+  if (root.has("plant_model")) sc.plant_model = parse_plant_model(root["plant_model"], sc.model);
   sc.reference = parse_reference(root, k, base_dir);
   sc.sim.duration = root.required("duration").as_double();
   if (!(sc.sim.duration > 0) || !std::isfinite(sc.sim.duration)) root["duration"].fail("must be a finite time > 0 [s]");
@@ -384,7 +483,8 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
         if (!(*v > 0) || !std::isfinite(*v)) t[key].fail("must be a finite value > 0");
       }
   }
-  // initial state: rest at q0 with θ0 = q0 + K_t⁻¹ g(q0) unless θ0 is given
+  // initial state: rest at q0 with θ0 = q0 + K_t⁻¹ g(q0) unless θ0 is given (the plant's K_t and
+  // g: the robot starts at rest)
   {
     Eigen::VectorXd q0 = Eigen::VectorXd::Zero(k);
     std::optional<Eigen::VectorXd> th0, dq0, dth0;
@@ -396,7 +496,7 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
       if (c.has("dq")) dq0 = c["dq"].as_vector(k);
       if (c.has("dtheta")) dth0 = c["dtheta"].as_vector(k);
     }
-    sc.x0 = equilibrium_state(sc.model, q0);
+    sc.x0 = equilibrium_state(sc.plant(), q0);
     if (th0) sc.x0.segment(k, k) = *th0;
     if (dq0) sc.x0.segment(2 * k, k) = *dq0;
     if (dth0) sc.x0.segment(3 * k, k) = *dth0;

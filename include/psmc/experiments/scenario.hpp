@@ -21,13 +21,20 @@ struct Scenario {
   std::string name;            ///< run name (output files DIR/NAME.csv, key in metrics.json)
   std::string file;            ///< the scenario file ("" when built in code)
   std::string description;     ///< free text
-  Model model;                 ///< the robot, actuator overrides applied, validated
+  Model model;                 ///< the robot, actuator overrides applied, validated (the controller's model)
+  /// The plant's robot when it differs from `model` (`plant_model:`, docs/scenarios.md): the
+  /// simulator, its interactions and the initial rest state use it, the controller, its gain
+  /// design and the loop guard keep `model`. Empty: the plant is `model`.
+  std::optional<Model> plant_model;
   ControllerParams controller; ///< defaults of the model with the scenario's overrides, validated
   ReferenceTrajectory reference;
   SimOptions sim;              ///< plant, sensors, duration, output (T is controller.T)
   Eigen::VectorXd x0;          ///< [4k] initial plant state [q; θ; q̇; θ̇]
   MetricsSpec metrics;         ///< event time and jump per joint (docs/method.md §9)
   InteractionSpec interaction; ///< contacts and forces on link points (docs/interaction.md); empty: none
+
+  /// The model the plant is simulated with: *plant_model if set, else model.
+  const Model& plant() const { return plant_model ? *plant_model : model; }
 };
 
 struct ScenarioResult {
