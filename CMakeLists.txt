@@ -26,6 +26,7 @@ find_package(orocos_kdl REQUIRED)
 find_package(LAPACK REQUIRED)
 find_library(SLICOT_LIBRARY NAMES slicot REQUIRED)
 find_library(TINYXML_LIBRARY NAMES tinyxml REQUIRED)  # urdfdom's XML parser (its headers include tinyxml.h)
+find_package(TBB REQUIRED)  # oneTBB (libtbb-dev): the threads of `psmc sweep` (src/experiments/study.cpp)
 
 # Warnings for our own targets only.
 set(PSMC_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
@@ -106,7 +107,7 @@ target_link_libraries(psmc_io
 target_include_directories(psmc_io SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
 target_link_libraries(psmc_sim
   PUBLIC psmc_io psmc_core
-  PRIVATE ${MUJOCO_LIBRARY} Boost::headers)
+  PRIVATE ${MUJOCO_LIBRARY} Boost::headers TBB::tbb)
 foreach(t psmc_core psmc_io psmc_sim)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -57,5 +57,6 @@ void add_paper_command(CLI::App& app);
 void add_analyze_command(CLI::App& app);
 void add_export_mjcf_command(CLI::App& app);
 void add_tune_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
 
 }  // namespace psmc::cli

@@ -80,6 +80,7 @@ int main(int argc, char** argv) {
   psmc::cli::add_analyze_command(app);
   psmc::cli::add_export_mjcf_command(app);
   psmc::cli::add_tune_command(app);
+  psmc::cli::add_sweep_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

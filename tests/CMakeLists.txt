@@ -17,7 +17,7 @@ else()
   target_link_libraries(psmc_checked
     PUBLIC Eigen3::Eigen yaml-cpp
     PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran
-            Boost::headers ${CMAKE_DL_LIBS})
+            Boost::headers TBB::tbb ${CMAKE_DL_LIBS})
   target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(psmc_checked PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
 endif()

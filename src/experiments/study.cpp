@@ -1,0 +1,485 @@
+// Studies (docs/studies.md): the study file, the runs of a grid × Monte Carlo draws, and the
+// sweep over oneTBB threads with one atomically written row per run.
+#include "psmc/experiments/study.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <optional>
+#include <sstream>
+
+#include "psmc/errors.hpp"
+#include "psmc/experiments/loop_guard.hpp"
+#include "psmc/experiments/scenario.hpp"
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/io/files.hpp"
+#include "psmc/io/json.hpp"
+#include "psmc/io/yaml_util.hpp"
+
+namespace psmc {
+
+namespace fs = std::filesystem;
+
+long Study::points() const {
+  long n = 1;
+  for (const StudyAxis& a : grid) n *= static_cast<long>(a.values.size());
+  return n;
+}
+
+const std::vector<std::string>& study_keys() {
+  static const std::vector<std::string> keys = {"name", "description", "scenario", "set", "grid", "monte_carlo"};
+  return keys;
+}
+
+const std::vector<std::string>& perturbable_keys() {
+  static const std::vector<std::string> keys = {"K_t",  "D_t",   "B",  "D_m", "Gamma", "motor_torque_limit",
+                                                "motor_speed_limit", "motor_speed_knee", "link_mass",
+                                                "link_com", "link_inertia"};
+  return keys;
+}
+
+namespace {
+
+// One-line YAML text of a node (the value of a --set assignment).
+std::string yaml_text(const YAML::Node& n) {
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
+  return s;
+}
+
+// A dotted key whose first part is a scenario key (the rest the scenario reader checks).
+void check_scenario_key(const io::YamlCursor& at, const std::string& key) {
+  const std::string top = key.substr(0, key.find('.'));
+  const auto& keys = io::scenario_keys();
+  if (top.empty() || std::find(keys.begin(), keys.end(), top) == keys.end())
+    at.fail("'" + key + "' is not a scenario key; expected a dotted key starting with one of: " + join(keys));
+}
+
+// A CSV field: quoted when it holds a separator, a quote or a line break.
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+// null (unset) as an empty cell, like a non-finite value
+std::string num(const std::optional<double>& v) { return num(v.value_or(std::nan(""))); }
+
+// Uniform in [0, 1) from 53 bits of a word.
+double unit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
+
+}  // namespace
+
+Study parse_study(const std::string& yaml_text_in, const std::string& name, const std::string& base_dir) {
+  const io::YamlCursor root = io::load_yaml_string(yaml_text_in, name);
+  root.require_map();
+  root.only_keys(study_keys());
+  Study st;
+  st.file = name;
+  st.name = root.has("name") ? root["name"].as_string() : fs::path(name).stem().string();
+  if (st.name.empty()) root["name"].fail("expected a non-empty name");
+  const io::YamlCursor sc = root.required("scenario");
+  const fs::path p(sc.as_string());
+  st.scenario = p.is_absolute() || base_dir.empty() ? p.string() : (fs::path(base_dir) / p).lexically_normal().string();
+  if (!fs::is_regular_file(st.scenario))
+    sc.fail("file not found: " + st.scenario + " (expected a scenario file, relative to the study file)");
+  if (root.has("set")) {
+    const io::YamlCursor s = root["set"];
+    s.require_map();
+    for (const auto& kv : s.node) {
+      const std::string key = kv.first.as<std::string>();
+      check_scenario_key(s[key], key);
+      st.sets.push_back(key + "=" + yaml_text(kv.second));
+    }
+  }
+  if (root.has("grid")) {
+    const io::YamlCursor g = root["grid"];
+    g.require_map();
+    for (const auto& kv : g.node) {
+      const std::string key = kv.first.as<std::string>();
+      const io::YamlCursor a = g[key];
+      check_scenario_key(a, key);
+      if (!a.node.IsSequence() || a.node.size() == 0) a.fail("expected a non-empty list of values");
+      StudyAxis axis{key, {}};
+      for (std::size_t i = 0; i < a.node.size(); ++i) axis.values.push_back(yaml_text(a.node[i]));
+      for (const StudyAxis& other : st.grid)
+        if (other.key == key) a.fail("the axis is given twice");
+      st.grid.push_back(std::move(axis));
+    }
+  }
+  if (root.has("monte_carlo")) {
+    const io::YamlCursor mc = root["monte_carlo"];
+    mc.require_map();
+    mc.only_keys({"draws", "seed", "plant_model"});
+    st.monte_carlo = true;
+    st.draws = mc.required("draws").as_int();
+    if (st.draws < 1) mc["draws"].fail("must be an integer >= 1");
+    if (mc.has("seed")) {
+      const int seed = mc["seed"].as_int();
+      if (seed < 0) mc["seed"].fail("must be an integer >= 0");
+      st.seed = static_cast<std::uint64_t>(seed);
+    }
+    const io::YamlCursor pm = mc.required("plant_model");
+    pm.require_map();
+    pm.only_keys(perturbable_keys());
+    for (const auto& kv : pm.node) {
+      const std::string key = kv.first.as<std::string>();
+      const io::YamlCursor c = pm[key];
+      c.require_map();
+      c.only_keys({"relative", "distribution"});
+      StudyPerturbation pert{key, c.required("relative").as_finite(), Distribution::uniform};
+      if (!(pert.relative >= 0)) c["relative"].fail("must be a finite fraction >= 0 (0.2: +-20 %)");
+      if (c.has("distribution")) {
+        const std::string d = c["distribution"].as_string();
+        if (d == "uniform") pert.distribution = Distribution::uniform;
+        else if (d == "normal") pert.distribution = Distribution::normal;
+        else c["distribution"].fail("expected uniform or normal, got '" + d + "'");
+      }
+      if (pert.distribution == Distribution::uniform && pert.relative >= 1)
+        c["relative"].fail("must be < 1 for a uniform draw (the factor 1 - r must stay > 0)");
+      st.perturbations.push_back(pert);
+    }
+    if (st.perturbations.empty()) pm.fail("expected at least one parameter to perturb");
+  }
+  return st;
+}
+
+Study load_study(const std::string& path, const std::vector<std::string>& extra_sets) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "", "cannot open the study file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  Study st = parse_study(ss.str(), path, fs::path(path).parent_path().string());
+  st.sets.insert(st.sets.end(), extra_sets.begin(), extra_sets.end());
+  return st;
+}
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+std::uint64_t run_seed(std::uint64_t seed, long run) { return splitmix64(seed ^ static_cast<std::uint64_t>(run)); }
+
+StudyRun study_run(const Study& study, long run, int k) {
+  StudyRun r;
+  r.run = run;
+  r.point = run / study.draws;
+  r.draw = static_cast<int>(run % study.draws);
+  r.overrides = study.sets;
+  // the point's axis values, the last axis fastest
+  r.axis_values.resize(study.grid.size());
+  long rest = r.point;
+  for (std::size_t a = study.grid.size(); a-- > 0;) {
+    const auto n = static_cast<long>(study.grid[a].values.size());
+    r.axis_values[a] = study.grid[a].values[static_cast<std::size_t>(rest % n)];
+    rest /= n;
+  }
+  for (std::size_t a = 0; a < study.grid.size(); ++a) r.overrides.push_back(study.grid[a].key + "=" + r.axis_values[a]);
+  if (!study.monte_carlo) return r;
+  // the draws: a SplitMix64 sequence from the run's seed, perturbation by perturbation, joint by joint
+  std::uint64_t state = run_seed(study.seed, run);
+  auto next = [&state]() { return unit(state = splitmix64(state)); };
+  r.factors.resize(static_cast<Eigen::Index>(study.perturbations.size()), k);
+  for (std::size_t i = 0; i < study.perturbations.size(); ++i) {
+    const StudyPerturbation& p = study.perturbations[i];
+    std::string scale;
+    for (int j = 0; j < k; ++j) {
+      double f;
+      if (p.distribution == Distribution::uniform) {
+        f = 1.0 + p.relative * (2.0 * next() - 1.0);
+      } else {
+        // Box–Muller: z = sqrt(−2 ln u1) cos(2π u2), u1 in (0, 1]
+        const double u1 = 1.0 - next(), u2 = next();
+        f = 1.0 + p.relative * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+      }
+      r.factors(static_cast<Eigen::Index>(i), j) = f;
+      char buf[40];
+      std::snprintf(buf, sizeof buf, "%s%.17g", j ? ", " : "", f);
+      scale += buf;
+    }
+    r.overrides.push_back("plant_model." + p.key + "={scale: [" + scale + "]}");
+  }
+  return r;
+}
+
+namespace {
+
+const char* const kJointMetrics[] = {"overshoot_pct",       "rise_time_s",         "settling_time_s",
+                                     "rms_error_rad",       "peak_tau_m",          "peak_tau_m_commanded",
+                                     "saturated_samples",   "peak_dtau_m",         "peak_dq_after_event",
+                                     "dq_sign_changes_after_event", "tau_m_chatter_amplitude"};
+constexpr int kJointMetricCount = sizeof kJointMetrics / sizeof kJointMetrics[0];
+
+// The cells of one joint's metrics, in kJointMetrics order (null: empty).
+std::vector<std::string> joint_cells(const JointMetrics& m) {
+  const double nan = std::nan("");
+  return {num(m.overshoot_pct), num(m.rise_time_s), num(m.settling_time_s), num(m.rms_error_rad), num(m.peak_tau_m),
+          num(m.peak_tau_m_commanded), num(static_cast<double>(m.saturated_samples)), num(m.peak_dtau_m),
+          num(m.peak_dq_after_event),
+          num(m.dq_sign_changes_after_event ? static_cast<double>(m.dq_sign_changes_after_event.value_or(0)) : nan),
+          num(m.tau_m_chatter_amplitude)};
+}
+
+// The resolved study as JSON (study.json's "study", and what the fingerprint hashes).
+std::string study_json(const Study& st) {
+  std::string s = "{\"name\": " + io::json_string(st.name) + ", \"file\": " + io::json_string(st.file) +
+                  ", \"scenario\": " + io::json_string(st.scenario) + ", \"set\": [";
+  for (std::size_t i = 0; i < st.sets.size(); ++i) s += (i ? ", " : "") + io::json_string(st.sets[i]);
+  s += "], \"grid\": [";
+  for (std::size_t a = 0; a < st.grid.size(); ++a) {
+    s += std::string(a ? ", " : "") + "{\"key\": " + io::json_string(st.grid[a].key) + ", \"values\": [";
+    for (std::size_t i = 0; i < st.grid[a].values.size(); ++i) s += (i ? ", " : "") + io::json_string(st.grid[a].values[i]);
+    s += "]}";
+  }
+  s += "], \"points\": " + std::to_string(st.points()) + ", \"draws\": " + std::to_string(st.draws) +
+       ", \"runs\": " + std::to_string(st.runs());
+  if (st.monte_carlo) {
+    s += ", \"monte_carlo\": {\"seed\": " + std::to_string(st.seed) + ", \"plant_model\": [";
+    for (std::size_t i = 0; i < st.perturbations.size(); ++i) {
+      const StudyPerturbation& p = st.perturbations[i];
+      s += std::string(i ? ", " : "") + "{\"key\": " + io::json_string(p.key) + ", \"relative\": " +
+           io::json_number(p.relative) + ", \"distribution\": \"" +
+           (p.distribution == Distribution::uniform ? "uniform" : "normal") + "\"}";
+    }
+    s += "]}";
+  }
+  return s + "}";
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// FNV-1a 64 of the text, in hex.
+std::string fingerprint(const std::string& text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+std::string run_file(const std::string& dir, long run) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "/runs/%05ld.csv", run);
+  return dir + buf;
+}
+
+// The directory for this study: created, or resumed (same fingerprint), or refused / cleared.
+void prepare_study_directory(const std::string& dir, const std::string& key, bool force) {
+  io::ensure_directory(dir);
+  const std::string key_file = dir + "/study.key";
+  const bool empty = fs::is_empty(dir);
+  const bool same = fs::exists(key_file) && read_file(key_file) == key + "\n";
+  if (!empty && !same) {
+    if (!force)
+      throw InputError("", "--out " + dir,
+                       fs::exists(key_file) ? "holds the results of another study (or of this one changed); use another "
+                                              "directory or --force to replace them"
+                                            : "is not empty and holds no study; use an empty directory or --force");
+    // only what a sweep writes is removed
+    fs::remove_all(dir + "/runs");
+    for (const char* f : {"results.csv", "study.json", "study.key"}) fs::remove(dir + "/" + f);
+  }
+  io::ensure_directory(dir + "/runs");
+  if (!same) io::write_text_atomically(key_file, key + "\n");
+}
+
+}  // namespace
+
+StudySummary run_study(const Study& study, const std::string& dir, const StudyOptions& opt) {
+  const auto t_start = std::chrono::steady_clock::now();
+  auto seconds_since = [](std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const std::string resolved = study_json(study);
+  prepare_study_directory(dir, fingerprint(resolved + "\n" + read_file(study.scenario)), opt.force);
+  tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
+
+  // every grid point's scenario read and checked, and its nominal loop guarded, before any run
+  const long P = study.points(), R = study.runs();
+  std::vector<std::optional<Scenario>> points(static_cast<std::size_t>(P));
+  std::vector<bool> stable(static_cast<std::size_t>(P), true);
+  std::vector<std::string> point_error(static_cast<std::size_t>(P));
+  constexpr int k_unknown = 0;  // no perturbation: the joint count is not needed
+  // the grid alone (its run p is point p, unperturbed)
+  Study grid_only = study;
+  grid_only.monte_carlo = false;
+  grid_only.draws = 1;
+  grid_only.perturbations.clear();
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<long>(0, P, 1), [&](const tbb::blocked_range<long>& range) {
+      for (long p = range.begin(); p < range.end(); ++p) {
+        const auto i = static_cast<std::size_t>(p);
+        try {
+          // the point without perturbation: the scenario, the study's sets and the axes
+          points[i] = io::load_scenario(study.scenario, study_run(grid_only, p, k_unknown).overrides);
+          stable[i] = check_loop_guard(*points[i]).stable;
+        } catch (const Error& e) {
+          point_error[i] = e.what();
+        }
+      }
+    }, tbb::simple_partitioner());
+  });
+  for (long p = 0; p < P; ++p)
+    if (!point_error[static_cast<std::size_t>(p)].empty()) {
+      const std::vector<std::string>& axes = study_run(grid_only, p, k_unknown).axis_values;
+      std::string where;
+      for (std::size_t a = 0; a < axes.size(); ++a) where += (a ? ", " : "") + study.grid[a].key + "=" + axes[a];
+      throw InputError(study.file, "grid point " + std::to_string(p) + (where.empty() ? "" : " (" + where + ")"),
+                       point_error[static_cast<std::size_t>(p)]);
+    }
+  const int k = points[0]->model.k;
+  for (long p = 1; p < P; ++p)
+    if (points[static_cast<std::size_t>(p)]->model.k != k)
+      throw InputError(study.file, "grid", "every grid point must have a robot of the same number of joints");
+  const std::vector<Interaction>& items = points[0]->interaction.items;
+
+  // the header: run, place, status, the axes, the factors, the metrics per joint and per interaction
+  std::string header = "run,point,draw,status";
+  for (const StudyAxis& a : study.grid) header += "," + csv_field(a.key);
+  for (const StudyPerturbation& p : study.perturbations)
+    for (int j = 1; j <= k; ++j) header += "," + p.key + "_scale_" + std::to_string(j);
+  for (int m = 0; m < kJointMetricCount; ++m)
+    for (int j = 1; j <= k; ++j) header += std::string(",") + kJointMetrics[m] + "_" + std::to_string(j);
+  for (const Interaction& it : items) header += "," + csv_field("peak_force_N_" + it.name) + "," + csv_field("impulse_Ns_" + it.name);
+
+  // the runs recorded by an earlier sweep of this study
+  StudySummary sum;
+  sum.runs = R;
+  std::vector<std::string> rows(static_cast<std::size_t>(R));
+  std::vector<long> todo;
+  for (long r = 0; r < R; ++r) {
+    const std::string f = run_file(dir, r);
+    std::string row = fs::exists(f) ? read_file(f) : std::string();
+    if (!row.empty() && row.back() == '\n' && row.rfind(std::to_string(r) + ",", 0) == 0) {
+      row.pop_back();
+      rows[static_cast<std::size_t>(r)] = row;
+      ++sum.reused;
+    } else {
+      todo.push_back(r);
+    }
+  }
+  std::mutex mu;
+  StudyProgress prog;
+  prog.total = R;
+  prog.done = prog.reused = sum.reused;
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t t = range.begin(); t < range.end(); ++t) {
+        if (opt.stop && opt.stop->load()) return;
+        const auto t0 = std::chrono::steady_clock::now();
+        const long run = todo[t];
+        const StudyRun r = study_run(study, run, k);
+        const auto p = static_cast<std::size_t>(r.point);
+        std::string status;
+        std::optional<ScenarioResult> res;
+        if (!stable[p]) {
+          status = "refused";  // the guard on the nominal loop (docs/stability.md)
+        } else {
+          try {
+            Scenario sc = study.monte_carlo ? io::load_scenario(study.scenario, r.overrides) : *points[p];
+            sc.sim.keep_log = false;
+            sc.sim.keep_trace = false;
+            sc.sim.stop = opt.stop;
+            res = run_scenario(sc);
+            if (res->sim.health().interrupted) return;  // not recorded: run again on resume
+            status = to_string(res->sim.health().status);
+          } catch (const Error& e) {
+            status = "invalid";
+            std::lock_guard<std::mutex> lock(mu);
+            std::fprintf(stderr, "psmc sweep: run %ld invalid: %s\n", run, e.what());
+          }
+        }
+        std::string row = std::to_string(run) + "," + std::to_string(r.point) + "," + std::to_string(r.draw) + "," + status;
+        for (const std::string& v : r.axis_values) row += "," + csv_field(v);
+        for (Eigen::Index i = 0; i < r.factors.rows(); ++i)
+          for (int j = 0; j < k; ++j) row += "," + num(r.factors(i, j));
+        if (res && static_cast<int>(res->metrics.joints.size()) == k) {
+          // metric-major like the header
+          std::vector<std::string> cells(static_cast<std::size_t>(kJointMetricCount * k));
+          for (int j = 0; j < k; ++j) {
+            const std::vector<std::string> one = joint_cells(res->metrics.joints[static_cast<std::size_t>(j)]);
+            for (int m = 0; m < kJointMetricCount; ++m) cells[static_cast<std::size_t>(m * k + j)] = one[static_cast<std::size_t>(m)];
+          }
+          for (const std::string& c : cells) row += "," + c;
+        } else {
+          row += std::string(static_cast<std::size_t>(kJointMetricCount * k), ',');
+        }
+        for (std::size_t i = 0; i < items.size(); ++i) {
+          const bool have = res && res->interaction && i < res->interaction->items.size();
+          row += "," + (have ? num(res->interaction->items[i].peak_force_N) : std::string());
+          row += "," + (have ? num(res->interaction->items[i].impulse_Ns) : std::string());
+        }
+        io::write_text_atomically(run_file(dir, run), row + "\n");
+        std::lock_guard<std::mutex> lock(mu);
+        rows[static_cast<std::size_t>(run)] = std::move(row);
+        ++prog.done;
+        if (status != "ok") ++prog.not_ok;
+        sum.task_time_s += seconds_since(t0);
+        if (res) sum.sim_time_s += res->sim.wall_time_s;
+        prog.elapsed_s = seconds_since(t_start);
+        if (opt.progress) opt.progress(prog);
+      }
+    }, tbb::simple_partitioner());
+  });
+  sum.wall_time_s = seconds_since(t_start);
+  for (const std::string& row : rows) {
+    if (row.empty()) {
+      sum.interrupted = true;
+      continue;
+    }
+    // the status is the fourth field
+    std::size_t c = 0;
+    for (int i = 0; i < 3; ++i) c = row.find(',', c) + 1;
+    const std::string s = row.substr(c, row.find(',', c) - c);
+    (s == "ok" ? sum.ok : s == "faulted" ? sum.faulted : s == "diverged" ? sum.diverged : s == "refused" ? sum.refused : sum.invalid)++;
+  }
+  if (sum.interrupted) return sum;
+  std::string csv = header + "\n";
+  for (const std::string& row : rows) csv += row + "\n";
+  io::write_text_atomically(dir + "/results.csv", csv);
+  const long ran = R - sum.reused;
+  std::string js = "{\n  \"study\": " + resolved + ",\n  \"joints\": " + std::to_string(k) + ",\n  \"counts\": {\"ok\": " +
+                   std::to_string(sum.ok) + ", \"faulted\": " + std::to_string(sum.faulted) + ", \"diverged\": " +
+                   std::to_string(sum.diverged) + ", \"refused\": " + std::to_string(sum.refused) + ", \"invalid\": " +
+                   std::to_string(sum.invalid) + "},\n  \"timings\": {\"threads\": " +
+                   std::to_string(opt.threads > 0 ? opt.threads : tbb::this_task_arena::max_concurrency()) +
+                   ", \"runs_this_sweep\": " + std::to_string(ran) + ", \"reused\": " + std::to_string(sum.reused) +
+                   ", \"wall_time_s\": " + io::json_number(sum.wall_time_s) + ", \"task_time_s\": " +
+                   io::json_number(sum.task_time_s) + ", \"sim_time_s\": " + io::json_number(sum.sim_time_s) +
+                   ", \"overhead_fraction\": " +
+                   io::json_number(sum.sim_time_s > 0 ? (sum.task_time_s - sum.sim_time_s) / sum.sim_time_s : 0.0) + "}\n}\n";
+  io::write_text_atomically(dir + "/study.json", js);
+  return sum;
+}
+
+}  // namespace psmc
