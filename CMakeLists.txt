@@ -138,11 +138,11 @@ add_library(psmc INTERFACE)
 add_library(psmc::psmc ALIAS psmc)
 target_link_libraries(psmc INTERFACE psmc_sim psmc_io psmc_core)
 
-# The build tree as a data prefix: build/share/psmc/{models,scenarios,tools} link to the source
+# The build tree as a data prefix: build/share/psmc/{models,scenarios,studies,tools} link to the source
 # tree, so the libraries in build/ find the data next to them as installed ones do in
 # <prefix>/share/psmc (src/io/paths.cpp); no source path is compiled into a library.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/psmc)
-foreach(d models scenarios tools)
+foreach(d models scenarios studies tools)
   if(NOT EXISTS ${CMAKE_BINARY_DIR}/share/psmc/${d})
     file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${d} ${CMAKE_BINARY_DIR}/share/psmc/${d} SYMBOLIC)
   endif()
@@ -190,7 +190,7 @@ install(TARGETS psmc_core psmc_io psmc_sim psmc EXPORT psmcTargets
 install(TARGETS psmc_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/psmc DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # the shipped data (src/io/paths.cpp finds it from the libraries' location); not the developer tools
-install(DIRECTORY models scenarios tools DESTINATION ${CMAKE_INSTALL_DATADIR}/psmc
+install(DIRECTORY models scenarios studies tools DESTINATION ${CMAKE_INSTALL_DATADIR}/psmc
   PATTERN check_includes.py EXCLUDE PATTERN __pycache__ EXCLUDE)
 install(EXPORT psmcTargets NAMESPACE psmc:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psmc)
 configure_package_config_file(cmake/psmcConfig.cmake.in ${CMAKE_BINARY_DIR}/psmcConfig.cmake

@@ -29,7 +29,7 @@ echo "install_test: installed and moved to $p"
 
 # 1. nothing installed knows the source or the build tree
 if grep -rlF -e "$src" -e "$build" "$p"; then fail "the installed files above name $src or $build"; fi
-for d in bin/psmc include/psmc/control/controller.hpp share/psmc/models/compact4.urdf share/psmc/scenarios/step.yaml; do
+for d in bin/psmc include/psmc/control/controller.hpp share/psmc/models/compact4.urdf share/psmc/scenarios/step.yaml share/psmc/studies/lambda_sweep.yaml; do
   [ -e "$p/$d" ] || fail "$d not installed"
 done
 [ -e "$p/share/psmc/tools/check_includes.py" ] && fail "the developer tool check_includes.py is installed"
