@@ -22,9 +22,21 @@ namespace fs = std::filesystem;
 
 const std::string kStep = std::string(PSMC_SOURCE_DIR) + "/scenarios/step.yaml";
 
-// A fresh directory under the system's temporary one.
+// This binary's directory under the system's temporary one, removed when the binary ends.
+const fs::path& test_root() {
+  static const struct Root {
+    fs::path path = fs::temp_directory_path() / ("psmc_test_study_" + std::to_string(getpid()));
+    ~Root() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  } root;
+  return root.path;
+}
+
+// A fresh directory under test_root().
 std::string fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("psmc_test_study_" + std::to_string(getpid())) / name;
+  const fs::path d = test_root() / name;
   fs::remove_all(d);
   fs::create_directories(d);
   return d.string();
