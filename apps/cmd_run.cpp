@@ -96,7 +96,8 @@ void add_run_command(CLI::App& app) {
     Scenario run_sc = sc;
     run_sc.sim.keep_trace = false;
     run_sc.sim.keep_log = false;
-    LogStreamRecorder csv_rows(run_sc.model, run_sc.sim.log_every, [&csv](const double* row, int cols) { csv.row(row, cols); });
+    // the log's τ_t is the plant's transmission torque (plant_model:, docs/scenarios.md)
+    LogStreamRecorder csv_rows(run_sc.plant(), run_sc.sim.log_every, [&csv](const double* row, int cols) { csv.row(row, cols); });
     run_sc.sim.recorders = {&csv_rows};
     run_sc.sim.stop = stop.flag();
     const ScenarioResult res = run_scenario(run_sc);
@@ -113,7 +114,7 @@ void add_run_command(CLI::App& app) {
     // plant and integrator: the MuJoCo plant steps with MuJoCo's RK4 at T / substeps
     const IntegratorOptions& io = sc.sim.plant.integrator;
     const std::string integ = io.method == Integrator::rk4
-                                  ? "rk4 x" + std::to_string(resolve_integrator(sc.model, sc.controller.T, io).substeps) +
+                                  ? "rk4 x" + std::to_string(resolve_integrator(sc.plant(), sc.controller.T, io).substeps) +
                                         (io.substeps == 0 ? " (auto)" : "")
                                   : std::string("dopri5");
     const std::string plant = (sc.sim.plant.kind == PlantKind::mujoco ? "MuJoCo plant, " : "own plant, ") + integ;

@@ -3,6 +3,13 @@
 // bad keys are named.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
 
 #include "psmc/experiments/scenario.hpp"
@@ -119,6 +126,41 @@ TEST(PlantModel, BadKeysAreNamed) {
   expect_rejected("plant_model: {link_mass: -1}\n", {"plant_model", "plant model is invalid"});
   expect_rejected("plant_model: 3\n", {"plant_model"});
   expect_rejected("", {"--set plant_model.B", "scale"}, {"plant_model.B={scale: abc}"});
+}
+
+TEST(PlantModel, RunCommandLogsThePlantsTransmissionTorque) {
+  // psmc run streams its log through its own recorder: τ_t = K_t (θ − q) + D_t (θ̇ − q̇) of the plant
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("psmc_test_plant_model_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string file = (dir / "pmrun.yaml").string();
+  { std::ofstream(file) << kBase << "plant_model: {K_t: {scale: 1.5}}\n"; }
+  const std::string cmd = std::string(PSMC_CLI) + " run " + file + " --out " + (dir / "out").string() + " > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream in(dir / "out" / "pmrun.csv");
+  std::string header, line;
+  std::getline(in, header);
+  std::map<std::string, std::size_t> col;
+  {
+    std::stringstream ss(header);
+    std::size_t i = 0;
+    for (std::string name; std::getline(ss, name, ',');) col[name] = i++;
+  }
+  for (int r = 0; r <= 150; ++r) ASSERT_TRUE(std::getline(in, line));
+  std::vector<double> v;
+  {
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+  }
+  fs::remove_all(dir);
+  const Model nominal = parse("").model;
+  const double defl = v[col.at("theta2")] - v[col.at("q2")], rate = v[col.at("dtheta2")] - v[col.at("dq2")];
+  const double tau_t = v[col.at("tau_t2")];
+  const double plant = 1.5 * nominal.K_t[1] * defl + nominal.D_t[1] * rate;
+  const double nom = nominal.K_t[1] * defl + nominal.D_t[1] * rate;
+  ASSERT_GT(std::abs(tau_t), 0.1);
+  EXPECT_NEAR(tau_t, plant, 1e-4 * std::abs(plant) + 1e-6);
+  EXPECT_GT(std::abs(tau_t - nom), 0.1 * std::abs(tau_t));
 }
 
 }  // namespace
