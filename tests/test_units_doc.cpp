@@ -18,6 +18,7 @@
 #include "psmc/experiments/interaction_report.hpp"
 #include "psmc/experiments/scenario_file.hpp"
 #include "psmc/experiments/sim_output.hpp"
+#include "psmc/experiments/study.hpp"
 #include "test_files.hpp"
 
 namespace {
@@ -164,6 +165,38 @@ TEST(UnitsDoc, EveryColumnAndMetricsKeyOfRealRunsHasAUnit) {
   const std::vector<std::string> force = header_patterns(d / "wall_force.csv");
   ASSERT_EQ(force.size(), 2u);
   for (const std::string& c : force) EXPECT_TRUE(table.at("force CSV").count(c)) << "force CSV column " << c;
+  fs::remove_all(d);
+}
+
+TEST(UnitsDoc, EveryColumnOfAStudysResultsHasAUnit) {
+  const auto table = units_table();
+  ASSERT_TRUE(table.count("results CSV"));
+  const std::set<std::string>& rows = table.at("results CSV");
+  const fs::path d = fs::temp_directory_path() / ("psmc_units_study_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  // a grid axis, a perturbation and an interaction item (the wall)
+  const psmc::Study st = psmc::parse_study("scenario: " + std::string(PSMC_SOURCE_DIR) +
+                                               "/scenarios/wall.yaml\nset: {duration: 0.2}\n"
+                                               "grid: {controller.kind: [pd]}\n"
+                                               "monte_carlo: {draws: 1, plant_model: {B: {relative: 0.1}}}\n",
+                                           "units_study.yaml", "");
+  psmc::run_study(st, d.string());
+  std::size_t columns = 0, items = 0;
+  for (const std::string& c : header_patterns(d / "results.csv")) {
+    ++columns;
+    if (c == "controller.kind") {
+      EXPECT_TRUE(rows.count("<axis key>"));
+    } else if (c.rfind("peak_force_N_", 0) == 0 || c.rfind("impulse_Ns_", 0) == 0) {
+      EXPECT_TRUE(rows.count(c.substr(0, c.rfind('_') + 1) + "<item>")) << "results.csv column " << c;
+      ++items;
+    } else if (c.find("_scale_") != std::string::npos) {
+      EXPECT_TRUE(rows.count("{KEY}_scale_{i}")) << "results.csv column " << c;
+    } else {
+      EXPECT_TRUE(rows.count(c)) << "results.csv column " << c << " is not in docs/units.md";
+    }
+  }
+  EXPECT_EQ(items, 2u);
+  EXPECT_EQ(columns, 4u + 1 + 4 + 11 * 4 + 2);
   fs::remove_all(d);
 }
 
