@@ -58,5 +58,6 @@ void add_analyze_command(CLI::App& app);
 void add_export_mjcf_command(CLI::App& app);
 void add_tune_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
+void add_sweep_command(CLI::App& app);
 
 }  // namespace psmc::cli

@@ -17,7 +17,7 @@ else()
   target_link_libraries(psmc_checked
     PUBLIC Eigen3::Eigen yaml-cpp
     PRIVATE ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${MUJOCO_LIBRARY} ${SLICOT_LIBRARY} ${LAPACK_LIBRARIES} gfortran
-            Boost::headers ${CMAKE_DL_LIBS})
+            Boost::headers TBB::tbb ${CMAKE_DL_LIBS})
   target_compile_definitions(psmc_checked PUBLIC EIGEN_RUNTIME_NO_MALLOC)
   target_compile_options(psmc_checked PRIVATE ${PSMC_WARNINGS} ${PSMC_CHECKED_FLAGS})
 endif()
@@ -51,6 +51,10 @@ gtest_discover_tests(psmc_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_
 add_test(NAME include_rules COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py ${CMAKE_SOURCE_DIR})
 add_test(NAME include_rules_fixture COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/include_rules_fixture/check.sh
          /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py)
+
+# The shipped study (docs/studies.md), its runs shortened: `psmc sweep` end to end on 2 threads.
+add_test(NAME study_lambda_sweep COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped_study.sh $<TARGET_FILE:psmc_cli>
+         ${CMAKE_BINARY_DIR}/studies/lambda_sweep WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 
 # The relocatable install (tests/install_test.sh): install, move the prefix, build examples/
 # against it, run the example and the installed CLI. Not in the sanitizer and fuzz builds, whose
