@@ -40,6 +40,18 @@ def thin(values, step):
     return values[::step]
 
 
+def save_png_and_svg(fig, out_dir, stem):
+    """OUT_DIR/STEM.png and .svg (written atomically), then the figure is closed; returns the paths."""
+    fig.tight_layout()
+    written = []
+    for ext in ("png", "svg"):
+        path = os.path.join(out_dir, f"{stem}.{ext}")
+        save_figure(fig, path, dpi=110)
+        written.append(path)
+    plt.close(fig)
+    return written
+
+
 def mark_events(ax, run):
     """Vertical lines at the first fault and the first divergence."""
     for key, colour, label in (("fault_time_s", "tab:orange", "fault"), ("divergence_time_s", "tab:red", "diverged")):
@@ -67,14 +79,7 @@ def panel_figure(name, run, log, k, step, out_dir, title, series, ylabel, gamma=
     axes[0][0].legend(loc="upper right", fontsize=7, ncol=3)
     axes[-1][0].set_xlabel("t [s]")
     fig.suptitle(f"{name}: {title} ({run.get('controller', '')}, status {run.get('status', '?')})", fontsize=10)
-    fig.tight_layout()
-    written = []
-    for ext in ("png", "svg"):
-        path = os.path.join(out_dir, f"{name}_{title.split()[0].lower()}.{ext}")
-        save_figure(fig, path, dpi=110)
-        written.append(path)
-    plt.close(fig)
-    return written
+    return save_png_and_svg(fig, out_dir, f"{name}_{title.split()[0].lower()}")
 
 
 def interaction_figure(name, run, force, step, out_dir):
@@ -93,14 +98,7 @@ def interaction_figure(name, run, force, step, out_dir):
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=7)
     fig.suptitle(f"{name}: interaction ({run.get('controller', '')}, status {run.get('status', '?')})", fontsize=10)
-    fig.tight_layout()
-    written = []
-    for ext in ("png", "svg"):
-        path = os.path.join(out_dir, f"{name}_interaction.{ext}")
-        save_figure(fig, path, dpi=110)
-        written.append(path)
-    plt.close(fig)
-    return written
+    return save_png_and_svg(fig, out_dir, f"{name}_interaction")
 
 
 def main(argv):
