@@ -11,6 +11,8 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "psmc/errors.hpp"
+#include "psmc/experiments/report.hpp"
 #include "psmc/experiments/study.hpp"
 
 namespace psmc::cli {
@@ -21,6 +23,8 @@ void add_sweep_command(CLI::App& app) {
     int jobs = 0;
     bool force = false;
     std::vector<std::string> sets;
+    std::string plot = "overshoot_pct_1";
+    bool no_plot = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("sweep", "run a study (YAML): a grid of scenario keys x Monte Carlo plant draws, "
@@ -30,6 +34,8 @@ void add_sweep_command(CLI::App& app) {
   sub->add_option("-j,--jobs", o->jobs, "worker threads (default 0: every core)")->check(CLI::NonNegativeNumber);
   sub->add_flag("--force", o->force, "replace the results of another study in the output directory");
   sub->add_option("--set", o->sets, "override a scenario key of every run: dotted.key=YAML value (repeatable)");
+  sub->add_option("--plot", o->plot, "the results.csv column the figures show (default overshoot_pct_1; docs/studies.md)");
+  sub->add_flag("--no-plot", o->no_plot, "draw no figures");
   sub->callback([o]() {
     const Study study = load_study(o->study, o->sets);
     const std::string dir = o->out.empty() ? "out/" + study.name : o->out;
@@ -59,6 +65,16 @@ void add_sweep_command(CLI::App& app) {
                 "loop guard, %ld invalid; %.2f s\n",
                 study.name.c_str(), s.runs, s.reused, s.ok, s.faulted, s.diverged, s.refused, s.invalid, s.wall_time_s);
     std::printf("wrote %s/results.csv and %s/study.json\n", dir.c_str(), dir.c_str());
+    // the figures (tools/plot_study.py): a heatmap over two grid axes, the draws' distribution
+    if (o->no_plot) return;
+    const auto python = io::find_plot_python();
+    if (!python) {
+      std::fprintf(stderr, "warning: no figures: no Python interpreter with matplotlib (tried /usr/bin/python3 and python3)\n");
+      return;
+    }
+    const int rc = io::run_plot_tool(*python, dir, "plot_study.py", {o->plot});
+    if (rc == 2) throw InputError(o->study, "--plot", "'" + o->plot + "' is not a column of " + dir + "/results.csv");
+    if (rc != 0) std::fprintf(stderr, "warning: tools/plot_study.py failed (exit status %d)\n", rc);
   });
 }
 

@@ -361,4 +361,39 @@ TEST(Cli, ExportedSceneHasTheObstaclesAndTheInitialStateAndLoadsInMujoco) {
   EXPECT_EQ(mj_name2id(a.model, mjOBJ_CAMERA, "overview") >= 0, true);
 }
 
+TEST(Cli, SweepDrawsItsFigures) {
+  // a Monte Carlo study on one grid axis: the metric per point, its CDF over the draws, the ok fraction
+  const fs::path d = fresh_dir("sweep_plot");
+  fs::create_directories(d);
+  std::ofstream(d / "mc.yaml") << "name: mc\nscenario: " << kScenarios << "/step.yaml\nset: {duration: 0.4}\n"
+                               << "grid:\n  controller.kind: [psmc, pd]\n"
+                               << "monte_carlo:\n  draws: 3\n  seed: 3\n  plant_model:\n    B: {relative: 0.2}\n";
+  std::string out, err;
+  ASSERT_EQ(cli("sweep '" + (d / "mc.yaml").string() + "' --out '" + (d / "mc").string() + "' --plot rms_error_rad_1", out, err),
+            0)
+      << err;
+  for (const char* f : {"plot_rms_error_rad_1", "plot_rms_error_rad_1_cdf", "plot_ok_fraction"})
+    for (const char* ext : {".png", ".svg"}) {
+      const fs::path p = d / "mc" / (std::string(f) + ext);
+      EXPECT_TRUE(fs::exists(p) && fs::file_size(p) > 1000) << p;
+    }
+  // the shipped two-axis study: the heatmap; --no-plot draws nothing; an unknown metric is exit 2
+  ASSERT_EQ(cli("sweep " + kSource + "/studies/lambda_sweep.yaml --set duration=0.3 --out '" + (d / "lam").string() + "'", out,
+                err),
+            0)
+      << err;
+  EXPECT_TRUE(fs::exists(d / "lam" / "plot_overshoot_pct_1.png"));
+  ASSERT_EQ(cli("sweep " + kSource + "/studies/lambda_sweep.yaml --set duration=0.3 --no-plot --out '" + (d / "np").string() + "'",
+                out, err),
+            0)
+      << err;
+  EXPECT_FALSE(fs::exists(d / "np" / "plot_overshoot_pct_1.png"));
+  EXPECT_EQ(cli("sweep " + kSource + "/studies/lambda_sweep.yaml --set duration=0.3 --plot nonsense --out '" +
+                    (d / "lam").string() + "'",
+                err),
+            2);
+  EXPECT_TRUE(has(err, "'nonsense' is not a column")) << err;
+  fs::remove_all(d);
+}
+
 }  // namespace
