@@ -52,9 +52,11 @@ add_test(NAME include_rules COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/c
 add_test(NAME include_rules_fixture COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/include_rules_fixture/check.sh
          /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_includes.py)
 
-# The shipped study (docs/studies.md), its runs shortened: `psmc sweep` end to end on 2 threads.
+# The shipped studies (docs/studies.md), their runs shortened: `psmc sweep` end to end on 2 threads.
 add_test(NAME study_lambda_sweep COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped_study.sh $<TARGET_FILE:psmc_cli>
-         ${CMAKE_BINARY_DIR}/studies/lambda_sweep WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+         studies/lambda_sweep.yaml ${CMAKE_BINARY_DIR}/studies/lambda_sweep 10 0.5 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+add_test(NAME study_robustness_step COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped_study.sh $<TARGET_FILE:psmc_cli>
+         studies/robustness_step.yaml ${CMAKE_BINARY_DIR}/studies/robustness_step 800 0.3 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 
 # The relocatable install (tests/install_test.sh): install, move the prefix, build examples/
 # against it, run the example and the installed CLI. Not in the sanitizer and fuzz builds, whose
