@@ -57,6 +57,8 @@ add_test(NAME study_lambda_sweep COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/run
          studies/lambda_sweep.yaml ${CMAKE_BINARY_DIR}/studies/lambda_sweep 10 0.5 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 add_test(NAME study_robustness_step COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped_study.sh $<TARGET_FILE:psmc_cli>
          studies/robustness_step.yaml ${CMAKE_BINARY_DIR}/studies/robustness_step 800 0.3 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+add_test(NAME study_robustness_wall COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped_study.sh $<TARGET_FILE:psmc_cli>
+         studies/robustness_wall.yaml ${CMAKE_BINARY_DIR}/studies/robustness_wall 800 0.3 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 
 # The relocatable install (tests/install_test.sh): install, move the prefix, build examples/
 # against it, run the example and the installed CLI. Not in the sanitizer and fuzz builds, whose
