@@ -10,6 +10,7 @@ pkgs=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib python3-numpy python3-pytest python3-yaml pybind11-dev python3-pybind11
   clang libclang-rt-14-dev
+  ffmpeg libosmesa6-dev libegl-dev python3-distributed python3-dask
 )
 missing=()
 for p in "${pkgs[@]}"; do
