@@ -17,6 +17,26 @@
 
 namespace psmc::cli {
 
+namespace {
+
+// --versus KEY=VALUE names a third or later grid axis and one of its values (tools/plot_study.py)
+void check_versus(const Study& study, const std::string& versus) {
+  if (versus.empty()) return;
+  const std::size_t eq = versus.find('=');
+  const std::string key = versus.substr(0, eq), value = eq == std::string::npos ? "" : versus.substr(eq + 1);
+  for (std::size_t a = 2; a < study.grid.size(); ++a)
+    if (study.grid[a].key == key)
+      for (const std::string& v : study.grid[a].values)
+        if (v == value) return;
+  std::string axes;
+  for (std::size_t a = 2; a < study.grid.size(); ++a) axes += (axes.empty() ? "" : ", ") + study.grid[a].key;
+  throw InputError(study.file, "--versus", "expected KEY=VALUE with KEY a third or later grid axis (" +
+                                               (axes.empty() ? std::string("the study has none") : axes) +
+                                               ") and VALUE one of its values, got '" + versus + "'");
+}
+
+}  // namespace
+
 void add_sweep_command(CLI::App& app) {
   struct Opts {
     std::string study, out;
@@ -24,6 +44,7 @@ void add_sweep_command(CLI::App& app) {
     bool force = false;
     std::vector<std::string> sets;
     std::string plot = "overshoot_pct_1";
+    std::string versus;
     bool no_plot = false;
   };
   auto o = std::make_shared<Opts>();
@@ -35,9 +56,13 @@ void add_sweep_command(CLI::App& app) {
   sub->add_flag("--force", o->force, "replace the results of another study in the output directory");
   sub->add_option("--set", o->sets, "override a scenario key of every run: dotted.key=YAML value (repeatable)");
   sub->add_option("--plot", o->plot, "the results.csv column the figures show (default overshoot_pct_1; docs/studies.md)");
+  sub->add_option("--versus", o->versus,
+                  "KEY=VALUE, KEY a third or later grid axis: also draw each cell minus the cell with KEY=VALUE "
+                  "(e.g. controller.kind=pd)");
   sub->add_flag("--no-plot", o->no_plot, "draw no figures");
   sub->callback([o]() {
     const Study study = load_study(o->study, o->sets);
+    check_versus(study, o->versus);
     const std::string dir = o->out.empty() ? "out/" + study.name : o->out;
     const StopOnSignal stop;
     const bool tty = isatty(fileno(stderr)) != 0;
@@ -72,7 +97,9 @@ void add_sweep_command(CLI::App& app) {
       std::fprintf(stderr, "warning: no figures: no Python interpreter with matplotlib (tried /usr/bin/python3 and python3)\n");
       return;
     }
-    const int rc = io::run_plot_tool(*python, dir, "plot_study.py", {o->plot});
+    std::vector<std::string> args = {o->plot};
+    if (!o->versus.empty()) args.insert(args.end(), {"--versus", o->versus});
+    const int rc = io::run_plot_tool(*python, dir, "plot_study.py", args);
     if (rc == 2) throw InputError(o->study, "--plot", "'" + o->plot + "' is not a column of " + dir + "/results.csv");
     if (rc != 0) std::fprintf(stderr, "warning: tools/plot_study.py failed (exit status %d)\n", rc);
   });

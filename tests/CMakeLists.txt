@@ -59,6 +59,10 @@ add_test(NAME study_robustness_step COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/
          studies/robustness_step.yaml ${CMAKE_BINARY_DIR}/studies/robustness_step 800 0.3 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 add_test(NAME study_robustness_wall COMMAND /bin/sh ${CMAKE_CURRENT_SOURCE_DIR}/run_shipped_study.sh $<TARGET_FILE:psmc_cli>
          studies/robustness_wall.yaml ${CMAKE_BINARY_DIR}/studies/robustness_wall 800 0.3 WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+# the λ × K_D map, 1.5 s runs, and property (v) of docs/psmc.md checked on its cells
+add_test(NAME study_lambda_kd_map COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_lambda_kd_map.py
+         $<TARGET_FILE:psmc_cli> studies/lambda_kd_map.yaml ${CMAKE_BINARY_DIR}/studies/lambda_kd_map
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 
 # The relocatable install (tests/install_test.sh): install, move the prefix, build examples/
 # against it, run the example and the installed CLI. Not in the sanitizer and fuzz builds, whose

@@ -393,6 +393,12 @@ TEST(Cli, SweepDrawsItsFigures) {
                 err),
             2);
   EXPECT_TRUE(has(err, "'nonsense' is not a column")) << err;
+  // --versus needs a third or later axis: lambda_sweep has two, refused before any run
+  EXPECT_EQ(cli("sweep " + kSource + "/studies/lambda_sweep.yaml --versus controller.kind=pd --out '" + (d / "vs").string() + "'",
+                err),
+            2);
+  EXPECT_TRUE(has(err, "--versus") && has(err, "the study has none")) << err;
+  EXPECT_FALSE(fs::exists(d / "vs"));
   fs::remove_all(d);
 }
 

@@ -1,16 +1,21 @@
 #!/usr/bin/env python3
 """Figures of a study folder (`psmc sweep`, docs/studies.md).
 
-Usage: plot_study.py STUDY_DIR METRIC
+Usage: plot_study.py STUDY_DIR METRIC [--versus KEY=VALUE]
 
 Reads STUDY_DIR/study.json and STUDY_DIR/results.csv and writes, PNG and SVG:
   STUDY_DIR/plot_METRIC          two or more grid axes: a heatmap of METRIC's median over the draws
-                                 (and any further axes) on the first two axes, cells with a run that
-                                 faulted, diverged, was refused or invalid marked with its status
-                                 letter; one axis: METRIC against it; no axis: the draws' histogram
+                                 on the first two axes, one panel per combination of the further
+                                 axes' values, cells with a run that faulted, diverged, was refused or
+                                 invalid marked with its status letter; one axis: METRIC against it;
+                                 no axis: the draws' histogram
+  STUDY_DIR/plot_METRIC_versus   with --versus KEY=VALUE (KEY a third or later grid axis): per other
+                                 value of KEY, the heatmap of METRIC minus METRIC of the same cell with
+                                 KEY=VALUE (negative: less than the reference)
   STUDY_DIR/plot_METRIC_cdf      Monte Carlo studies: the CDF of METRIC over the draws per grid point
   STUDY_DIR/plot_ok_fraction     Monte Carlo studies: the fraction of runs with status ok per point
-Exit status 2 when STUDY_DIR has no study or METRIC is not a column of results.csv.
+Exit status 2 when STUDY_DIR has no study, METRIC is not a column of results.csv or --versus names
+no third or later axis and one of its values.
 """
 import csv
 import json
@@ -52,8 +57,100 @@ def save(fig, directory, stem):
     return 2
 
 
+def facets(axes, values, fixed=()):
+    """Every combination of the values of the axes after the first two (except those in fixed),
+    as a list of dicts {axis: value}; one empty dict when there are none."""
+    combos = [{}]
+    for a, vals in zip(axes[2:], values[2:]):
+        if a in fixed:
+            continue
+        combos = [dict(c, **{a: v}) for c in combos for v in vals]
+    return combos
+
+
+def cell_median(rows, metric):
+    return median(number(r[metric]) for r in rows if r["status"] == "ok")
+
+
+def heatmap_panel(ax, fig, grid, marks, x_vals, y_vals, axes, label, diverging):
+    """One heatmap on ax: grid[y][x] with its values written in the cells and status letters."""
+    finite = [abs(v) for row in grid for v in row if not math.isnan(v)]
+    scale = max(finite) if finite else 1.0
+    kw = dict(cmap="RdBu_r", vmin=-scale, vmax=scale) if diverging else dict(cmap="viridis")
+    im = ax.imshow(grid, origin="lower", aspect="auto", **kw)
+    fig.colorbar(im, ax=ax, label=label)
+    for j in range(len(y_vals)):
+        for i in range(len(x_vals)):
+            v, bad = grid[j][i], marks[j][i]
+            text = ("" if math.isnan(v) else f"{v:.3g}") + (" " + "".join(bad) if bad else "")
+            colour = "red" if bad else ("black" if diverging else "white")
+            ax.text(i, j, text, ha="center", va="center", color=colour, fontsize=7)
+    ax.set_xticks(range(len(x_vals)), x_vals, fontsize=7)
+    ax.set_yticks(range(len(y_vals)), y_vals, fontsize=7)
+    ax.set_xlabel(axes[0])
+    ax.set_ylabel(axes[1])
+
+
+def heatmaps(rows, axes, values, metric, versus, directory, title):
+    """The heatmap figure(s) of a study with two or more axes; returns the files written."""
+    x_vals, y_vals = values[0], values[1]
+
+    def select(fixed):
+        return [r for r in rows if all(r[a] == v for a, v in fixed.items())]
+
+    def cells(sub):
+        by = {}
+        for r in sub:
+            by.setdefault((r[axes[0]], r[axes[1]]), []).append(r)
+        return by
+
+    def marks(by):
+        return [[sorted({MARK[r["status"]] for r in by.get((x, y), []) if r["status"] in MARK}) for x in x_vals]
+                for y in y_vals]
+
+    def figure(panels, stem, label, diverging, note):
+        n = len(panels)
+        fig, axs = plt.subplots(1, n, figsize=(n * (1.0 * len(x_vals) + 3), 0.6 * len(y_vals) + 2.2), squeeze=False)
+        for ax, (name, grid, mk) in zip(axs[0], panels):
+            heatmap_panel(ax, fig, grid, mk, x_vals, y_vals, axes, label, diverging)
+            ax.set_title(name, fontsize=8)
+        fig.suptitle(title + note, fontsize=9)
+        fig.text(0.01, 0.01, "red letters: a run of the cell F faulted, D diverged, R was refused, I was invalid",
+                 fontsize=7)
+        return save(fig, directory, stem)
+
+    def name_of(fixed):
+        return ", ".join(f"{a}={v}" for a, v in fixed.items()) or "all runs"
+
+    panels = []
+    for fixed in facets(axes, values):
+        by = cells(select(fixed))
+        grid = [[cell_median(by.get((x, y), []), metric) for x in x_vals] for y in y_vals]
+        panels.append((name_of(fixed), grid, marks(by)))
+    count = figure(panels, f"plot_{metric}", metric, False, " (median over the ok draws)")
+    if not versus:
+        return count
+    key, ref = versus
+    panels = []
+    for fixed in facets(axes, values, fixed=(key,)):
+        ref_by = cells(select(dict(fixed, **{key: ref})))
+        for other in values[axes.index(key)]:
+            if other == ref:
+                continue
+            by = cells(select(dict(fixed, **{key: other})))
+            grid = [[cell_median(by.get((x, y), []), metric) - cell_median(ref_by.get((x, y), []), metric)
+                     for x in x_vals] for y in y_vals]
+            mk = [[sorted(set(a) | set(b)) for a, b in zip(ra, rb)] for ra, rb in zip(marks(by), marks(ref_by))]
+            panels.append((name_of(dict(fixed, **{key: other})) + f" minus {key}={ref}", grid, mk))
+    return count + figure(panels, f"plot_{metric}_versus", f"{metric} minus the reference", True,
+                          f": difference to {key}={ref} (negative: less)")
+
+
 def main(argv):
-    if len(argv) != 3:
+    versus = None
+    if len(argv) == 5 and argv[3] == "--versus" and "=" in argv[4]:
+        versus = tuple(argv[4].split("=", 1))
+    elif len(argv) != 3:
         print(__doc__.strip().splitlines()[2], file=sys.stderr)
         return 2
     directory, metric = argv[1], argv[2]
@@ -70,32 +167,14 @@ def main(argv):
         return 2
     axes = [a["key"] for a in study.get("grid", [])]
     values = [a["values"] for a in study.get("grid", [])]
+    if versus and (versus[0] not in axes[2:] or versus[1] not in values[axes.index(versus[0])]):
+        print(f"psmc sweep: --versus {versus[0]}={versus[1]}: expected a third or later grid axis of the study "
+              f"({', '.join(axes[2:]) or 'it has none'}) and one of its values", file=sys.stderr)
+        return 2
     title = f"{study.get('name', '')}: {metric}"
     count = 0
     if len(axes) >= 2:
-        x_vals, y_vals = values[0], values[1]
-        cells = {}
-        for r in rows:
-            cells.setdefault((r[axes[0]], r[axes[1]]), []).append(r)
-        grid = [[median(number(r[metric]) for r in cells.get((x, y), []) if r["status"] == "ok") for x in x_vals]
-                for y in y_vals]
-        fig, ax = plt.subplots(figsize=(1.2 * len(x_vals) + 3, 0.8 * len(y_vals) + 2))
-        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
-        fig.colorbar(im, ax=ax, label=metric)
-        for j, y in enumerate(y_vals):
-            for i, x in enumerate(x_vals):
-                bad = sorted({MARK[r["status"]] for r in cells.get((x, y), []) if r["status"] in MARK})
-                v = grid[j][i]
-                label = ("" if math.isnan(v) else f"{v:.3g}") + (" " + "".join(bad) if bad else "")
-                ax.text(i, j, label, ha="center", va="center", color="white" if not bad else "red", fontsize=8)
-        ax.set_xticks(range(len(x_vals)), x_vals)
-        ax.set_yticks(range(len(y_vals)), y_vals)
-        ax.set_xlabel(axes[0])
-        ax.set_ylabel(axes[1])
-        ax.set_title(title + " (median over the ok draws)", fontsize=9)
-        fig.text(0.01, 0.01, "red letters: a run of the cell F faulted, D diverged, R was refused, I was invalid",
-                 fontsize=7)
-        count += save(fig, directory, f"plot_{metric}")
+        count += heatmaps(rows, axes, values, metric, versus, directory, title)
     elif len(axes) == 1:
         fig, ax = plt.subplots(figsize=(7, 4))
         xs = values[0]
