@@ -7,7 +7,10 @@
 // psmc/dynamics/flexible_joint.hpp) advanced by RK4 after each sample; on a real arm that is
 // where the drivers are read and written. Only update() is timed.
 //
-// Usage: embedded_loop [seconds = 2]   (docs/controllers.md, "Real-time contract")
+// Usage: embedded_loop [seconds = 2] [URDF ACTUATORS GAINS]   (docs/controllers.md, "Real-time contract")
+//   without a robot: the built-in compact4 with the paper's gains; with one: its URDF, its
+//   actuator file and the gains `psmc tune --out GAINS` designed for it (a robot loads designed
+//   gains as parameters: the design is offline, docs/gain_design.md).
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -25,6 +28,7 @@
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
+#include "psmc/io/controller_params.hpp"
 #include "psmc/io/robot_files.hpp"
 
 namespace {
@@ -128,17 +132,45 @@ double percentile_us(std::vector<long> v, double p) {
   return v.empty() ? 0.0 : static_cast<double>(v[static_cast<std::size_t>(p * static_cast<double>(v.size() - 1))]) / 1e3;
 }
 
+// The robot and its gains: compact4 with the paper's, or a URDF, an actuator file and the
+// `controller:` block of a `psmc tune --out` file.
+struct Setup {
+  psmc::Model model;
+  psmc::ControllerParams params;
+};
+
+Setup load_setup(int argc, char** argv) {
+  if (argc <= 2) {
+    Setup s{psmc::io::load_default_robot(), {}};
+    s.params = psmc::paper_params(s.model);  // T = 1 ms
+    return s;
+  }
+  Setup s{psmc::io::load_robot(argv[2], argv[3]), {}};
+  const psmc::io::YamlCursor file = psmc::io::load_yaml_file(argv[4]);
+  psmc::ControllerParams base;
+  base.Gamma = s.model.Gamma;
+  s.params = psmc::io::parse_controller_params(file["controller"], s.model, base);
+  return s;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 2.0;
-  if (!(seconds > 0.0 && seconds <= 3600.0)) {
-    std::fprintf(stderr, "usage: embedded_loop [seconds in (0, 3600]]\n");
+  if (!(seconds > 0.0 && seconds <= 3600.0) || (argc != 2 && argc != 5 && argc != 1)) {
+    std::fprintf(stderr, "usage: embedded_loop [seconds in (0, 3600]] [URDF ACTUATORS GAINS.yaml]\n");
     return 2;
   }
-  const psmc::Model model = psmc::io::load_default_robot();
-  const psmc::ControllerParams params = psmc::paper_params(model);  // T = 1 ms
-  auto ctrl = psmc::make_controller(model, params);                   // configure: may throw, allocates
+  Setup setup;
+  try {
+    setup = load_setup(argc, argv);
+  } catch (const psmc::Error& e) {
+    std::fprintf(stderr, "embedded_loop: %s\n", e.what());
+    return 2;
+  }
+  const psmc::Model& model = setup.model;
+  const psmc::ControllerParams& params = setup.params;
+  auto ctrl = psmc::make_controller(model, params);  // configure: may throw, allocates
 
   // lock the memory where permitted (no page faults in the loop)
   const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
@@ -161,8 +193,9 @@ int main(int argc, char** argv) {
   std::printf("period [us]: median %.1f, p99 %.1f, max %.1f; worst |period - T| %.1f us\n",
               percentile_us(rep.period_ns, 0.5), percentile_us(rep.period_ns, 0.99), percentile_us(rep.period_ns, 1.0),
               static_cast<double>(worst_jitter) / 1e3);
-  std::printf("update() [us]: median %.2f, p99 %.2f, worst %.2f\n", percentile_us(rep.update_ns, 0.5),
-              percentile_us(rep.update_ns, 0.99), percentile_us(rep.update_ns, 1.0));
+  std::printf("update() [us]: median %.2f, p99 %.2f, p99.99 %.2f, worst %.2f (%s, k = %d)\n",
+              percentile_us(rep.update_ns, 0.5), percentile_us(rep.update_ns, 0.99), percentile_us(rep.update_ns, 0.9999),
+              percentile_us(rep.update_ns, 1.0), model.name.c_str(), model.k);
   std::printf("periods outside T (1 +- %.0f %%): %ld; faults 0x%x; max |q_d - q| at the end %.4f rad\n",
               100.0 * params.period_tolerance, rep.period_mismatches, rep.faults, rep.q_error);
   return rep.faults == psmc::kFaultNone ? 0 : 1;

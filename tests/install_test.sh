@@ -71,6 +71,13 @@ grep -q 'tau_m' "$tmp/example.out" || fail "the example printed no tau_m"
 env $example_env "$tmp/example/embedded_loop" 0.3 > "$tmp/loop.out" 2>&1 || { cat "$tmp/loop.out"; fail "embedded_loop"; }
 cat "$tmp/loop.out"
 grep -q 'update() \[us\]: median' "$tmp/loop.out" || fail "embedded_loop reported no update() time"
+# the embedded loop on the shipped 7-DOF arm with the gains the installed psmc tune designs for it
+"$p/bin/psmc" tune --urdf "$p/share/psmc/models/sea7.urdf" --actuators "$p/share/psmc/models/sea7.yaml" \
+  --out "$tmp/sea7_gains.yaml" > "$tmp/tune.log" 2>&1 || { cat "$tmp/tune.log"; fail "psmc tune of the installed sea7"; }
+env $example_env "$tmp/example/embedded_loop" 0.3 "$p/share/psmc/models/sea7.urdf" "$p/share/psmc/models/sea7.yaml" \
+  "$tmp/sea7_gains.yaml" > "$tmp/loop7.out" 2>&1 || { cat "$tmp/loop7.out"; fail "embedded_loop on sea7"; }
+cat "$tmp/loop7.out"
+grep -q 'p99.99 .*(sea7, k = 7)' "$tmp/loop7.out" || fail "embedded_loop on sea7 reported no update() time"
 env $example_env "$tmp/example/ros2_style_controller" > "$tmp/ros2.out" 2>&1 || { cat "$tmp/ros2.out"; fail "ros2_style_controller"; }
 grep -q 'ros2-style controller: 4 samples' "$tmp/ros2.out" || { cat "$tmp/ros2.out"; fail "ros2_style_controller output"; }
 version=$("$p/bin/psmc" --version) || fail "psmc --version"
