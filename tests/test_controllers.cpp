@@ -314,6 +314,40 @@ TEST(Controllers, TorqueLoopTracksReference) {
   EXPECT_LT((x.segment(0, k) - r.q_d).lpNorm<Eigen::Infinity>(), psmc::tol::pd_static_error);
 }
 
+// Reset at a static equilibrium (θ = q + K_t⁻¹ g(q), at rest, q_d = q): the first sample's τ_m is
+// the holding torque g(q), in both forms and for both position laws, because the integral of
+// eq. (31) starts at the value that balances the deflection feedback (docs/controllers.md,
+// "Start"). Started at τ̃_I = 0 the first τ_m would differ from g by B K_φ φ (about 1 N m here).
+TEST(Controllers, ResetAtAStaticEquilibriumOutputsTheHoldingTorque) {
+  const Model& m = robot();
+  const int k = m.k;
+  Data d(m);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.2, 1.2);
+  for (const Case& c : kCases) {
+    if (c.kind == Kind::tomei) continue;  // no torque loop
+    auto ctrl = make_controller(m, params(c.kind, c.form));
+    for (int trial = 0; trial < 5; ++trial) {
+      Sensors s(k);
+      for (int i = 0; i < k; ++i) s.q[i] = u(rng);
+      const Eigen::VectorXd g = gravity(m, d, s.q);
+      s.theta = s.q + (g.array() / m.K_t.array()).matrix();
+      Reference r(k);
+      r.q_d = s.q;
+      Command out(k);
+      ctrl->reset(s);
+      Eigen::VectorXd z(continuous_state_size(*ctrl)), dz(z.size());
+      if (ContinuousForm* f = continuous_form(*ctrl)) f->initial_state(z);
+      sample(*ctrl, 0.0, s, r, z, dz, out);
+      ASSERT_EQ(out.faults, 0u);
+      EXPECT_GT(g.lpNorm<Eigen::Infinity>(), 1.0);  // a pose that loads the springs
+      for (int i = 0; i < k; ++i)
+        EXPECT_NEAR(out.tau_m[i], g[i], psmc::tol::bumpless_start * (1.0 + std::abs(g[i])))
+            << ctrl->name() << " joint " << i + 1 << " at q = " << s.q.transpose();
+    }
+  }
+}
+
 TEST(ControllerParams, YamlOverridesAndErrors) {
   const Model& m = robot();
   auto parse = [&](const std::string& text) {

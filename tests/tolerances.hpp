@@ -51,6 +51,7 @@ inline constexpr double torque_formula_rel = 1e-12;  ///< τ_m vs the formula re
 inline constexpr double feedback_linearisation = 1e-9;  ///< φ̈ + Ǩφ + Ďφ̇ vs v of eq. (22) at a sample, relative to 1 + |v|
 inline constexpr double state_transfer = 1e-9;     ///< τ_m of a controller given another's state or staged gains vs that one's [N m]: their q̄ warm starts differ within the Newton tolerance
 inline constexpr double safe_state_recomputed = 1e-6;  ///< the safe state's τ_m vs g(q̄) − D_a θ̇ recomputed from a cold-started q̄ [N m]
+inline constexpr double bumpless_start = 1e-9;   ///< the first τ_m after a reset at a static equilibrium vs the holding torque g(q), relative to 1 + |g|: q̄'s Newton tolerance through K_φ/K_τI
 inline constexpr double torque_loop_settled = 1e-3;  ///< settled transmission torque vs τ_r, relative to |τ_r|
 inline constexpr double pd_static_error = 1e-3;    ///< link position of the settled saturated PD vs q_d [rad] (K_I = 0: its static error)
 inline constexpr double saturate_rounding = 4e-16; ///< saturate(x, Γ) vs Γ sat(x/Γ), relative to Γ: the division and product round twice

@@ -245,6 +245,9 @@ ContinuousLoopField::ContinuousLoopField(const Model& model, const ControllerPar
   nz_ = form_->state_size();
   y0_.resize(4 * k + nz_);
   y0_.head(4 * k) = x0;
+  // the controller's start values at x0 (its bumpless τ̃_I), as in a run
+  SensorModel::ideal(x0, io_.s);
+  controller_->reset(io_.s);
   form_->initial_state(y0_.tail(nz_));
   plant_names(k, "", names_);
   controller_names(k, nz_, names_);

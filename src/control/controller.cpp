@@ -217,10 +217,13 @@ class ControllerBase : public Controller {
       reset_qbar(qd_, s.theta);
     else
       reset_qbar(qd_, zero_);
+    if (s.q.allFinite() && s.theta.allFinite() && s.dq.allFinite() && s.dtheta.allFinite()) start_state(s);
   }
 
  protected:
   virtual void reset_state() noexcept = 0;
+  // The law's states at the first sample from finite, sized sensors (after reset_state).
+  virtual void start_state(const Sensors&) noexcept {}
 
   bool sensors_sized(const Sensors& s) const noexcept {
     const Eigen::Index k = model_.k;
@@ -400,6 +403,11 @@ class CascadeController : public ControllerBase, public DiscreteState {
  protected:
   // The continuous form (ContinuousForm through WithContinuousForm): z = [a; ȧ; τ̃_I; ∫e] (4k).
   int continuous_state_size() const noexcept { return 4 * model_.k; }
+  // z at reset: zeros but τ̃_I, which starts where reset put it (start_state)
+  void continuous_initial_state(VecMut z) const noexcept {
+    z.setZero();
+    if (z.size() == 4 * model_.k) z.segment(2 * model_.k, model_.k) = tau_I_;
+  }
   void evaluate_continuous(const Sensors& s, const Reference& r, const VecRef& z,
                            VecMut dz, Command& out) noexcept {
     const int k = model_.k;
@@ -441,6 +449,16 @@ class CascadeController : public ControllerBase, public DiscreteState {
     psmc_state_.da1.setZero();
     pd_state_.integral.setZero();
     tau_I_.setZero();
+  }
+
+  // Bumpless start (docs/controllers.md, "Start"): τ̃_I balances the deflection feedback of
+  // eq. (31), K_τI τ̃_I = −(K_φ φ + K_φ̇ φ̇), so that at a static equilibrium the first τ_m is
+  // the holding torque τ_t; the passive loop has no integral.
+  void start_state(const Sensors& s) noexcept override {
+    if (passive_) return;
+    for (int i = 0; i < model_.k; ++i)
+      if (lq_.K_tauI[i] != 0.0)
+        tau_I_[i] = -(lq_.K_phi[i] * (s.theta[i] - s.q[i]) + lq_.K_dphi[i] * (s.dtheta[i] - s.dq[i])) / lq_.K_tauI[i];
   }
 
   // Input checks and q̄; false when the controller is (now) in its safe state (out filled).
@@ -547,6 +565,7 @@ class TomeiController : public ControllerBase {
  protected:
   // The continuous form: a static law, no state.
   int continuous_state_size() const noexcept { return 0; }
+  void continuous_initial_state(VecMut z) const noexcept { z.setZero(); }
   void evaluate_continuous(const Sensors& s, const Reference& r, const VecRef&,
                            VecMut, Command& out) noexcept {
     if (check_sizes(s, r, out)) law(s, r, out);
@@ -584,6 +603,7 @@ class WithContinuousForm final : public C, public ContinuousForm {
  public:
   using C::C;
   int state_size() const noexcept override { return C::continuous_state_size(); }
+  void initial_state(VecMut z) const noexcept override { C::continuous_initial_state(z); }
   void evaluate(double, const Sensors& s, const Reference& r, const VecRef& z,
                 VecMut dz, Command& out) noexcept override {
     C::evaluate_continuous(s, r, z, dz, out);

@@ -16,7 +16,8 @@ class ContinuousForm {
  public:
   /// Size of z (0 for a law without states, e.g. Tomei's).
   virtual int state_size() const noexcept = 0;
-  /// z at reset: zeros. z [state_size()].
+  /// z after reset(s) (the simulator calls it after reset): the law's start values (the cascade's
+  /// bumpless τ̃_I, docs/controllers.md "Start"), zeros otherwise. z [state_size()].
   virtual void initial_state(VecMut z) const noexcept { z.setZero(); }
   /// τ_m (and the logged internals) into out, ż into dz at (t, s, r, z); z, dz [state_size()].
   /// noexcept, no allocation; faults latch as in update().
