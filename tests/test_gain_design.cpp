@@ -207,6 +207,35 @@ TEST(GainDesignArms, Compact4HeavyElbowMeetsEveryClaim) {
 TEST(GainDesignArms, Ur5LikeMeetsEveryClaim) { expect_arm_meets_every_claim(test::ur5_like()); }
 TEST(GainDesignArms, PandaLikeMeetsEveryClaim) { expect_arm_meets_every_claim(test::panda_like()); }
 
+// A chain on which eq. (31) finds no stable gains at T = 2 ms (a slow real mode of q4 above
+// |z| = 1 however far joint 4 is backed off): the design falls back to the passive torque loop
+// with K_T = 0, which meets every target; its YAML block reads back as the same controller.
+TEST(GainDesign, FallsBackToThePassiveLoopWhereEq31MissesItsTargets) {
+  const Model m = test::random_chain(6, 1019, test::ActuatorDraw::wide);
+  const GainDesign d = design_gains(m, 2e-3);
+  for (const std::string& line : d.account) std::printf("  %s\n", line.c_str());
+  ASSERT_TRUE(d.ok);
+  EXPECT_EQ(d.params.torque_loop, ControllerParams::TorqueLoop::passive);
+  EXPECT_EQ(d.params.K_T, Eigen::VectorXd::Zero(6));
+  EXPECT_TRUE(std::any_of(d.account.begin(), d.account.end(),
+                          [](const std::string& l) { return l.find("designed on the passive torque loop") != std::string::npos; }));
+  expect_claims(m, d, {d.worst_pose, d.poses.front()});
+  expect_step_settles(m, d);
+  // without the fallback the same design misses (eq. 31 alone)
+  GainDesignOptions no_fallback;
+  no_fallback.passive_fallback = false;
+  const GainDesign f = design_gains(m, 2e-3, no_fallback);
+  EXPECT_FALSE(f.ok);
+  EXPECT_EQ(f.params.torque_loop, ControllerParams::TorqueLoop::fl_lq);
+  EXPECT_GE(f.spectral_radius, 1.0);
+  // the tune output's controller block reads back as the designed controller
+  const ControllerParams back = io::parse_controller_params(
+      io::load_yaml_string(io::controller_params_yaml(d.params), "tune.yaml")["controller"], m, ControllerParams{});
+  EXPECT_EQ(back.torque_loop, ControllerParams::TorqueLoop::passive);
+  EXPECT_EQ(back.K_T, d.params.K_T);
+  EXPECT_EQ(back.K_P, d.params.K_P);
+}
+
 // ≥ 200 random chains: k = 2…8, K_t 50–5000, B 0.005–2, T = 0.5, 1, 2 ms. Each TEST is a shard.
 void random_shard(int shard, int count) {
   for (int n = 0; n < count; ++n) {

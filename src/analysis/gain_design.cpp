@@ -136,7 +136,9 @@ PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerPa
   Eigen::VectorXd y0 = Eigen::VectorXd::Zero(phi.size());
   y0.head(4 * k) = x0;
   const Eigen::ArrayXd phi0 = (x0.segment(k, k) - x0.head(k)).array();
-  y0.segment(6 * k, k) = (-lq.K_phi.array() * phi0 / lq.K_tauI.array()).matrix();
+  // the passive loop has no integral (τ̃_I stays 0)
+  if (p.torque_loop == ControllerParams::TorqueLoop::fl_lq)
+    y0.segment(6 * k, k) = (-lq.K_phi.array() * phi0 / lq.K_tauI.array()).matrix();
   Eigen::VectorXd y1;
   std::uint32_t faults = phi.map(y0, y1);
   const double scale = std::max(1.0, y0.lpNorm<Eigen::Infinity>());
@@ -200,12 +202,22 @@ double dominant_damping(const std::vector<Mode>& modes, const std::vector<double
   return zmin;
 }
 
-// Kind psmc, discrete, period T, K_I = 0, the model's Γ; K_P, K_D, D_a, λ [k] to be filled.
-ControllerParams base_params(const Model& model, double T) {
+// The torque loop a design is made for: eq. (31) (fl_lq), or the passive loop with gain K_T on
+// every joint.
+struct TorqueLoopChoice {
+  ControllerParams::TorqueLoop loop = ControllerParams::TorqueLoop::fl_lq;
+  double K_T = 0.0;
+};
+
+// Kind psmc, discrete, period T, K_I = 0, the model's Γ, the torque loop of `tl`; K_P, K_D, D_a,
+// λ [k] to be filled.
+ControllerParams base_params(const Model& model, double T, const TorqueLoopChoice& tl = {}) {
   ControllerParams p;
   p.T = T;
   p.K_P = p.K_D = p.D_a = p.lambda = p.K_I = Eigen::VectorXd::Zero(model.k);
   p.Gamma = model.Gamma;
+  p.torque_loop = tl.loop;
+  if (tl.loop == ControllerParams::TorqueLoop::passive) p.K_T = Eigen::VectorXd::Constant(model.k, tl.K_T);
   return p;
 }
 
@@ -266,11 +278,12 @@ Model single_joint(const Model& model, int i, double m) {
 
 // Does joint i with bandwidth ω pass the checks on its reduced loops (inertia M_eff_min and M_max)?
 bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd, double omega, double T,
-                    const LqWeights& w, const GainDesignOptions& opt, std::vector<PlantLinearisation>& plants) {
+                    const LqWeights& w, const TorqueLoopChoice& tl, const GainDesignOptions& opt,
+                    std::vector<PlantLinearisation>& plants) {
   plants.resize(reduced.size());
   for (std::size_t r = 0; r < reduced.size(); ++r) {
     const Model& s = reduced[r];
-    ControllerParams p = base_params(s, T);
+    ControllerParams p = base_params(s, T, tl);
     p.lq = w;
     joint_gains(jd, omega, p, opt, 0);
     const LqDesign lq = design_lq(s.K_t, s.D_t, s.B, p.lq);
@@ -290,7 +303,8 @@ bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd
 // The D_a (from damping_factors · √(K_t B), at most d_max B/T) and the largest ω ≤ omega_cap with
 // which joint i passes its reduced loops (inertia M_eff_min and M_max) under LQ weights w; ω = 0 if none.
 std::pair<double, double> search_joint(const Model& model, int i, const JointGainDesign& jd0, double T,
-                                       const LqWeights& w, const GainDesignOptions& opt, double omega_cap) {
+                                       const LqWeights& w, const TorqueLoopChoice& tl, const GainDesignOptions& opt,
+                                       double omega_cap) {
   const std::vector<Model> reduced = {single_joint(model, i, jd0.M_eff_min), single_joint(model, i, jd0.M_max)};
   std::vector<PlantLinearisation> plants;
   const double d_cap = opt.d_max * model.B[i] / T, d0 = std::sqrt(model.K_t[i] * model.B[i]);
@@ -301,14 +315,14 @@ std::pair<double, double> search_joint(const Model& model, int i, const JointGai
     // geometric descent from ω_max to the first passing ω, then bisection in log ω
     double hi = omega_cap, lo = hi;
     int steps = 0;
-    while (!reduced_passes(reduced, trial, lo, T, w, opt, plants) && ++steps <= opt.search_steps) {
+    while (!reduced_passes(reduced, trial, lo, T, w, tl, opt, plants) && ++steps <= opt.search_steps) {
       hi = lo;
       lo *= 0.5;
     }
     if (steps > opt.search_steps) continue;
     for (int b = 0; b < 4 && hi > lo * 1.05; ++b) {
       const double mid = std::sqrt(hi * lo);
-      (reduced_passes(reduced, trial, mid, T, w, opt, plants) ? lo : hi) = mid;
+      (reduced_passes(reduced, trial, mid, T, w, tl, opt, plants) ? lo : hi) = mid;
     }
     if (lo > best_w * 1.02) {
       best_w = lo;
@@ -458,12 +472,15 @@ bool check_gains(const Model& model, const ControllerParams& params, const std::
   return verify(model, params, poses, opt, out, blame, plants);
 }
 
-GainDesign design_gains(const Model& model, double T, const GainDesignOptions& opt) {
+namespace {
+
+// The design of design_gains for one torque loop (its steps 1 and 2), accounted into out.
+GainDesign design_for(const Model& model, double T, const GainDesignOptions& opt, const TorqueLoopChoice& tl) {
   const auto t0 = std::chrono::steady_clock::now();
-  check_inputs(model, T, opt);
   const int k = model.k;
+  const bool passive = tl.loop == ControllerParams::TorqueLoop::passive;
   GainDesign out;
-  out.params = base_params(model, T);
+  out.params = base_params(model, T, tl);
   out.params.lq = opt.lq;
   out.poses = design_poses(model, opt.poses, opt.extra_poses);
   inertia_ranges(model, opt.inertia_samples, out.joints);
@@ -472,8 +489,10 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
                             out.poses.size() - static_cast<std::size_t>(std::min<std::size_t>(out.poses.size(), static_cast<std::size_t>(opt.poses)))));
   // 1. per candidate μ and per joint: D_a and the largest ω that pass on the reduced single-joint
   // loops; the μ with the largest geometric mean of the joints' ω (every joint passing) is kept
+  // (the passive loop does not use the LQ design: one candidate)
   std::vector<double> mus;
-  for (double m : opt.mu_T) mus.push_back(m / T);
+  if (!passive)
+    for (double m : opt.mu_T) mus.push_back(m / T);
   if (mus.empty()) mus.push_back(opt.lq.mu);
   double best_score = -std::numeric_limits<double>::infinity();
   std::vector<JointGainDesign> best_joints;
@@ -485,7 +504,7 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
       LqWeights w = opt.lq;
       w.mu = mus[t / nk];
       const int i = static_cast<int>(t % nk);
-      searched[t] = search_joint(model, i, out.joints[t % nk], T, w, opt, opt.omega_max_T / T);
+      searched[t] = search_joint(model, i, out.joints[t % nk], T, w, tl, opt, opt.omega_max_T / T);
     }
   });
   for (std::size_t m = 0; m < mus.size(); ++m) {
@@ -504,8 +523,10 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
       else score += std::log(best_w);
     }
     const double gmean = failed < k ? std::exp(score / (k - failed)) : 0.0;
-    out.account.push_back(fmt("mu = %.4g 1/s: %d of %d joints pass their reduced loops, geometric mean omega %.4g rad/s", mu,
-                              k - failed, k, gmean));
+    out.account.push_back(passive ? fmt("passive torque loop, K_T = %g: %d of %d joints pass their reduced loops, geometric "
+                                        "mean omega %.4g rad/s", tl.K_T, k - failed, k, gmean)
+                                  : fmt("mu = %.4g 1/s: %d of %d joints pass their reduced loops, geometric mean omega %.4g "
+                                        "rad/s", mu, k - failed, k, gmean));
     // fewer failing joints first, then the larger geometric mean
     score = -1e3 * failed + score / k;
     if (score > best_score) {
@@ -524,8 +545,9 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
                               i + 1, w_floor, model.K_t[i], model.B[i], jd.M_min, jd.M_max, T * 1e3));
     jd.omega_reduced = jd.omega = w_floor;
   }
-  out.account.push_back(fmt("torque loop: LQ with mu = %.4g 1/s (q_phi %g, q_dphi %g, q_tauI %g, r %g)", out.params.lq.mu,
-                            out.params.lq.q_phi, out.params.lq.q_dphi, out.params.lq.q_tauI, out.params.lq.r));
+  if (!passive)
+    out.account.push_back(fmt("torque loop: LQ with mu = %.4g 1/s (q_phi %g, q_dphi %g, q_tauI %g, r %g)", out.params.lq.mu,
+                              out.params.lq.q_phi, out.params.lq.q_dphi, out.params.lq.q_tauI, out.params.lq.r));
   const double t_reduced = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // 2. the full loop over the poses; back off the joints that own the failing modes
   // (each round screens every 4th pose first; the full set is checked when the screen passes and
@@ -546,7 +568,7 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
     for (int i = 0; i < k; ++i)
       if (blame[static_cast<std::size_t>(i)] > 0) {
         JointGainDesign& jd = out.joints[static_cast<std::size_t>(i)];
-        const auto [w, d] = search_joint(model, i, jd, T, out.params.lq, opt, opt.backoff * jd.omega);
+        const auto [w, d] = search_joint(model, i, jd, T, out.params.lq, tl, opt, opt.backoff * jd.omega);
         jd.omega = w > 0.0 ? w : opt.backoff * jd.omega;
         if (w > 0.0) jd.D_a = d;
         ++jd.backoffs;
@@ -583,6 +605,27 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
   out.account.push_back(fmt("time: %.2f s (reduced loops %.2f s, full loop %.2f s)", out.seconds, t_reduced,
                             out.seconds - t_reduced));
   return out;
+}
+
+}  // namespace
+
+GainDesign design_gains(const Model& model, double T, const GainDesignOptions& opt) {
+  check_inputs(model, T, opt);
+  GainDesign out = design_for(model, T, opt, {});
+  if (out.ok || !opt.passive_fallback) return out;
+  // eq. (31) missed a target: the passive loop, whose motor PD does not cancel the link's
+  // dynamics (docs/gain_design.md, "The torque loop")
+  GainDesign alt = design_for(model, T, opt, {ControllerParams::TorqueLoop::passive, opt.passive_K_T});
+  alt.account.insert(alt.account.begin(), out.account.begin(), out.account.end());
+  alt.account.insert(alt.account.begin() + static_cast<std::ptrdiff_t>(out.account.size()),
+                     alt.ok ? "eq. (31) missed its targets: designed on the passive torque loop instead"
+                            : "eq. (31) missed its targets, and so did the passive torque loop:");
+  alt.seconds += out.seconds;
+  return alt.ok ? alt : [&] {
+    out.account = alt.account;
+    out.seconds = alt.seconds;
+    return out;
+  }();
 }
 
 bool is_compact4(const Model& m) {

@@ -20,6 +20,8 @@
 //   single-joint loops (inertias M_eff,i, the link mode's with the coupling of M⁻¹, and M̄_i) pass
 //   with the largest ω_i; the torque loop's μ (eq. 29) from mu_T / T, the one with the largest
 //   geometric mean of the ω_i.
+// When eq. (31) misses a target, the same design is made for the passive torque loop with K_T = 0
+// (docs/gain_design.md, "The torque loop") and kept if it meets every target.
 // The real-time core does not need this file: a robot loads the result as parameters.
 #include <Eigen/Core>
 #include <string>
@@ -48,6 +50,10 @@ struct GainDesignOptions {
   LqWeights lq;                   ///< the torque loop's LQ weights Q, R (kept); μ is chosen from mu_T
   std::vector<double> mu_T = {0.01, 0.03, 0.1};  ///< candidate degrees of stability μ·T of the torque loop (empty: lq.mu)
   std::vector<double> damping_factors = {0.0, 0.25, 1.0, 4.0, 16.0};  ///< candidate D_a / √(K_t B)
+  /// When eq. (31) misses a target, design again on the passive torque loop with K_T = passive_K_T
+  /// (docs/gain_design.md, "The torque loop") and return that design if it meets every target.
+  bool passive_fallback = true;
+  double passive_K_T = 0.0;       ///< the passive loop's torque feedback gain of the fallback
   /// Threads of the full-loop verification over the poses (0: one per core). Each pose's check
   /// is a pure function of the gains, so the design does not depend on this number.
   int threads = 0;
