@@ -250,7 +250,9 @@ void inertia_ranges(const Model& model, int n, std::vector<JointGainDesign>& joi
 void joint_gains(const JointGainDesign& jd, double omega, ControllerParams& p, const GainDesignOptions& opt, int at) {
   p.K_P[at] = jd.M_max * omega * omega;
   p.K_D[at] = 2.0 * opt.zeta_position * jd.M_max * omega;
-  p.lambda[at] = p.K_D[at] / p.K_P[at];
+  // λ = K_D/K_P (property (v)), and no shorter than the time constant the saturated torque Γ can
+  // hold on the sliding surface after a jump of opt.jump: λ ≥ √(2 M̄ Δ / Γ)
+  p.lambda[at] = std::max(p.K_D[at] / p.K_P[at], std::sqrt(2.0 * jd.M_max * opt.jump / p.Gamma[at]));
   p.D_a[at] = jd.D_a;
 }
 

@@ -15,7 +15,9 @@
 // Per joint, from ω_i and the largest link inertia M̄_i = max_q M_ii(q) the joint carries:
 //   K_P = M̄_i ω_i²,  K_D = 2 ζ_p M̄_i ω_i  (the rigid PD loop M̄ s² + K_D s + K_P critically damped),
 //   λ = K_D / K_P (PSMC's proxy then pushes at a jump with K_D/λ = K_P, no harder than the PD of
-//   the same gains, whose saturated sliding has the time constant K_D/K_P: property (v)),
+//   the same gains, whose saturated sliding has the time constant K_D/K_P: property (v)), but at
+//   least √(2 M̄_i Δ / Γ_i): on the sliding surface after a jump Δ the link moves at up to Δ/λ and
+//   must be stopped within λ by at most half of Γ_i,
 //   D_a from damping_factors · √(K_t B), at most d_max B / T, the value that lets the reduced
 //   single-joint loops (inertias M_eff,i, the link mode's with the coupling of M⁻¹, and M̄_i) pass
 //   with the largest ω_i; the torque loop's μ (eq. 29) from mu_T / T, the one with the largest
@@ -41,6 +43,7 @@ struct GainDesignOptions {
   double min_damping = 0.5;       ///< ζ of the dominant modes at the designed gains
   double dominance = 4.0;         ///< dominant: min_i ω_i / dominance ≤ ω_n ≤ dominance · max_i ω_i
   double zeta_position = 1.0;     ///< ζ_p of the rigid PD loop at the largest inertia
+  double jump = 0.1;              ///< reference jump Δ [rad] the saturated step is designed for: λ ≥ √(2 M̄ Δ / Γ)
   double d_max = 0.5;             ///< D_a ≤ d_max B / T (the discrete motor damping D_a T / B)
   double omega_max_T = 0.3;       ///< upper end of the bandwidth search: ω ≤ omega_max_T / T [rad/s]
   int search_steps = 12;          ///< halvings of ω below omega_max_T / T before a D_a is given up
