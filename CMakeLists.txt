@@ -148,11 +148,20 @@ foreach(d models scenarios studies tools)
   endif()
 endforeach()
 
+# Rendered video (docs/render.md): the only target that touches GL, which it loads at run time
+# (EGL surfaceless, else OSMesa, by dlopen: nothing links a GL library). Static, inside the CLI.
+file(GLOB PSMC_RENDER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/render/*.cpp)
+add_library(psmc_render STATIC ${PSMC_RENDER_SOURCES})
+target_link_libraries(psmc_render PUBLIC psmc_sim PRIVATE ${MUJOCO_LIBRARY} ${urdfdom_LIBRARIES} ${TINYXML_LIBRARY} ${CMAKE_DL_LIBS})
+target_include_directories(psmc_render SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
+target_compile_options(psmc_render PRIVATE ${PSMC_WARNINGS})
+set_target_properties(psmc_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # The command line tool: build/psmc
 file(GLOB PSMC_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
 add_executable(psmc_cli ${PSMC_APP_SOURCES})
 set_target_properties(psmc_cli PROPERTIES OUTPUT_NAME psmc RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-target_link_libraries(psmc_cli PRIVATE psmc::psmc CLI11::CLI11)
+target_link_libraries(psmc_cli PRIVATE psmc::psmc psmc_render CLI11::CLI11)
 target_compile_options(psmc_cli PRIVATE ${PSMC_WARNINGS})
 # `psmc --version` prints the project version
 target_compile_definitions(psmc_cli PRIVATE PSMC_VERSION="${PROJECT_VERSION}")

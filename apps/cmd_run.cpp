@@ -8,11 +8,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 
 #include "commands.hpp"
 #include "psmc/experiments/interaction_report.hpp"
+#include "psmc/io/files.hpp"
+#include "psmc/io/json.hpp"
 #include "psmc/experiments/scenario_file.hpp"
 #include "psmc/experiments/sim_output.hpp"
 #include "psmc/analysis/stability.hpp"
@@ -92,6 +95,7 @@ void add_run_command(CLI::App& app) {
     const bool interaction = !sc.interaction.empty();
     std::vector<std::string> files = {sc.name + ".csv"};
     if (interaction) files.push_back(sc.name + "_force.csv");
+    files.push_back(sc.name + "_scenario.yaml");
     io::prepare_output_directory(dir, files, o->force);
     // SIGINT / SIGTERM stop the loop at a sample boundary
     const StopOnSignal stop;
@@ -118,6 +122,16 @@ void add_run_command(CLI::App& app) {
     // an interaction run's contact force and point speed per sample (docs/interaction.md)
     if (interaction) io::write_force_csv(dir + "/" + sc.name + "_force.csv", res);
     io::write_metrics_json(dir + "/metrics.json", {&res});
+    // how this run was made, for psmc render (docs/render.md): the scenario, its --set, the robot
+    {
+      namespace fs = std::filesystem;
+      auto abs = [](const std::string& p) { return p.empty() ? p : fs::absolute(p).lexically_normal().string(); };
+      std::string y = "# written by psmc run: the run's scenario, read by psmc render\nscenario: " +
+                      io::json_string(abs(o->scenario)) + "\nset: [";
+      for (std::size_t i = 0; i < o->sets.size(); ++i) y += (i ? ", " : "") + io::json_string(o->sets[i]);
+      y += "]\nurdf: " + io::json_string(abs(o->robot.urdf)) + "\nactuators: " + io::json_string(abs(o->robot.actuators)) + "\n";
+      io::write_text_atomically(dir + "/" + sc.name + "_scenario.yaml", y);
+    }
     // plant and integrator: the MuJoCo plant steps with MuJoCo's RK4 at T / substeps
     const IntegratorOptions& io = sc.sim.plant.integrator;
     const std::string integ = io.method == Integrator::rk4

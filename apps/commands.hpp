@@ -59,5 +59,6 @@ void add_export_mjcf_command(CLI::App& app);
 void add_tune_command(CLI::App& app);
 void add_plot_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
+void add_render_command(CLI::App& app);
 
 }  // namespace psmc::cli

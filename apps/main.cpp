@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
   psmc::cli::add_tune_command(app);
   psmc::cli::add_plot_command(app);
   psmc::cli::add_sweep_command(app);
+  psmc::cli::add_render_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

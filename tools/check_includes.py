@@ -41,11 +41,12 @@ utility valarray variant vector version
 
 CORE_DIRS = ("model", "math", "dynamics", "control")
 # the layers above core, each a directory pair include/psmc/<dir>/ + src/<dir>/, in order
-UPPER_DIRS = ("io", "sim", "analysis", "experiments")
+UPPER_DIRS = ("io", "sim", "analysis", "experiments", "render")
 ALLOWED = {"core": {"core"}, "io": {"core", "io"}, "sim": {"core", "io", "sim"},
-           "analysis": {"core", "io", "sim", "analysis"}, "experiments": {"core", "io", "sim", "analysis", "experiments"}}
+           "analysis": {"core", "io", "sim", "analysis"}, "experiments": {"core", "io", "sim", "analysis", "experiments"},
+           "render": {"core", "io", "sim", "analysis", "experiments", "render"}}
 # the library target a layer's sources are built into (for the PRIVATE-dependency message)
-TARGET = {"io": "psmc_io", "sim": "psmc_sim", "analysis": "psmc_sim", "experiments": "psmc_sim"}
+TARGET = {"io": "psmc_io", "sim": "psmc_sim", "analysis": "psmc_sim", "experiments": "psmc_sim", "render": "psmc_render"}
 
 
 def layer_of_file(rel):

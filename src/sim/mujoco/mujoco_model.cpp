@@ -128,7 +128,9 @@ std::string mjcf_from_model(const Model& model, const MjcfOptions& options) {
     x << indent << "  " << inertial_element(L) << "\n";
     x << indent << "  <joint name=\"q" << n << "\" type=\"hinge\" pos=\"0 0 0\" axis=\"" << vec3(L.axis)
       << "\" damping=\"0\" armature=\"0\" frictionloss=\"0\" stiffness=\"0\"/>\n";
-    if (options.visual_geoms) {
+    if (options.visual_geoms && i < static_cast<int>(options.link_geoms.size()) && !options.link_geoms[i].empty()) {
+      x << options.link_geoms[i];
+    } else if (options.visual_geoms) {
       x << indent << "  <geom name=\"joint" << n << "\" type=\"sphere\" size=\"0.03\" rgba=\"0.8 0.3 0.2 1\"" << geom_bits << "/>\n";
       // capsule to the next joint origin, or to twice the CoM on the last link
       const Eigen::Vector3d tip = i + 1 < k ? model.links[i + 1].p0 : Eigen::Vector3d(2.0 * L.com);

@@ -26,6 +26,9 @@ struct MjcfOptions {
   std::string integrator = "RK4";  ///< "RK4", "Euler" or "implicit" (2.2.2 has no implicitfast)
   double timestep = 1e-4;          ///< MuJoCo step [s]
   bool visual_geoms = true;        ///< capsules between joint origins and spheres at joints
+  /// [k] or empty: MJCF geoms written in body link<i+1> instead of its capsule and sphere where
+  /// entry i is not "" (the URDF's own geometry, psmc render; visual_geoms must be on).
+  std::vector<std::string> link_geoms;
   /// Off (default): geoms have contype = conaffinity = 0 and <flag contact="disable"/>.
   /// On: link geoms get contype = 1, conaffinity = 0 (they touch environment geoms with the
   /// default conaffinity 1 but never each other), and contacts are enabled.
