@@ -18,7 +18,7 @@ build: configure
 
 # the tests need the checked library, the test binary and the CLI (not the benchmarks)
 test: configure
-	cmake --build $(BUILD) -j$(JOBS) --target psmc_tests psmc_cli python
+	cmake --build $(BUILD) -j$(JOBS) --target psmc_tests psmc_render_tests psmc_cli python
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS) --timeout 600
 
 # the Python package in $(BUILD)/python/psmc (PYTHONPATH=$(BUILD)/python /usr/bin/python3 -c "import psmc")
@@ -75,9 +75,12 @@ san-configure: deps
 
 # The gain-design acceptance runs of the two big arms are numerics over code the other tests
 # already drive (4 min of the sanitized suite): they run in the Release suite only.
-SAN_EXCLUDE ?= ^GainDesignArms\.(PandaLike|Ur5Like)
+# The renders of psmc render (Render.*) draw with Mesa's llvmpipe: uninstrumented CPU rendering,
+# slow under ASan, and Mesa keeps driver allocations to exit, which LeakSanitizer may report: Release only (the
+# log reader, RenderLog.*, runs in both).
+SAN_EXCLUDE ?= ^GainDesignArms\.(PandaLike|Ur5Like)|^Render\.
 test-sanitize: san-configure
-	cmake --build $(SAN_BUILD) -j$(JOBS) --target psmc_tests psmc_cli
+	cmake --build $(SAN_BUILD) -j$(JOBS) --target psmc_tests psmc_render_tests psmc_cli
 	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) --timeout 900 -E '$(SAN_EXCLUDE)'
 
 fuzz-build: san-configure

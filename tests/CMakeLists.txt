@@ -68,3 +68,13 @@ if(NOT PSMC_SANITIZE AND NOT PSMC_FUZZ)
            ${CMAKE_SOURCE_DIR} ${CMAKE_COMMAND})
   set_tests_properties(install PROPERTIES TIMEOUT 300)
 endif()
+
+# psmc render (docs/render.md): its own small binary, so that the GL-free psmc_tests need not link
+# the render target; the renders run through the CLI (llvmpipe on the CPU, 160x120 frames)
+add_executable(psmc_render_tests ${CMAKE_CURRENT_SOURCE_DIR}/render/test_render.cpp)
+target_link_libraries(psmc_render_tests PRIVATE psmc_render GTest::gtest_main)
+target_include_directories(psmc_render_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(psmc_render_tests PRIVATE PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PSMC_CLI="$<TARGET_FILE:psmc_cli>")
+target_compile_options(psmc_render_tests PRIVATE ${PSMC_WARNINGS})
+add_dependencies(psmc_render_tests psmc_cli)
+gtest_discover_tests(psmc_render_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120)

@@ -134,4 +134,10 @@ inline constexpr double guard_natural_frequency = 5.0;  ///< the guard's worst m
 inline constexpr double contact_force = 1e-9;      ///< spring and pulse forces (~1e3 N) and their joint torques vs the formula written in the test [N, N m]
 inline constexpr double contact_off_axis = 1e-12;  ///< the components of a wall force along the wall [N]
 
+// Rendered video (docs/render.md, tests/render/test_render.cpp)
+inline constexpr double log_interpolation = 1e-12;  ///< sample_log vs the hand-computed linear interpolation of two rows
+inline constexpr double video_duration = 1e-3;     ///< ffprobe's duration vs frames / fps [s]: the MP4 time base
+inline constexpr double frame_not_blank_stddev = 10.0;  ///< a rendered frame's pixel standard deviation is above this (0..255; a blank frame has 0)
+inline constexpr double arm_moved_pixels = 0.01;   ///< fraction of pixels that change between the first and the last frame of the step run (without the overlay)
+inline constexpr int pixel_change = 24;            ///< a pixel channel differing by more than this has changed (H.264 noise is below it)
 }  // namespace psmc::tol

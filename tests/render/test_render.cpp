@@ -1,0 +1,242 @@
+// psmc render (docs/render.md): the frames against pixel statistics, the video against ffprobe,
+// the log reader against hand-computed rows, and the missing-dependency errors. Small frames
+// (160x120) and short runs; the renders go through the CLI as a user's do.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "psmc/render/replay.hpp"
+#include "tolerances.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kW = 160, kH = 120;
+
+struct Out {
+  int rc;
+  std::string text;
+};
+
+// Runs a shell command in the source tree; stdout and stderr together.
+Out sh(const std::string& cmd) {
+  std::FILE* p = popen(("cd " PSMC_SOURCE_DIR " && " + cmd + " 2>&1").c_str(), "r");
+  std::string text;
+  char buf[4096];
+  while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) text.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, text};
+}
+
+std::string cli() { return std::string(PSMC_CLI); }
+
+using Frame = std::vector<unsigned char>;
+
+// The frames of a video (or image) decoded by ffmpeg to RGB.
+std::vector<Frame> decode(const std::string& file) {
+  std::FILE* p = popen(("ffmpeg -v error -i '" + file + "' -f rawvideo -pix_fmt rgb24 -").c_str(), "r");
+  std::vector<Frame> frames;
+  Frame f(static_cast<std::size_t>(kW) * kH * 3);
+  while (std::fread(f.data(), 1, f.size(), p) == f.size()) frames.push_back(f);
+  pclose(p);
+  return frames;
+}
+
+double stddev(const Frame& f) {
+  double s = 0, s2 = 0;
+  for (unsigned char c : f) {
+    s += c;
+    s2 += double(c) * c;
+  }
+  const double n = static_cast<double>(f.size()), m = s / n;
+  return std::sqrt(std::max(0.0, s2 / n - m * m));
+}
+
+// Fraction of pixels with a channel differing by more than tol::pixel_change.
+double changed(const Frame& a, const Frame& b) {
+  long n = 0;
+  for (std::size_t i = 0; i < a.size(); i += 3)
+    n += std::abs(a[i] - b[i]) > psmc::tol::pixel_change || std::abs(a[i + 1] - b[i + 1]) > psmc::tol::pixel_change ||
+         std::abs(a[i + 2] - b[i + 2]) > psmc::tol::pixel_change;
+  return static_cast<double>(n) / static_cast<double>(a.size() / 3);
+}
+
+// Pixels of the force arrow's red (0.9, 0.15, 0.1), lit or in shade.
+long red_pixels(const Frame& f) {
+  long n = 0;
+  for (std::size_t i = 0; i < f.size(); i += 3) n += f[i] > 120 && f[i + 1] < 0.45 * f[i] && f[i + 2] < 0.45 * f[i];
+  return n;
+}
+
+class Render : public ::testing::Test {
+ protected:
+  static fs::path dir_;
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("psmc_render_test_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // a 1 s step logged every 10th sample; a run that holds its initial pose; the wall
+    ASSERT_EQ(sh(cli() + " run scenarios/step.yaml --out " + (dir_ / "step").string() + " --set duration=1.0 --set output.every=10").rc, 0);
+    ASSERT_EQ(sh(cli() + " run scenarios/step.yaml --out " + (dir_ / "still").string() +
+                 " --set duration=0.5 --set 'reference={all: 0}'").rc, 0);
+    ASSERT_EQ(sh(cli() + " run scenarios/wall.yaml --out " + (dir_ / "wall").string() + " --set duration=1.5").rc, 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static std::string render(const std::string& run, const std::string& out, const std::string& extra = "") {
+    const std::string file = (dir_ / out).string();
+    const Out o = sh(cli() + " render " + (dir_ / run).string() + " --out " + file + " --width 160 --height 120 " + extra);
+    EXPECT_EQ(o.rc, 0) << o.text;
+    return file;
+  }
+};
+fs::path Render::dir_;
+
+TEST_F(Render, FrameIsNotBlank) {
+  const auto frames = decode(render("step", "step.mp4", "--fps 10"));
+  ASSERT_FALSE(frames.empty());
+  EXPECT_GT(stddev(frames.front()), psmc::tol::frame_not_blank_stddev);
+  EXPECT_GT(stddev(frames.back()), psmc::tol::frame_not_blank_stddev);
+}
+
+TEST_F(Render, ArmMovesInAStepRunAndNotInAStillOne) {
+  const auto step = decode(render("step", "step_plain.mp4", "--fps 10 --no-overlay"));
+  const auto still = decode(render("still", "still_plain.mp4", "--fps 10 --no-overlay"));
+  ASSERT_GE(step.size(), 2u);
+  ASSERT_GE(still.size(), 2u);
+  // the step moves every joint by 0.5 rad; the run at rest must not change the picture
+  EXPECT_GT(changed(step.front(), step.back()), psmc::tol::arm_moved_pixels);
+  EXPECT_LT(changed(still.front(), still.back()), 0.1 * psmc::tol::arm_moved_pixels);
+}
+
+TEST_F(Render, TwoRendersAreIdenticalFrameByFrame) {
+  const auto a = decode(render("step", "a.mp4", "--fps 10"));
+  const auto b = decode(render("step", "b.mp4", "--fps 10"));
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_FALSE(a.empty());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(a[i] == b[i]) << "frame " << i;
+}
+
+TEST_F(Render, FrameCountAndDurationMatchTheRunAndFps) {
+  // the run's span from its own log, read here
+  std::ifstream csv(dir_ / "step" / "step.csv");
+  std::string line, first, last;
+  std::getline(csv, line);
+  std::getline(csv, first);
+  while (std::getline(csv, line))
+    if (!line.empty()) last = line;
+  const double span = std::stod(last.substr(0, last.find(','))) - std::stod(first.substr(0, first.find(',')));
+  for (const auto& [fps, speed] : {std::pair{10.0, 1.0}, std::pair{12.0, 2.0}}) {
+    char extra[64];
+    std::snprintf(extra, sizeof extra, "--fps %g --speed %g", fps, speed);
+    const std::string file = render("step", "count.mp4", extra);
+    const long expected = std::lround(span / speed * fps);
+    const Out n = sh("ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 " + file);
+    const Out d = sh("ffprobe -v error -show_entries format=duration -of csv=p=0 " + file);
+    EXPECT_EQ(std::stol(n.text), expected) << extra;
+    EXPECT_NEAR(std::stod(d.text), static_cast<double>(expected) / fps, psmc::tol::video_duration) << extra;
+  }
+  const auto gif = decode(render("step", "step.gif", "--fps 10"));
+  EXPECT_EQ(static_cast<long>(gif.size()), std::lround(span * 10.0));
+}
+
+TEST_F(Render, WallForceArrowOnlyInContact) {
+  // before the swing (t = 0.1 s) no force; pressed into the wall (t = 1.2 s) the arrow is drawn
+  const auto before = decode(render("wall", "before.png", "--at 0.1 --no-overlay --camera side"));
+  const auto contact = decode(render("wall", "contact.png", "--at 1.2 --no-overlay --camera side"));
+  ASSERT_EQ(before.size(), 1u);
+  ASSERT_EQ(contact.size(), 1u);
+  EXPECT_EQ(red_pixels(before.front()), 0);
+  EXPECT_GT(red_pixels(contact.front()), 4);  // the arrow is ~10 px at 160x120
+}
+
+TEST_F(Render, MissingFfmpegIsExit2NamingIt) {
+  const Out o = sh("PSMC_FFMPEG=/nonexistent/ffmpeg " + cli() + " render " + (dir_ / "step").string() + " --out " +
+                   (dir_ / "x.mp4").string() + " --width 160 --height 120");
+  EXPECT_EQ(o.rc, 2) << o.text;
+  EXPECT_NE(o.text.find("'/nonexistent/ffmpeg' is not an executable file"), std::string::npos) << o.text;
+  EXPECT_NE(o.text.find("apt-get install ffmpeg"), std::string::npos) << o.text;
+  EXPECT_FALSE(fs::exists(dir_ / "x.mp4"));
+}
+
+TEST_F(Render, MissingGlIsExit2NamingBothBackends) {
+  const Out o = sh("PSMC_EGL_LIBRARY=/nonexistent/libEGL.so.1 PSMC_OSMESA_LIBRARY=/nonexistent/libOSMesa.so.8 " + cli() +
+                   " render " + (dir_ / "step").string() + " --out " + (dir_ / "x.mp4").string() + " --width 160 --height 120");
+  EXPECT_EQ(o.rc, 2) << o.text;
+  EXPECT_NE(o.text.find("no OpenGL for offscreen rendering"), std::string::npos) << o.text;
+  EXPECT_NE(o.text.find("cannot load /nonexistent/libEGL.so.1"), std::string::npos) << o.text;
+  EXPECT_NE(o.text.find("cannot load /nonexistent/libOSMesa.so.8"), std::string::npos) << o.text;
+  EXPECT_FALSE(fs::exists(dir_ / "x.mp4"));
+}
+
+TEST_F(Render, OsmesaFallbackRendersTheSamePicture) {
+  // the OSMesa backend on its own draws the scene too (the fallback where EGL is missing)
+  const auto egl = decode(render("step", "egl.png", "--at 0.5 --no-overlay"));
+  const Out o = sh("PSMC_GL=osmesa " + cli() + " render " + (dir_ / "step").string() + " --out " + (dir_ / "osm.png").string() +
+                   " --width 160 --height 120 --at 0.5 --no-overlay");
+  ASSERT_EQ(o.rc, 0) << o.text;
+  EXPECT_NE(o.text.find("OSMesa"), std::string::npos) << o.text;
+  const auto f = decode((dir_ / "osm.png").string());
+  ASSERT_EQ(f.size(), 1u);
+  ASSERT_EQ(egl.size(), 1u);
+  EXPECT_LT(changed(egl.front(), f.front()), psmc::tol::arm_moved_pixels);
+}
+
+TEST_F(Render, BadOptionsAreExit2) {
+  const std::string base = cli() + " render " + (dir_ / "step").string() + " --out " + (dir_ / "x.mp4").string();
+  Out o = sh(base + " --width 161 --height 120");
+  EXPECT_EQ(o.rc, 2);
+  EXPECT_NE(o.text.find("expected even sizes"), std::string::npos) << o.text;
+  o = sh(base + " --camera fornt");
+  EXPECT_EQ(o.rc, 2);
+  EXPECT_NE(o.text.find("did you mean 'front'?"), std::string::npos) << o.text;
+  o = sh(cli() + " render " + (dir_ / "step").string() + " --out " + (dir_ / "x.avi").string());
+  EXPECT_EQ(o.rc, 2);
+  EXPECT_NE(o.text.find("expected a .mp4 or .gif"), std::string::npos) << o.text;
+  o = sh(cli() + " render " + (dir_ / "nothing").string() + " --out " + (dir_ / "x.mp4").string());
+  EXPECT_EQ(o.rc, 2);
+  EXPECT_NE(o.text.find("not a directory"), std::string::npos) << o.text;
+}
+
+TEST(RenderLog, InterpolatesBetweenRowsAndCountsFrames) {
+  const fs::path d = fs::temp_directory_path() / ("psmc_render_log_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  {
+    std::ofstream f(d / "r.csv");
+    f << "t,qd1,q1,dq1\n0,1,0,0\n0.1,1,0.2,0\n0.2,1,0.6,0\n";
+  }
+  const psmc::render::RunLog log = psmc::render::read_run_log(d.string(), "r");
+  ASSERT_EQ(log.k, 1);
+  psmc::render::FrameState s;
+  psmc::render::sample_log(log, 0.15, s);
+  EXPECT_NEAR(s.q[0], 0.4, psmc::tol::log_interpolation);
+  EXPECT_NEAR(s.q_d[0], 1.0, psmc::tol::log_interpolation);
+  psmc::render::sample_log(log, 0.025, s);
+  EXPECT_NEAR(s.q[0], 0.05, psmc::tol::log_interpolation);
+  psmc::render::sample_log(log, 5.0, s);  // past the end: the last row
+  EXPECT_NEAR(s.q[0], 0.6, psmc::tol::log_interpolation);
+  EXPECT_EQ(psmc::render::frame_count(log, 30.0, 1.0), 6);   // 0.2 s at 30 fps
+  EXPECT_EQ(psmc::render::frame_count(log, 30.0, 0.5), 12);  // slowed down twice
+  EXPECT_NEAR(psmc::render::frame_time(log, 3, 30.0, 0.5), 0.05, psmc::tol::log_interpolation);
+  {
+    std::ofstream f(d / "bad.csv");
+    f << "t,qd1,q1\n0,1,0\n0,1,x\n";
+  }
+  try {
+    psmc::render::read_run_log(d.string(), "bad");
+    ADD_FAILURE() << "a bad log was read";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("row 3, column q1: not a number: 'x'"), std::string::npos) << e.what();
+  }
+  fs::remove_all(d);
+}
+
+}  // namespace
