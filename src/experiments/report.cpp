@@ -272,6 +272,7 @@ void write_paper_report(const std::string& path, const std::vector<PaperOutcome>
   if (ctx.interaction)
     write_interaction_section(md, *ctx.interaction, ctx.interaction_dir, ctx.interaction_figures_drawn,
                               ctx.interaction_figures_note);
+  md << ctx.videos_md;
 
   md << "## " << (ctx.interaction ? "7" : "6") << ". Compute\n\n| run | controller | samples | simulation wall time ms |\n|---|---|---|---|\n";
   double sim_total = 0.0;

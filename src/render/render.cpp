@@ -29,6 +29,8 @@ namespace psmc::render {
 namespace {
 
 const std::vector<std::string> kCameras = {"overview", "front", "side", "top"};
+// the scene's camera distance to its target, scaled for video
+constexpr double kCameraDistance = 0.65;
 
 std::string extension(const std::string& out) { return std::filesystem::path(out).extension().string(); }
 
@@ -239,7 +241,12 @@ VideoStats render_video(const RenderScene& scene, const std::vector<RunLog>& run
   const int cam_id = mj_name2id(m, mjOBJ_CAMERA, opt.camera.c_str());
   if (cam_id < 0) throw Error("the scene has no camera '" + opt.camera + "'");
   mjtNum cam_pos[3], cam_mat[9];
-  std::copy(arm.data->cam_xpos + 3 * cam_id, arm.data->cam_xpos + 3 * cam_id + 3, cam_pos);
+  // closer than the exported scene's 2.5 reaches (which leave room to orbit in a viewer): the
+  // arm fills more of a video frame, the obstacles stay in view
+  const int target = m->cam_targetbodyid[cam_id] >= 0 ? m->cam_targetbodyid[cam_id] : 0;
+  for (int a = 0; a < 3; ++a)
+    cam_pos[a] = arm.data->subtree_com[3 * target + a] +
+                 kCameraDistance * (arm.data->cam_xpos[3 * cam_id + a] - arm.data->subtree_com[3 * target + a]);
   std::copy(arm.data->cam_xmat + 9 * cam_id, arm.data->cam_xmat + 9 * cam_id + 9, cam_mat);
 
   std::unique_ptr<mjData, void (*)(mjData*)> ghost(mj_makeData(m), mj_deleteData);

@@ -44,6 +44,9 @@ struct ReportContext {
   std::string interaction_dir = "interaction";  ///< their files, relative to the report
   bool interaction_figures_drawn = false;       ///< plot_interaction.py succeeded
   std::string interaction_figures_note;         ///< why not, when not
+  /// Markdown written after the interaction section: psmc paper's videos of the interaction runs
+  /// (docs/render.md) or why there are none; "" writes nothing.
+  std::string videos_md;
 };
 
 /// Writes DIR/report.md: the setup (which values are the paper's and which reconstructed), the
