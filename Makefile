@@ -43,8 +43,10 @@ clean:
 # flags below are what an existing build-sanitize/ is built with too.
 SAN_BUILD ?= build-sanitize
 SAN_FLAGS ?= -O1 -gline-tables-only -DNDEBUG
+# PSMC_FFMPEG names no program: psmc paper in the sanitized suite skips its videos before any GL
+# (llvmpipe under ASan, see SAN_EXCLUDE) and takes the "videos skipped" path of report.md
 SAN_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:check_initialization_order=1:strict_init_order=1 \
-  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 PSMC_FFMPEG=/nonexistent/ffmpeg
 FUZZ_SECONDS ?= 10
 # per-input limit, wall clock: raise it when the machine is loaded or the fuzzer runs niced
 FUZZ_TIMEOUT ?= 10
@@ -78,7 +80,7 @@ san-configure: deps
 # The renders of psmc render (Render.*) draw with Mesa's llvmpipe: uninstrumented CPU rendering,
 # slow under ASan, and Mesa keeps driver allocations to exit, which LeakSanitizer may report: Release only (the
 # log reader, RenderLog.*, runs in both).
-SAN_EXCLUDE ?= ^GainDesignArms\.(PandaLike|Ur5Like)|^Render\.
+SAN_EXCLUDE ?= ^GainDesignArms\.(PandaLike|Ur5Like)|^Render(Paper)?\.
 test-sanitize: san-configure
 	cmake --build $(SAN_BUILD) -j$(JOBS) --target psmc_tests psmc_render_tests psmc_cli
 	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) --timeout 900 -E '$(SAN_EXCLUDE)'

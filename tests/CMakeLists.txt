@@ -77,4 +77,6 @@ target_include_directories(psmc_render_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 target_compile_definitions(psmc_render_tests PRIVATE PSMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}" PSMC_CLI="$<TARGET_FILE:psmc_cli>")
 target_compile_options(psmc_render_tests PRIVATE ${PSMC_WARNINGS})
 add_dependencies(psmc_render_tests psmc_cli)
-gtest_discover_tests(psmc_render_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120)
+gtest_discover_tests(psmc_render_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120 TEST_FILTER "-RenderPaper.Videos*")
+gtest_discover_tests(psmc_render_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120 TEST_FILTER "RenderPaper.Videos*"
+                     PROPERTIES FIXTURES_REQUIRED paper_e2e ENVIRONMENT PSMC_PAPER_E2E_DIR=${PSMC_PAPER_E2E_DIR})

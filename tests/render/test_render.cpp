@@ -206,6 +206,40 @@ TEST_F(Render, BadOptionsAreExit2) {
   EXPECT_NE(o.text.find("not a directory"), std::string::npos) << o.text;
 }
 
+// psmc paper's videos: the ctest fixture PaperEndToEnd.RunOnce ran `psmc paper` into
+// $PSMC_PAPER_E2E_DIR/out (tests/run_paper_once.cmake)
+TEST(RenderPaper, VideosOfTheInteractionRunsAreLinkedFromTheReport) {
+  const char* e2e = std::getenv("PSMC_PAPER_E2E_DIR");
+  if (!e2e) GTEST_SKIP() << "run under ctest (fixture PaperEndToEnd.RunOnce)";
+  const fs::path out = fs::path(e2e) / "out";
+  std::ifstream in(out / "report.md");
+  std::stringstream report;
+  report << in.rdbuf();
+  for (const std::string exp : {"wall", "push", "clamp"}) {
+    const fs::path video = out / ("video_" + exp + ".mp4");
+    ASSERT_TRUE(fs::exists(video)) << video;
+    EXPECT_NE(report.str().find("](video_" + exp + ".mp4)"), std::string::npos) << exp;
+    // one frame per 1/15 s of the PSMC run's log (both panels' runs last as long)
+    psmc::render::RunLog log = psmc::render::read_run_log((out / "interaction").string(), exp + "_psmc");
+    const Out n = sh("ffprobe -v error -count_frames -select_streams v:0 -show_entries stream=nb_read_frames -of csv=p=0 " +
+                     video.string());
+    EXPECT_EQ(std::stol(n.text), std::lround((log.t.back() - log.t.front()) * 15.0)) << exp;
+  }
+}
+
+TEST(RenderPaper, WithoutFfmpegThePaperSucceedsAndTheReportSaysWhy) {
+  const fs::path d = fs::temp_directory_path() / ("psmc_render_paper_" + std::to_string(getpid()));
+  fs::remove_all(d);
+  const Out o = sh("PSMC_FFMPEG=/nonexistent/ffmpeg " + cli() + " paper --out " + d.string());
+  EXPECT_EQ(o.rc, 0) << o.text;
+  std::ifstream in(d / "report.md");
+  std::stringstream report;
+  report << in.rdbuf();
+  EXPECT_NE(report.str().find("Videos skipped: psmc render needs the ffmpeg program"), std::string::npos);
+  for (const std::string exp : {"wall", "push", "clamp"}) EXPECT_FALSE(fs::exists(d / ("video_" + exp + ".mp4"))) << exp;
+  fs::remove_all(d);
+}
+
 TEST(RenderLog, InterpolatesBetweenRowsAndCountsFrames) {
   const fs::path d = fs::temp_directory_path() / ("psmc_render_log_" + std::to_string(getpid()));
   fs::create_directories(d);
