@@ -81,6 +81,11 @@ void add_render_command(CLI::App& app) {
     const render::RenderScene scene = render::make_render_scene(sc);
     const double at = o->at >= 0.0 ? o->at : 0.5 * (log.t.front() + log.t.back());
     const render::VideoStats st = render::render_video(scene, {log}, {}, o->video, o->out, at);
+    if (std::filesystem::path(o->out).extension() == ".png") {
+      std::printf("wrote %s: the frame at t = %g s, %dx%d, %s, in %.2f s\n", o->out.c_str(), at, o->video.width,
+                  o->video.height, st.backend.c_str(), st.wall_seconds);
+      return;
+    }
     std::printf("wrote %s: %ld frame%s, %.3g s of video at %g fps, %dx%d, %s, rendered in %.2f s (%.2f s per second of video)\n",
                 o->out.c_str(), st.frames, st.frames == 1 ? "" : "s", st.video_seconds, o->video.fps, o->video.width,
                 o->video.height, st.backend.c_str(), st.wall_seconds, st.wall_seconds / st.video_seconds);

@@ -175,7 +175,7 @@ TEST(Cli, MistypedSubcommandGetsTheClosestNameAndExitsTwo) {
   EXPECT_TRUE(has(err, "unknown subcommand 'anlyze', did you mean 'analyze'?")) << err;
   // nothing close: the valid names
   EXPECT_EQ(cli("frobnicate", err), 2);
-  EXPECT_TRUE(has(err, "unknown subcommand 'frobnicate'; expected one of: dynamics, lq, run, paper, analyze, export-mjcf, tune, plot, sweep"))
+  EXPECT_TRUE(has(err, "unknown subcommand 'frobnicate'; expected one of: dynamics, lq, run, paper, analyze, export-mjcf, tune, plot, sweep, render"))
       << err;
   EXPECT_EQ(cli("", err), 2);
   EXPECT_TRUE(has(err, "a subcommand is required: one of dynamics, lq, run")) << err;

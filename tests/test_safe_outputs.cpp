@@ -187,7 +187,7 @@ TEST(SafeOutputs, AnotherRunsResultsAreRefusedUnlessForce) {
   EXPECT_EQ(psmc::test::read_file(d / "step.csv"), csv);
   // with --force it overwrites, and leaves nothing else behind
   EXPECT_EQ(cli(run_args(d) + " --force", err), 0) << err;
-  EXPECT_EQ(entries(d), 2);
+  EXPECT_EQ(entries(d), 3);  // step.csv, metrics.json, step_scenario.yaml (for psmc render)
   // a metrics.json of any run counts as results; an unrelated file does not
   const fs::path e = fresh_dir("metrics_only");
   std::ofstream(e / "metrics.json") << "{}";
