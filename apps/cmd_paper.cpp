@@ -63,6 +63,8 @@ std::string render_paper_videos(const std::string& dir, const std::vector<io::In
       links += "- [`" + file + "`](" + file + "): " + exp + ", camera " + opt.camera + ", " + std::to_string(st.frames) + " frames\n";
     }
   } catch (const Error& e) {
+    // all or none: a report that says "skipped" links no video
+    for (const char* exp : kVideoExperiments) std::remove((dir + "/video_" + exp + ".mp4").c_str());
     std::fprintf(stderr, "warning: no videos: %s\n", e.what());
     md << "Videos skipped: " << e.what() << "\n\n";
     return md.str();
