@@ -114,6 +114,9 @@ TEST_F(Render, ArmMovesInAStepRunAndNotInAStillOne) {
   ASSERT_GE(still.size(), 2u);
   // the step moves every joint by 0.5 rad; the run at rest must not change the picture
   EXPECT_GT(changed(step.front(), step.back()), psmc::tol::arm_moved_pixels);
+  // frames 2 (t = 0.2 s) and the last (0.9 s) show the same ghost (q_d = 0.5 rad since the step at
+  // 0.1 s): what changes between them is the arm itself
+  EXPECT_GT(changed(step[2], step.back()), psmc::tol::arm_moved_pixels);
   EXPECT_LT(changed(still.front(), still.back()), 0.1 * psmc::tol::arm_moved_pixels);
 }
 
