@@ -13,7 +13,14 @@
 #include <string>
 #include <vector>
 
+#include <mujoco/mujoco.h>
+
+#include <cstdint>
+
+#include "psmc/experiments/scenario_file.hpp"
+#include "psmc/render/render.hpp"
 #include "psmc/render/replay.hpp"
+#include "psmc/sim/mujoco/mujoco_model.hpp"
 #include "tolerances.hpp"
 
 namespace fs = std::filesystem;
@@ -240,6 +247,60 @@ TEST(RenderPaper, WithoutFfmpegThePaperSucceedsAndTheReportSaysWhy) {
   report << in.rdbuf();
   EXPECT_NE(report.str().find("Videos skipped: psmc render needs the ffmpeg program"), std::string::npos);
   for (const std::string exp : {"wall", "push", "clamp"}) EXPECT_FALSE(fs::exists(d / ("video_" + exp + ".mp4"))) << exp;
+  fs::remove_all(d);
+}
+
+// A binary STL tetrahedron with corners 0, a e_x, a e_y, a e_z (MuJoCo reads binary STL only).
+void write_tetrahedron(const fs::path& file, float a) {
+  std::ofstream f(file, std::ios::binary);
+  const std::string header(80, ' ');
+  f.write(header.data(), 80);
+  const float v[4][3] = {{0, 0, 0}, {a, 0, 0}, {0, a, 0}, {0, 0, a}};
+  const int faces[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  const std::uint32_t n = 4;
+  f.write(reinterpret_cast<const char*>(&n), 4);
+  for (const auto& face : faces) {
+    const float normal[3] = {0, 0, 0};
+    f.write(reinterpret_cast<const char*>(normal), 12);
+    for (int c : face) f.write(reinterpret_cast<const char*>(v[c]), 12);
+    const std::uint16_t attr = 0;
+    f.write(reinterpret_cast<const char*>(&attr), 2);
+  }
+}
+
+TEST(RenderScene, UrdfMeshesBecomeMujocoMeshesAndUnreadableOnesCapsules) {
+  const fs::path d = fs::temp_directory_path() / ("psmc_render_mesh_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  write_tetrahedron(d / "tet.stl", 0.1f);
+  // compact4 with the forearm's cylinder as a mesh next to the URDF, the upper arm's as a ROS
+  // package mesh (not resolvable here)
+  std::ifstream in(PSMC_SOURCE_DIR "/models/compact4.urdf");
+  std::stringstream urdf;
+  urdf << in.rdbuf();
+  std::string text = urdf.str();
+  const std::string forearm = "<cylinder radius=\"0.035\" length=\"0.32\"/>", upper = "<cylinder radius=\"0.04\" length=\"0.30\"/>";
+  ASSERT_NE(text.find(forearm), std::string::npos);
+  ASSERT_NE(text.find(upper), std::string::npos);
+  text.replace(text.find(forearm), forearm.size(), "<mesh filename=\"tet.stl\" scale=\"2 2 2\"/>");
+  text.replace(text.find(upper), upper.size(), "<mesh filename=\"package://arm/upper.stl\"/>");
+  std::ofstream(d / "mesh_arm.urdf") << text;
+  const psmc::render::UrdfGeoms g = psmc::render::urdf_geoms_mjcf((d / "mesh_arm.urdf").string(), 4);
+  ASSERT_EQ(g.bodies.size(), 5u);
+  EXPECT_NE(g.assets.find("file=\"" + (d / "tet.stl").string() + "\" scale=\"2 2 2\""), std::string::npos) << g.assets;
+  EXPECT_EQ(g.assets.find("upper.stl"), std::string::npos) << g.assets;
+  EXPECT_NE(g.bodies[4].find("type=\"mesh\" mesh=\"urdf_mesh1\""), std::string::npos) << g.bodies[4];
+  EXPECT_EQ(g.bodies[3], "");  // the package mesh: the link keeps its capsule
+  EXPECT_NE(g.bodies[1].find("type=\"sphere\""), std::string::npos) << g.bodies[1];
+  // MuJoCo compiles the scene with the mesh
+  psmc::io::ScenarioReadOptions read(false);
+  read.urdf = (d / "mesh_arm.urdf").string();
+  read.actuators = PSMC_SOURCE_DIR "/models/compact4.yaml";
+  const psmc::Scenario sc = psmc::io::load_scenario(PSMC_SOURCE_DIR "/scenarios/step.yaml", {}, read);
+  const psmc::render::RenderScene scene = psmc::render::make_render_scene(sc);
+  const psmc::sim::MjModelHandle h(scene.mjcf, "mesh_arm.xml");
+  EXPECT_EQ(h.model->nmesh, 1);
+  EXPECT_GE(mj_name2id(h.model, mjOBJ_GEOM, "bone3"), 0);  // the upper arm's capsule
+  EXPECT_LT(mj_name2id(h.model, mjOBJ_GEOM, "bone4"), 0);  // the forearm is its mesh
   fs::remove_all(d);
 }
 

@@ -28,14 +28,22 @@ struct RenderScene {
 
 /// The scene of a scenario: the plant's robot at its initial pose, the interactions' obstacles
 /// (obstacles_mjcf), links drawn from the URDF's <visual> (else <collision>) geometry where
-/// present (box, cylinder, sphere; a mesh file MuJoCo reads, STL/OBJ), capsules otherwise.
+/// present (box, cylinder, sphere, a mesh file MuJoCo reads), capsules otherwise.
 RenderScene make_render_scene(const Scenario& sc);
 
-/// The MJCF geoms of the URDF's visual (else collision) geometry, per moving body: entry 0 the
-/// base (the links before the first moving joint, world frame), entry i the body of joint i
-/// (its frame); "" where the URDF has none. Fixed joints are merged as in the model's reader.
-/// Throws InputError naming the file on an unreadable URDF.
-std::vector<std::string> urdf_geoms_mjcf(const std::string& urdf_file, int k);
+/// The URDF's visual (else collision) geometry as MJCF.
+struct UrdfGeoms {
+  /// [k + 1] geoms per moving body: entry 0 the base (the links before the first moving joint,
+  /// world frame), entry i the body of joint i (its frame); "" where the URDF has none.
+  std::vector<std::string> bodies;
+  /// <mesh> elements for the <asset> section: meshes whose file exists and MuJoCo reads
+  /// (binary STL, OBJ, MSH; a path relative to the URDF's folder, or file://); others are left out.
+  std::string assets;
+};
+
+/// The geoms of `urdf_file`'s chain; fixed joints are merged as in the model's reader. Throws
+/// InputError naming the file on an unreadable URDF.
+UrdfGeoms urdf_geoms_mjcf(const std::string& urdf_file, int k);
 
 /// How a video is made.
 struct VideoOptions {
