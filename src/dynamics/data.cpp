@@ -28,6 +28,7 @@ Data::Data(const Model& model)
       mc(model.k, 0.0),
       hc(model.k, Eigen::Vector3d::Zero()),
       Ic(model.k, Eigen::Matrix3d::Zero()),
+      ab(static_cast<std::size_t>(model.k)),
       tau(Eigen::VectorXd::Zero(model.k)),
       g(Eigen::VectorXd::Zero(model.k)),
       dgdq(Eigen::MatrixXd::Zero(model.k, model.k)),

@@ -267,6 +267,12 @@ void gravity_jacobian_at_last(const Model& model, Data& data) {
 
 const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
                                         const VecRef& tau) {
+  if (model.k >= aba_min_joints) return aba(model, data, q, dq, tau);
+  return forward_dynamics_crba(model, data, q, dq, tau);
+}
+
+const Eigen::VectorXd& forward_dynamics_crba(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
+                                             const VecRef& tau) {
   // one set of joint rotations for both recursions
   joint_rotations(model, data, q);
   rnea_at_rotations(model, data, dq, nullptr, true);
@@ -278,6 +284,133 @@ const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const Ve
     data.ddq[i] = tau[i] - data.tau[i];
   }
   data.M_llt.solve_in_place(data.ddq);
+  return data.ddq;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Articulated-body algorithm (Featherstone, Rigid Body Dynamics Algorithms, 2008, table 7.1) for
+// the revolute chain, in body coordinates about each body's origin. Spatial motion (ω; v_o),
+// spatial force (n_o; f). Joint i's motion subspace is (s_i; 0). The transform of a motion from
+// parent coordinates to body i is X_i = [Rᵀ 0; −Rᵀ S(p) Rᵀ] with R = R_i, p = p0_i; forces go
+// back with X_iᵀ: n ← R n + p × R f, f ← R f (the RNEA's wrench step).
+
+// The crossover measured by bench/bench_scaling.cpp (docs/dynamics.md §4; Release, medians of 5,
+// random and regular chains): CRBA + Cholesky is 1.2x faster at k = 4 (410 vs 490 ns), even at
+// k = 8 (1065 vs 1076 ns), and the ABA faster from k = 9 on (1254 vs 1220 ns; 1.35x at k = 16).
+const int aba_min_joints = 9;
+
+namespace {
+
+// R_iᵀ v [3]
+inline Eigen::Vector3d rotate_back(const Data& data, int i, const Eigen::Vector3d& v) {
+  const double c = data.cos_q[i], s = data.sin_q[i];
+  switch (data.coord_axis[i]) {
+    case 0: return plane_rotate<0>(c, -s, v);
+    case 1: return plane_rotate<1>(c, -s, v);
+    case 2: return plane_rotate<2>(c, -s, v);
+    default: return data.R[i].transpose() * v;
+  }
+}
+
+// R_i B R_iᵀ for a general B [3×3]: columns, then rows
+inline void rotate_general(const Data& data, int i, const Eigen::Matrix3d& B, Eigen::Matrix3d& out) {
+  Eigen::Matrix3d T;
+  for (int c = 0; c < 3; ++c) T.col(c) = rotate(data, i, B.col(c));
+  for (int r = 0; r < 3; ++r) out.row(r) = rotate(data, i, T.row(r).transpose()).transpose();
+}
+
+// S(p) X for X [3×3]: p × each column
+inline Eigen::Matrix3d skew_times(const Eigen::Vector3d& p, const Eigen::Matrix3d& X) {
+  Eigen::Matrix3d out;
+  for (int c = 0; c < 3; ++c) out.col(c) = p.cross(X.col(c));
+  return out;
+}
+
+}  // namespace
+
+const Eigen::VectorXd& aba(const Model& model, Data& data, const VecRef& q, const VecRef& dq, const VecRef& tau) {
+  const int k = model.k;
+  joint_rotations(model, data, q);
+  // Pass 1, base to tip: velocities, velocity-product accelerations c_i = v_i × (s_i q̇_i), and
+  // each body's own spatial inertia [I_o S(h); S(h)ᵀ m 1] and bias force v ×* (I v).
+  Eigen::Vector3d w_p = Eigen::Vector3d::Zero(), vl_p = Eigen::Vector3d::Zero();
+  for (int i = 0; i < k; ++i) {
+    const Link& L = model.links[i];
+    ArticulatedLink& b = data.ab[i];
+    const Eigen::Vector3d sdq = L.axis * dq[i];
+    const Eigen::Vector3d w = rotate_back(data, i, w_p) + sdq;
+    b.vl = data.p0_zero[i] ? rotate_back(data, i, vl_p) : rotate_back(data, i, vl_p + w_p.cross(L.p0));
+    b.ca = w.cross(sdq);
+    b.cl = b.vl.cross(sdq);
+    const Eigen::Vector3d h = L.mass * L.com;
+    // momentum: n = I_o ω + h × v_o, f = m v_o + ω × h; bias force (ω × n + v_o × f; ω × f)
+    const Eigen::Vector3d n = data.I_o[i] * w + h.cross(b.vl);
+    const Eigen::Vector3d f = L.mass * b.vl + w.cross(h);
+    b.pn = w.cross(n) + b.vl.cross(f);
+    b.pf = w.cross(f);
+    b.A = data.I_o[i];
+    b.B << 0, -h.z(), h.y(), h.z(), 0, -h.x(), -h.y(), h.x(), 0;
+    b.C = L.mass * Eigen::Matrix3d::Identity();
+    w_p = w;
+    vl_p = b.vl;
+  }
+  // Pass 2, tip to base: U = IA s, D = sᵀ U, u = τ − sᵀ p; the articulated inertia with joint i
+  // free, IA − U D⁻¹ Uᵀ, and bias p + Ia c + U D⁻¹ u, carried into the parent: X_iᵀ Ia X_i.
+  for (int i = k - 1; i >= 0; --i) {
+    const Eigen::Vector3d& s = model.links[i].axis;
+    ArticulatedLink& b = data.ab[i];
+    b.Ua.noalias() = b.A * s;
+    b.Ul.noalias() = b.B.transpose() * s;
+    b.Dinv = 1.0 / s.dot(b.Ua);
+    b.u = tau[i] - s.dot(b.pn);
+    if (i == 0) break;
+    const Eigen::Vector3d Ua_D = b.Ua * b.Dinv, Ul_D = b.Ul * b.Dinv;
+    // Ia = IA − U D⁻¹ Uᵀ, blockwise (A and C stay symmetric)
+    Eigen::Matrix3d A = b.A, B = b.B, C = b.C;
+    A.noalias() -= Ua_D * b.Ua.transpose();
+    B.noalias() -= Ua_D * b.Ul.transpose();
+    C.noalias() -= Ul_D * b.Ul.transpose();
+    // pa = p + Ia c + U D⁻¹ u
+    Eigen::Vector3d pn = b.pn + Ua_D * b.u, pf = b.pf + Ul_D * b.u;
+    pn.noalias() += A * b.ca + B * b.cl;
+    pf.noalias() += B.transpose() * b.ca + C * b.cl;
+    // into parent axes: R Ia Rᵀ blockwise, R pa
+    ArticulatedLink& P = data.ab[i - 1];
+    Eigen::Matrix3d Ar, Br, Cr;
+    rotate_symmetric(data, i, A, Ar);
+    rotate_general(data, i, B, Br);
+    rotate_symmetric(data, i, C, Cr);
+    const Eigen::Vector3d pnr = rotate(data, i, pn), pfr = rotate(data, i, pf);
+    if (data.p0_zero[i]) {
+      P.A += Ar;
+      P.B += Br;
+      P.pn += pnr;
+    } else {
+      // shift from body i's origin to the parent's by p: [1 S(p); 0 1] Ia [1 0; S(p)ᵀ 1]
+      //   A ← A − B S(p) + S(p) (B + S(p) C)ᵀ,  B ← B + S(p) C,  C ← C
+      const Eigen::Vector3d& p = model.links[i].p0;
+      const Eigen::Matrix3d Bs = Br + skew_times(p, Cr);
+      P.A += Ar + skew_times(p, Bs.transpose()) + skew_times(p, Br.transpose()).transpose();
+      P.B += Bs;
+      P.pn += pnr + p.cross(pfr);
+    }
+    P.C += Cr;
+    P.pf += pfr;
+  }
+  // Pass 3, base to tip: a'_i = X_i a_p + c_i, q̈_i = D⁻¹ (u − Uᵀ a'_i), a_i = a'_i + s q̈_i; gravity
+  // as an upward acceleration of the base, a_0 = (0; −g0).
+  Eigen::Vector3d al_p = -model.gravity, aw_p = Eigen::Vector3d::Zero();
+  for (int i = 0; i < k; ++i) {
+    const Link& L = model.links[i];
+    const ArticulatedLink& b = data.ab[i];
+    const Eigen::Vector3d aw = rotate_back(data, i, aw_p) + b.ca;
+    const Eigen::Vector3d al =
+        (data.p0_zero[i] ? rotate_back(data, i, al_p) : rotate_back(data, i, al_p + aw_p.cross(L.p0))) + b.cl;
+    const double ddq = b.Dinv * (b.u - b.Ua.dot(aw) - b.Ul.dot(al));
+    data.ddq[i] = ddq;
+    aw_p = aw + L.axis * ddq;
+    al_p = al;
+  }
   return data.ddq;
 }
 

@@ -10,6 +10,19 @@
 
 namespace psmc {
 
+/// One body of the articulated-body algorithm (`aba`, docs/dynamics.md), in body-i coordinates
+/// about the body-i origin, spatial vectors as (angular; linear). The articulated inertia is
+/// [A B; Bᵀ C] (A, C symmetric), the bias force (pn; pf).
+struct ArticulatedLink {
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero(), B = Eigen::Matrix3d::Zero(), C = Eigen::Matrix3d::Zero();  ///< articulated inertia blocks [kg m², kg m, kg]
+  Eigen::Vector3d pn = Eigen::Vector3d::Zero(), pf = Eigen::Vector3d::Zero();  ///< articulated bias force: moment [N m], force [N]
+  Eigen::Vector3d ca = Eigen::Vector3d::Zero(), cl = Eigen::Vector3d::Zero();  ///< velocity-product acceleration v × s q̇: angular, linear
+  Eigen::Vector3d Ua = Eigen::Vector3d::Zero(), Ul = Eigen::Vector3d::Zero();  ///< U = IA s (angular, linear parts)
+  Eigen::Vector3d vl = Eigen::Vector3d::Zero();  ///< linear velocity of the body origin
+  double Dinv = 0.0;            ///< 1 / (sᵀ U)
+  double u = 0.0;               ///< τ_i − sᵀ pn
+};
+
 struct Data {
   explicit Data(const Model& model);
 
@@ -35,6 +48,8 @@ struct Data {
   std::vector<double> mc;
   std::vector<Eigen::Vector3d> hc;
   std::vector<Eigen::Matrix3d> Ic;
+  // Articulated-body algorithm (aba), one entry per body.
+  std::vector<ArticulatedLink> ab;
 
   Eigen::VectorXd tau;     ///< [k] RNEA output
   Eigen::VectorXd g;       ///< [k] gravity torque g(q)

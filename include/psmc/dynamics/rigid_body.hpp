@@ -37,9 +37,22 @@ void gravity_and_jacobian(const Model& model, Data& data, const VecRef& q);
 /// kinematics and subtree moments; O(k²)). Fills data.dgdq.
 void gravity_jacobian_at_last(const Model& model, Data& data);
 
-/// Link-side forward dynamics: data.ddq = M(q)^{-1} (tau − c(q, q̇) − g(q)), by CRBA + Cholesky.
+/// Link-side forward dynamics: data.ddq = M(q)^{-1} (tau − c(q, q̇) − g(q)). Below aba_min_joints
+/// joints it is forward_dynamics_crba, from aba_min_joints on it is aba (docs/dynamics.md §2).
 const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
                                         const VecRef& tau);
+
+/// Forward dynamics by RNEA (data.nle = c + g) + CRBA (data.M) + Cholesky (data.M_llt): O(k²) to O(k³).
+const Eigen::VectorXd& forward_dynamics_crba(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
+                                             const VecRef& tau);
+
+/// Forward dynamics by Featherstone's articulated-body algorithm (O(k); workspace data.ab):
+/// data.ddq = M(q)^{-1} (tau − c(q, q̇) − g(q)) without forming M. Leaves data.M, data.nle untouched.
+const Eigen::VectorXd& aba(const Model& model, Data& data, const VecRef& q, const VecRef& dq, const VecRef& tau);
+
+/// The number of joints from which forward_dynamics uses aba: the crossover measured by
+/// bench/bench_scaling.cpp (docs/dynamics.md §4); below it, CRBA + Cholesky is faster.
+extern const int aba_min_joints;
 
 /// Potential energy U(q) = −Σ m_j g0ᵀ c_j [J] (for energy checks).
 double potential_energy(const Model& model, Data& data, const VecRef& q);
