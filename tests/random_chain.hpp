@@ -53,9 +53,9 @@ inline Eigen::Vector3d random_box(std::mt19937_64& rng, double lo, double hi) {
 /// How random_chain draws K_t and B (see the file comment).
 enum class ActuatorDraw { narrow, wide };
 
-/// A random k-joint revolute chain with actuators, validated (see the file comment).
-/// Throws ModelError if no stiffness scaling makes it valid (does not happen for k ≤ 10).
-inline Model random_chain(int k, std::uint64_t seed, ActuatorDraw draw = ActuatorDraw::narrow) {
+/// The same draw as random_chain, not validated: for the rigid-body algorithms alone on long
+/// chains (k up to 64), where the uniqueness bound is beside the point and its check is slow.
+inline Model random_chain_unchecked(int k, std::uint64_t seed, ActuatorDraw draw = ActuatorDraw::narrow) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * u01(rng); };
@@ -98,6 +98,13 @@ inline Model random_chain(int k, std::uint64_t seed, ActuatorDraw draw = Actuato
   const double pi = 3.14159265358979323846;
   m.q_min = Eigen::VectorXd::Constant(k, -pi);
   m.q_max = Eigen::VectorXd::Constant(k, pi);
+  return m;
+}
+
+/// A random k-joint revolute chain with actuators, validated (see the file comment).
+/// Throws ModelError if no stiffness scaling makes it valid (does not happen for k ≤ 10).
+inline Model random_chain(int k, std::uint64_t seed, ActuatorDraw draw = ActuatorDraw::narrow) {
+  Model m = random_chain_unchecked(k, seed, draw);
 
   // stiffen until the equivalent position is unique (docs/method.md §2)
   for (int attempt = 0;; ++attempt) {

@@ -108,6 +108,8 @@ TEST(Dynamics, HotPathDoesNotAllocate) {
       psmc::gravity_and_jacobian(model, data, q);
       sink += data.dgdq(0, 0);
       sink += psmc::forward_dynamics(model, data, q, dq, tau)[0];
+      sink += psmc::forward_dynamics_crba(model, data, q, dq, tau)[0];
+      sink += psmc::aba(model, data, q, dq, tau)[0];
       psmc::flexible_joint_derivative(model, data, x, tau, tau_ext, dx);
       sink += dx[0];
       psmc::solve_qbar(model, qd, theta, dtheta);

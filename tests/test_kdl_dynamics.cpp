@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdint>
 #include <kdl/chaindynparam.hpp>
+#include <kdl/chainfdsolver_recursive_newton_euler.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/jntspaceinertiamatrix.hpp>
@@ -175,6 +176,32 @@ TEST(KdlDynamics, RandomChainWithBaseOffsetUsesFixedSegment) {
   EXPECT_EQ(chain.getNrOfJoints(), 3u);
   double max_rel = 0.0;
   compare_with_kdl(max_rel, model, 20, 5);
+}
+
+// Forward dynamics on long chains: ours (the articulated-body algorithm from aba_min_joints on,
+// docs/dynamics.md) against KDL's ChainFdSolver_RNE (its mass matrix and RNEA, then a solve).
+TEST(KdlDynamics, ForwardDynamicsOnLongChains) {
+  double worst = 0.0;
+  for (int k : {8, 16, 32, 64}) {
+    const psmc::Model model = psmc::test::random_chain_unchecked(k, 6000 + static_cast<std::uint64_t>(k));
+    const KDL::Chain chain = kdl_chain_from_model(model);
+    KDL::ChainFdSolver_RNE fd(chain, to_kdl(model.gravity));
+    const KDL::Wrenches f_ext(chain.getNrOfSegments(), KDL::Wrench::Zero());
+    psmc::Data data(model);
+    std::mt19937_64 rng(43);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int s = 0; s < 5; ++s) {
+      const Eigen::VectorXd q = M_PI * Eigen::VectorXd::NullaryExpr(k, [&] { return u(rng); });
+      const Eigen::VectorXd dq = 2.0 * Eigen::VectorXd::NullaryExpr(k, [&] { return u(rng); });
+      const Eigen::VectorXd tau = 10.0 * Eigen::VectorXd::NullaryExpr(k, [&] { return u(rng); });
+      KDL::JntArray kddq(static_cast<unsigned>(k));
+      ASSERT_GE(fd.CartToJnt(to_jnt(q), to_jnt(dq), to_jnt(tau), f_ext, kddq), 0);
+      const double e = rel_err(psmc::forward_dynamics(model, data, q, dq, tau), kddq.data, 1.0);
+      worst = std::max(worst, e);
+      EXPECT_LE(e, psmc::tol::kdl_rel) << model.name << " state " << s;
+    }
+  }
+  std::printf("[kdl] forward dynamics k = 8..64: max rel. error %.2e\n", worst);
 }
 
 TEST(KdlDynamics, DetectsAModelMismatch) {

@@ -223,6 +223,76 @@ TEST(Dynamics, ForwardDynamicsInvertsRnea) {
   }
 }
 
+// The articulated-body algorithm against the CRBA + Cholesky path (an independent algorithm:
+// M formed, then solved) and against an independent RNEA, on random chains k = 2..64, and the
+// dispatch of forward_dynamics at aba_min_joints.
+TEST(Dynamics, AbaMatchesCrbaOnRandomChains) {
+  double worst = 0.0, worst_back = 0.0;
+  for (int k = 2; k <= 64; ++k) {
+    // every k to 16, then every fourth (the algorithm has no size-dependent branch)
+    if (k > 16 && k % 4 != 0) continue;
+    const psmc::Model model = psmc::test::random_chain_unchecked(k, 4000 + static_cast<std::uint64_t>(k));
+    psmc::Data data(model), ref(model);
+    std::mt19937_64 rng(31 + static_cast<std::uint64_t>(k));
+    for (int s = 0; s < 10; ++s) {
+      const Eigen::VectorXd q = rand_vec(rng, k, M_PI), dq = rand_vec(rng, k, 2.0), tau = rand_vec(rng, k, 10.0);
+      const Eigen::VectorXd ddq_crba = psmc::forward_dynamics_crba(model, ref, q, dq, tau);
+      const Eigen::VectorXd ddq = psmc::aba(model, data, q, dq, tau);
+      const double e = rel_err(ddq, ddq_crba, 1.0);
+      // M q̈ + c + g = τ by an independent RNEA call
+      const double e_back = rel_err(psmc::rnea(model, ref, q, dq, ddq, true), tau, 1.0);
+      worst = std::max(worst, e);
+      worst_back = std::max(worst_back, e_back);
+      EXPECT_LE(e, psmc::tol::aba_vs_crba) << model.name << " sample " << s;
+      EXPECT_LE(e_back, psmc::tol::forward_inverse_roundtrip) << model.name << " sample " << s;
+      // forward_dynamics is the CRBA path below the crossover and the ABA from it on, bit for bit
+      const Eigen::VectorXd& chosen = k >= psmc::aba_min_joints ? ddq : ddq_crba;
+      EXPECT_TRUE(psmc::forward_dynamics(model, ref, q, dq, tau) == chosen) << model.name;
+    }
+  }
+  std::printf("ABA vs CRBA + Cholesky, k = 2..64: max rel. error %.3e, RNEA round trip %.3e\n", worst, worst_back);
+}
+
+// The same with coordinate-axis joints at R0 = I and joints at their parent's origin (the
+// plane-rotation and p0 = 0 branches of the ABA).
+TEST(Dynamics, AbaMatchesCrbaWithCoordinateAxes) {
+  for (int k : {3, 8, 24}) {
+    psmc::Model model = psmc::test::random_chain_unchecked(k, 5000 + static_cast<std::uint64_t>(k));
+    for (int i = 0; i < k; ++i) {
+      psmc::Link& L = model.links[i];
+      if (i % 3 != 2) L.R0 = Eigen::Matrix3d::Identity();
+      L.axis = Eigen::Vector3d::Unit(i % 3) * ((i % 2) ? -1.0 : 1.0);
+      if (i % 4 == 1) L.p0.setZero();
+    }
+    psmc::Data data(model), ref(model);
+    std::mt19937_64 rng(37);
+    for (int s = 0; s < 10; ++s) {
+      const Eigen::VectorXd q = rand_vec(rng, k, M_PI), dq = rand_vec(rng, k, 2.0), tau = rand_vec(rng, k, 10.0);
+      const Eigen::VectorXd ddq_crba = psmc::forward_dynamics_crba(model, ref, q, dq, tau);
+      EXPECT_LE(rel_err(psmc::aba(model, data, q, dq, tau), ddq_crba, 1.0), psmc::tol::aba_vs_crba) << model.name;
+    }
+  }
+}
+
+// q̈ of the hand-derived planar 2-link arm: M⁻¹ (τ − c − g) with the closed-form M, c, g.
+TEST(Dynamics, AbaPlanarTwoLinkClosedForm) {
+  const TwoLink arm;
+  const psmc::Model model = arm.model();
+  psmc::Data data(model);
+  std::mt19937_64 rng(41);
+  double worst = 0.0;
+  for (int s = 0; s < 200; ++s) {
+    const Eigen::Vector2d q = rand_vec(rng, 2, M_PI), dq = rand_vec(rng, 2, 3.0), tau = rand_vec(rng, 2, 5.0);
+    const Eigen::Matrix2d M = arm.M(q);
+    const Eigen::Vector2d ddq_ref = M.inverse() * (tau - arm.c(q, dq) - arm.grav(q));
+    const Eigen::VectorXd qx = q, dqx = dq, taux = tau;
+    const double e = rel_err(psmc::aba(model, data, qx, dqx, taux), ddq_ref, 1.0);
+    worst = std::max(worst, e);
+    EXPECT_LE(e, psmc::tol::closed_form);
+  }
+  std::printf("ABA planar 2-link closed form error (relative): %.3e\n", worst);
+}
+
 TEST(Dynamics, PotentialEnergyGradientIsGravity) {
   for (const psmc::Model& model : test_models()) {
     psmc::Data data(model);

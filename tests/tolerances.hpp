@@ -19,6 +19,7 @@ inline constexpr double mujoco_rel = 1e-9;         ///< our dynamics vs MuJoCo 2
 inline constexpr double kdl_rel = 1e-9;            ///< our dynamics vs KDL ChainDynParam (relative)
 inline constexpr double kdl_frames = 1e-13;        ///< link frames (R, p) vs KDL's forward kinematics: products of k rotations
 inline constexpr double gravity_vs_rnea = 1e-12;   ///< g(q) vs RNEA(q, 0, 0) with gravity (relative)
+inline constexpr double aba_vs_crba = 1e-10;       ///< q̈ by the articulated-body algorithm vs CRBA + Cholesky (relative to max(1, |q̈|)), random chains to k = 64: two solves of M, each within cond(M)·eps
 inline constexpr double forward_inverse_roundtrip = 1e-11;  ///< RNEA of the forward dynamics' q̈ vs the τ it was given (relative to max(1, |τ|)): a solve with M
 inline constexpr double coriolis_power_fd = 1e-7;  ///< q̇ᵀ c vs dT/dt by central differences (step 1e-6: O(h²) + round-off/h), relative to max(1, |dT/dt|)
 inline constexpr double link_equation_residual = 1e-11;   ///< eq. (3) residual of the flexible-joint accelerations, recomputed by RNEA, relative to max(1, |τ_t|)
