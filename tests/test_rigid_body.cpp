@@ -1,6 +1,7 @@
 // The rigid-body algorithms (docs/dynamics.md): analytic ∂g/∂q against central differences,
 // properties of M, CRBA against RNEA columns, RNEA = M q̈ + c + g, a hand-derived planar
-// 2-link arm, forward dynamics against RNEA, and the energies (∂U/∂q = g, ½q̇ᵀMq̇).
+// 2-link arm (with the ABA's q̈), forward dynamics against RNEA, the ABA against CRBA + Cholesky,
+// and the energies (∂U/∂q = g, ½q̇ᵀMq̇).
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -183,7 +184,7 @@ TEST(Dynamics, PlanarTwoLinkClosedForm) {
   const psmc::Model model = arm.model();
   psmc::Data data(model);
   std::mt19937_64 rng(17);
-  double worst = 0.0;
+  double worst = 0.0, worst_aba = 0.0;
   for (int s = 0; s < 200; ++s) {
     const Eigen::Vector2d q = rand_vec(rng, 2, M_PI), dq = rand_vec(rng, 2, 3.0), ddq = rand_vec(rng, 2, 10.0);
     const Eigen::VectorXd qx = q, dqx = dq, ddqx = ddq;
@@ -195,14 +196,19 @@ TEST(Dynamics, PlanarTwoLinkClosedForm) {
     const Eigen::Vector2d tau_ref = arm.M(q) * ddq + arm.c(q, dq) + arm.grav(q);
     const double et = rel_err(psmc::rnea(model, data, qx, dqx, ddqx, true), tau_ref, 1.0);
     const double eU = std::abs(psmc::potential_energy(model, data, qx) - arm.U(q)) / std::max(1.0, std::abs(arm.U(q)));
+    // the articulated-body algorithm given the hand-derived τ returns q̈
+    const Eigen::VectorXd tau_x = tau_ref;
+    const double ea = rel_err(psmc::aba(model, data, qx, dqx, tau_x), ddq, 1.0);
     worst = std::max({worst, eM, eg, ec, et, eU});
+    worst_aba = std::max(worst_aba, ea);
+    EXPECT_LE(ea, psmc::tol::closed_form);
     EXPECT_LE(eM, psmc::tol::closed_form);
     EXPECT_LE(eg, psmc::tol::closed_form);
     EXPECT_LE(ec, psmc::tol::closed_form);
     EXPECT_LE(et, psmc::tol::closed_form);
     EXPECT_LE(eU, psmc::tol::closed_form);
   }
-  std::printf("max planar 2-link closed form error (relative): %.3e\n", worst);
+  std::printf("max planar 2-link closed form error (relative): %.3e, ABA q̈ %.3e\n", worst, worst_aba);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -272,25 +278,6 @@ TEST(Dynamics, AbaMatchesCrbaWithCoordinateAxes) {
       EXPECT_LE(rel_err(psmc::aba(model, data, q, dq, tau), ddq_crba, 1.0), psmc::tol::aba_vs_crba) << model.name;
     }
   }
-}
-
-// q̈ of the hand-derived planar 2-link arm: M⁻¹ (τ − c − g) with the closed-form M, c, g.
-TEST(Dynamics, AbaPlanarTwoLinkClosedForm) {
-  const TwoLink arm;
-  const psmc::Model model = arm.model();
-  psmc::Data data(model);
-  std::mt19937_64 rng(41);
-  double worst = 0.0;
-  for (int s = 0; s < 200; ++s) {
-    const Eigen::Vector2d q = rand_vec(rng, 2, M_PI), dq = rand_vec(rng, 2, 3.0), tau = rand_vec(rng, 2, 5.0);
-    const Eigen::Matrix2d M = arm.M(q);
-    const Eigen::Vector2d ddq_ref = M.inverse() * (tau - arm.c(q, dq) - arm.grav(q));
-    const Eigen::VectorXd qx = q, dqx = dq, taux = tau;
-    const double e = rel_err(psmc::aba(model, data, qx, dqx, taux), ddq_ref, 1.0);
-    worst = std::max(worst, e);
-    EXPECT_LE(e, psmc::tol::closed_form);
-  }
-  std::printf("ABA planar 2-link closed form error (relative): %.3e\n", worst);
 }
 
 TEST(Dynamics, PotentialEnergyGradientIsGravity) {
