@@ -295,9 +295,9 @@ const Eigen::VectorXd& forward_dynamics_crba(const Model& model, Data& data, con
 // back with X_iᵀ: n ← R n + p × R f, f ← R f (the RNEA's wrench step).
 
 // The crossover measured by bench/bench_scaling.cpp (docs/dynamics.md §4; Release, medians of 5,
-// random and regular chains): CRBA + Cholesky is 1.18x faster at k = 4 (398 vs 469 ns); at k = 8
-// the two are within the run-to-run noise (the ABA 1 % slower to 4 % faster); from k = 9 on the
-// ABA is faster in every run (1.06x at k = 9, 1.37x at 16, 2.5x at 32).
+// random and regular chains, three runs): CRBA + Cholesky is 1.2x faster at k = 4; k = 8 is a tie
+// within the noise (the ABA 14 % slower to 4 % faster); from k = 9 on the ABA is faster in every
+// run (1.04–1.09x at k = 9, 1.34–1.39x at 16, 2.4–2.5x at 32).
 const int aba_min_joints = 9;
 
 namespace {
