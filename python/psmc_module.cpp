@@ -9,8 +9,11 @@
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
@@ -20,6 +23,7 @@
 #include "psmc/io/controller_params.hpp"
 #include "psmc/experiments/scenario_file.hpp"
 #include "psmc/experiments/sim_output.hpp"
+#include "psmc/experiments/study.hpp"
 #include "psmc/io/json.hpp"
 
 #include <sstream>
@@ -282,6 +286,79 @@ VectorXd per_joint(const psmc::GainDesign& d) {
   return v;
 }
 
+// A study planned once (psmc.sweep, docs/python.md): in the caller's process, or once per Dask
+// worker process (psmc._study_plan caches it).
+struct StudyPlanHandle {
+  psmc::StudyPlan plan;
+};
+
+std::unique_ptr<StudyPlanHandle> plan_study_file(const std::string& path, const std::vector<std::string>& sets, int threads) {
+  py::gil_scoped_release nogil;
+  return std::make_unique<StudyPlanHandle>(StudyPlanHandle{psmc::plan_study(psmc::load_study(path, sets), threads)});
+}
+
+// The rows of `runs` on `threads` threads (0: every core), in the order of `runs`: (row, status,
+// sim_time_s, task_time_s) each.
+std::vector<std::tuple<std::string, std::string, double, double>> plan_rows(const StudyPlanHandle& h,
+                                                                            const std::vector<long>& runs) {
+  std::vector<std::tuple<std::string, std::string, double, double>> out(runs.size());
+  py::gil_scoped_release nogil;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (runs[i] < 0 || runs[i] >= h.plan.study.runs())
+      throw psmc::InputError("", "runs", "run " + std::to_string(runs[i]) + " is not a run of the study (0 to " +
+                                             std::to_string(h.plan.study.runs() - 1) + ")");
+    psmc::StudyRow r = psmc::study_row(h.plan, runs[i]);
+    out[i] = {std::move(r.row), std::move(r.status), r.sim_time_s, r.task_time_s};
+  }
+  return out;
+}
+
+// DIR as `psmc sweep` writes it, from rows computed elsewhere (a Dask cluster).
+py::dict plan_write(const StudyPlanHandle& h, const std::string& dir, const std::vector<std::string>& rows,
+                    const std::vector<long>& ran, double wall_time_s, double task_time_s, double sim_time_s, int threads) {
+  py::gil_scoped_release nogil;
+  psmc::StudySummary timing;
+  timing.reused = h.plan.study.runs() - static_cast<long>(ran.size());
+  timing.wall_time_s = wall_time_s;
+  timing.task_time_s = task_time_s;
+  timing.sim_time_s = sim_time_s;
+  for (long r : ran) psmc::record_study_row(dir, r, rows.at(static_cast<std::size_t>(r)));
+  const psmc::StudySummary s = psmc::write_study_results(h.plan, dir, rows, timing, threads);
+  py::gil_scoped_acquire gil;
+  py::dict d;
+  d["runs"] = s.runs;
+  d["reused"] = s.reused;
+  d["ok"] = s.ok;
+  d["faulted"] = s.faulted;
+  d["diverged"] = s.diverged;
+  d["refused"] = s.refused;
+  d["invalid"] = s.invalid;
+  return d;
+}
+
+py::dict plan_sweep(const StudyPlanHandle& h, const std::string& dir, int threads, bool force) {
+  psmc::StudyOptions opt;
+  opt.threads = threads;
+  opt.force = force;
+  psmc::StudySummary s;
+  {
+    py::gil_scoped_release nogil;
+    s = psmc::run_study(h.plan, dir, opt);
+  }
+  py::dict d;
+  d["runs"] = s.runs;
+  d["reused"] = s.reused;
+  d["ok"] = s.ok;
+  d["faulted"] = s.faulted;
+  d["diverged"] = s.diverged;
+  d["refused"] = s.refused;
+  d["invalid"] = s.invalid;
+  d["wall_time_s"] = s.wall_time_s;
+  d["task_time_s"] = s.task_time_s;
+  d["sim_time_s"] = s.sim_time_s;
+  return d;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_psmc, m) {
@@ -498,6 +575,26 @@ PYBIND11_MODULE(_psmc, m) {
         py::arg("strict") = true,
         "K_P, K_D, D_a and λ per joint for the robot at sample period T (docs/gain_design.md), as `psmc tune`; "
         "strict: a design that misses its targets raises psmc.Error (else .ok is False). The GIL is released.");
+  py::class_<StudyPlanHandle>(m, "_StudyPlan", "A study planned for its runs (psmc.sweep; docs/python.md)")
+      .def(py::init(&plan_study_file), py::arg("path"), py::arg("sets") = std::vector<std::string>{},
+           py::arg("threads") = 0, "Reads the study file and plans it (every grid point read and checked once)")
+      .def_property_readonly("name", [](const StudyPlanHandle& h) { return h.plan.study.name; })
+      .def_property_readonly("runs", [](const StudyPlanHandle& h) { return h.plan.study.runs(); })
+      .def_property_readonly("header", [](const StudyPlanHandle& h) { return h.plan.header; })
+      .def_property_readonly("scenario", [](const StudyPlanHandle& h) { return h.plan.study.scenario; })
+      .def_property_readonly("scenario_text", [](const StudyPlanHandle& h) { return py::bytes(h.plan.scenario_text); })
+      .def("rows", &plan_rows, py::arg("runs"),
+           "(row, status, sim_time_s, task_time_s) of each run index, one after the other (the GIL is released)")
+      .def("open", [](const StudyPlanHandle& h, const std::string& dir, bool force) {
+             py::gil_scoped_release nogil;
+             return psmc::open_study_directory(h.plan, dir, force);
+           }, py::arg("dir"), py::arg("force") = false,
+           "Prepares DIR as `psmc sweep` does; the rows recorded there ('' for the runs to do)")
+      .def("write", &plan_write, py::arg("dir"), py::arg("rows"), py::arg("ran"), py::arg("wall_time_s"),
+           py::arg("task_time_s"), py::arg("sim_time_s"), py::arg("threads"),
+           "Records the runs `ran` in DIR/runs and writes DIR/results.csv and DIR/study.json")
+      .def("sweep", &plan_sweep, py::arg("dir"), py::arg("threads") = 0, py::arg("force") = false,
+           "`psmc sweep` into DIR on C++ threads (the GIL is released)");
   m.def("_run_file", &run_file, py::arg("path"), py::arg("overrides") = std::vector<std::string>{},
         "Runs a scenario file with --set style overrides (the GIL is released during the run)");
 }

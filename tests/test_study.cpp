@@ -12,8 +12,12 @@
 #include <sstream>
 #include <string>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/errors.hpp"
+#include "psmc/experiments/scenario_file.hpp"
 #include "psmc/experiments/study.hpp"
+#include "psmc/io/robot_files.hpp"
+#include "tolerances.hpp"
 
 namespace {
 
@@ -198,6 +202,122 @@ TEST(Study, ResultsAreTheSameOnOneAndTwoThreadsAndResume) {
   { std::ofstream(d3 + "/notes.txt") << "mine\n"; }
   EXPECT_THROW(run_study(st, d3, o2), InputError);
   EXPECT_TRUE(fs::exists(d3 + "/notes.txt"));
+}
+
+// The verdict of require_valid_model, or its message.
+std::string verdict(const Model& m, const ScaledModelCheck* scaled) {
+  try {
+    require_valid_model(m, 4096, scaled);
+    return "valid";
+  } catch (const Error& e) {
+    return e.what();
+  }
+}
+
+TEST(Study, ScaledModelCheckKeepsTheSampledVerdict) {
+  const Model base = io::load_default_robot();
+  const ScaledModelCheck check(base);
+  const double base_ratio = check_mass_matrix(base, 512).ratio_min;
+  const double max_dgdq = check_uniqueness(base, 4096).max_dgdq_norm;
+  std::uint64_t state = 99;
+  auto factor = [&state](double r) { return 1.0 + r * (2.0 * static_cast<double>((state = splitmix64(state)) >> 11) * 0x1.0p-53 - 1.0); };
+  int decided = 0, undecided = 0, invalid = 0;
+  for (int n = 0; n < 12; ++n) {
+    Model m = base;
+    Eigen::VectorXd f(base.k), b(base.k);
+    for (int i = 0; i < base.k; ++i) {
+      f[i] = factor(0.5);
+      b[i] = factor(0.5);
+      m.links[static_cast<std::size_t>(i)].mass *= f[i];
+      m.links[static_cast<std::size_t>(i)].inertia *= b[i];
+      m.B[i] *= factor(0.2);
+    }
+    // K_t from well above the largest ‖∂g/∂q‖₂ to below it: the bound decides, cannot, or the model fails
+    m.K_t = Eigen::VectorXd::Constant(base.k, max_dgdq * (2.5 - 0.2 * n));
+    Eigen::VectorXd f_found, b_found;
+    ASSERT_TRUE(check.factors(m, f_found, b_found));
+    EXPECT_LT((f_found - f).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_LT((b_found - b).cwiseAbs().maxCoeff(), 1e-14);
+    // the bounds against the sampled checks themselves
+    const MassMatrixReport mass = check_mass_matrix(m, 512);
+    const double lo = std::min(f.minCoeff(), b.minCoeff()), hi = std::max(f.maxCoeff(), b.maxCoeff());
+    EXPECT_GE(mass.ratio_min, lo / hi * base_ratio * (1.0 - tol::scaled_model_bound));
+    EXPECT_TRUE(check.mass_matrix_ok(m));
+    const UniquenessReport u = check_uniqueness(m, 4096);
+    if (check.uniqueness_ok(m)) {
+      EXPECT_TRUE(u.ok()) << "the bound passed a model the samples refuse, K_t = " << m.K_t[0];
+      ++decided;
+    } else {
+      ++undecided;
+    }
+    // the same verdict and the same message with and without the bounds
+    const std::string plain = verdict(m, nullptr);
+    EXPECT_EQ(verdict(m, &check), plain);
+    if (plain != "valid") ++invalid;
+    EXPECT_EQ(plain == "valid", u.ok());
+  }
+  EXPECT_GT(decided, 0);
+  EXPECT_GT(undecided, 0);
+  EXPECT_GT(invalid, 0);
+  // a moved centre of mass is no scaling: the sampled checks run
+  Model moved = base;
+  moved.links[1].com *= 1.1;
+  Eigen::VectorXd f, b;
+  EXPECT_FALSE(check.factors(moved, f, b));
+  EXPECT_FALSE(check.uniqueness_ok(moved));
+  EXPECT_EQ(verdict(moved, &check), verdict(moved, nullptr));
+  // one check per distinct base model
+  EXPECT_EQ(scaled_model_check(base).get(), scaled_model_check(io::load_default_robot()).get());
+  EXPECT_NE(scaled_model_check(base).get(), scaled_model_check(moved).get());
+}
+
+TEST(Study, RunScenarioIsWhatTheScenarioReaderReadsWithTheRunsOverrides) {
+  // K_t normal with σ = 0.6: some draws break the uniqueness condition or make K_t negative (invalid)
+  const Study st = parse_study("name: plan\nscenario: " + kStep +
+                                   "\nset: {duration: 0.3, initial.q: [0.1, 0, 0, 0]}\n"
+                                   "grid:\n  controller.kind: [psmc, pd]\n"
+                                   "monte_carlo:\n  draws: 8\n  seed: 3\n  plant_model:\n"
+                                   "    link_mass: {relative: 0.2}\n    link_inertia: {relative: 0.2}\n"
+                                   "    B: {relative: 0.2}\n    K_t: {relative: 0.6, distribution: normal}\n",
+                               "plan.yaml", "");
+  const StudyPlan plan = plan_study(st, 1);
+  int valid = 0, invalid = 0;
+  for (long run = 0; run < st.runs(); ++run) {
+    const StudyRun r = study_run(st, run, plan.k);
+    std::string want, got;
+    Scenario a, b;
+    try {
+      a = io::load_scenario(kStep, r.overrides);
+      want = "valid";
+    } catch (const InputError& e) {
+      want = e.what();
+    }
+    try {
+      b = study_scenario(plan, run);
+      got = "valid";
+    } catch (const InputError& e) {
+      got = e.what();
+    }
+    EXPECT_EQ(got, want) << "run " << run;
+    if (want != "valid") {
+      ++invalid;
+      continue;
+    }
+    ++valid;
+    ASSERT_TRUE(a.plant_model && b.plant_model);
+    const Model &pa = *a.plant_model, &pb = *b.plant_model;
+    EXPECT_EQ(pa.K_t, pb.K_t);
+    EXPECT_EQ(pa.B, pb.B);
+    for (int i = 0; i < pa.k; ++i) {
+      EXPECT_EQ(pa.links[static_cast<std::size_t>(i)].mass, pb.links[static_cast<std::size_t>(i)].mass);
+      EXPECT_EQ(pa.links[static_cast<std::size_t>(i)].inertia, pb.links[static_cast<std::size_t>(i)].inertia);
+    }
+    EXPECT_EQ(a.x0, b.x0);
+    EXPECT_EQ(a.controller.K_P, b.controller.K_P);
+    EXPECT_EQ(a.model.K_t, b.model.K_t);  // the controller keeps the nominal model
+  }
+  EXPECT_GT(valid, 0);
+  EXPECT_GT(invalid, 0);
 }
 
 TEST(Study, GuardRefusalIsARowAndBadPointsAreNamed) {

@@ -134,4 +134,7 @@ inline constexpr double guard_natural_frequency = 5.0;  ///< the guard's worst m
 inline constexpr double contact_force = 1e-9;      ///< spring and pulse forces (~1e3 N) and their joint torques vs the formula written in the test [N, N m]
 inline constexpr double contact_off_axis = 1e-12;  ///< the components of a wall force along the wall [N]
 
+// Studies (docs/studies.md)
+inline constexpr double scaled_model_bound = 1e-12;  ///< λ_min/λ_max of M(q) of a scaled model vs min/max factor × the base's: eigenvalue round-off (relative)
+
 }  // namespace psmc::tol

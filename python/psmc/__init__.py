@@ -12,8 +12,8 @@ from ._psmc import (Controller, Error, GainDesign, InputError, JointGainDesign, 
                     design_lq)
 from . import _psmc
 
-__all__ = ["Controller", "Error", "GainDesign", "InputError", "JointGainDesign", "LqDesign", "Result", "Robot",
-           "design_gains", "design_lq", "run"]
+__all__ = ["Controller", "Error", "GainDesign", "InputError", "JointGainDesign", "LqDesign", "Result", "Robot", "StudyTable",
+           "design_gains", "design_lq", "run", "sweep"]
 
 
 class Result:
@@ -53,3 +53,119 @@ def run(scenario, overrides=None, base_dir=None):
     if base_dir is not None:
         raise TypeError("base_dir is for a scenario given as a dict (a file's paths resolve against its directory)")
     return Result(_psmc._run_file(_os.fspath(scenario), overrides))
+
+
+class StudyTable:
+    """The results of a study (psmc.sweep): .columns (results.csv's header), .rows (one list per
+    run, in run order: numbers as int or float, an empty cell as None, text as str), .csv (the
+    exact text of results.csv), .to_pandas() (pandas must be installed)."""
+
+    def __init__(self, csv_text):
+        import csv as _csv
+        import io as _io
+
+        self.csv = csv_text
+        lines = list(_csv.reader(_io.StringIO(csv_text)))
+        self.columns = lines[0] if lines else []
+        self.rows = [[_cell(c) for c in line] for line in lines[1:]]
+
+    def column(self, name):
+        """One column by its header name, e.g. "overshoot_pct_1"."""
+        i = self.columns.index(name)
+        return [r[i] for r in self.rows]
+
+    def to_pandas(self):
+        """The table as a pandas DataFrame (pandas must be installed)."""
+        import pandas
+
+        return pandas.DataFrame(self.rows, columns=self.columns)
+
+    def __len__(self):
+        return len(self.rows)
+
+
+def _cell(text):
+    if text == "":
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+# the plans of this process, by study file, its text and the sets (a Dask worker plans a study once)
+_plans = {}
+
+
+def _study_plan(path, sets):
+    with open(path, "rb") as f:
+        text = f.read()
+    key = (_os.path.abspath(path), text, tuple(sets))
+    plan = _plans.get(key)
+    if plan is not None:
+        # the scenario file changed since: plan again
+        try:
+            with open(plan.scenario, "rb") as f:
+                if f.read() != plan.scenario_text:
+                    plan = None
+        except OSError:
+            plan = None
+    if plan is None:
+        plan = _plans[key] = _psmc._StudyPlan(path, list(sets))
+    return plan
+
+
+def _study_rows(path, sets, runs):
+    """A Dask task: the rows of `runs` (run indices) of the study, planned once per worker process."""
+    return _study_plan(path, sets).rows(list(runs))
+
+
+def sweep(study, client=None, out=None, threads=0, force=False, sets=None, chunk=None):
+    """Runs a study file (docs/studies.md) and returns its StudyTable, identical to the
+    results.csv of `psmc sweep STUDY --out DIR`.
+
+    client=None: in this process on `threads` C++ threads (0: every core). client: a
+    dask.distributed.Client; the runs are spread over its workers in chunks of `chunk` runs
+    (default: about four chunks per worker thread), each worker process planning the study once
+    (it needs the psmc module and the study's files at the same paths). out: a directory written
+    as `psmc sweep --out` writes it (results.csv, study.json, runs/; an earlier sweep of the same
+    study there is resumed, another study's refused unless force). sets: `--set` style
+    assignments for every run."""
+    import tempfile as _tempfile
+    import time as _time
+
+    path = _os.path.abspath(_os.fspath(study))
+    sets = list(sets or [])
+    if client is None:
+        plan = _study_plan(path, sets)
+        if out is not None:
+            plan.sweep(_os.fspath(out), threads, force)
+            with open(_os.path.join(_os.fspath(out), "results.csv"), encoding="utf-8", newline="") as f:
+                return StudyTable(f.read())
+        with _tempfile.TemporaryDirectory(prefix="psmc-sweep-") as tmp:
+            plan.sweep(tmp, threads, False)
+            with open(_os.path.join(tmp, "results.csv"), encoding="utf-8", newline="") as f:
+                return StudyTable(f.read())
+    t0 = _time.monotonic()
+    plan = _study_plan(path, sets)
+    rows = plan.open(_os.fspath(out), force) if out is not None else [""] * plan.runs
+    todo = [r for r in range(plan.runs) if not rows[r]]
+    if chunk is None:
+        workers = sum(client.nthreads().values()) or 1
+        chunk = max(1, -(-len(todo) // (4 * workers)))
+    chunks = [todo[i:i + chunk] for i in range(0, len(todo), chunk)]
+    futures = client.map(_study_rows, [path] * len(chunks), [sets] * len(chunks), chunks, pure=False)
+    task_time = sim_time = 0.0
+    for runs, result in zip(chunks, client.gather(futures)):
+        for r, (row, _status, sim_s, task_s) in zip(runs, result):
+            rows[r] = row
+            sim_time += sim_s
+            task_time += task_s
+    if out is not None:
+        plan.write(_os.fspath(out), rows, todo, _time.monotonic() - t0, task_time, sim_time,
+                   sum(client.nthreads().values()))
+    return StudyTable(plan.header + "\n" + "".join(row + "\n" for row in rows))

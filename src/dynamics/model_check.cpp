@@ -6,7 +6,10 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <functional>
+#include <map>
+#include <mutex>
 #include <sstream>
 #include <utility>
 
@@ -94,7 +97,7 @@ MassMatrixReport check_mass_matrix(const Model& model, int samples) {
   return r;
 }
 
-FastestMode find_fastest_mode(const Model& model, int samples) {
+FastestMode find_fastest_mode(const Model& model, int samples, bool with_vectors) {
   const int k = model.k;
   FastestMode r;
   if (k <= 0) return r;
@@ -119,7 +122,8 @@ FastestMode find_fastest_mode(const Model& model, int samples) {
     A.block(2 * k, k, k, k) = Minv * K;
     A.block(2 * k, 2 * k, k, k) = -Minv * Dt;
     A.block(2 * k, 3 * k, k, k) = Minv * Dt;
-    es.compute(A, true);
+    // (the Schur form, so the eigenvalues, is the same with or without the vectors)
+    es.compute(A, with_vectors);
     const Eigen::VectorXcd s = es.eigenvalues();
     r.rate = std::max(r.rate, s.cwiseAbs().maxCoeff());
     int i_max = 0;
@@ -127,6 +131,10 @@ FastestMode find_fastest_mode(const Model& model, int samples) {
     if (r.samples == 0 || w > r.frequency) {
       r.frequency = w;
       r.q = q;
+      if (!with_vectors) {
+        ++r.samples;
+        return;
+      }
       // the joint whose q or θ moves most in that mode
       const Eigen::VectorXd v = es.eigenvectors().col(i_max).head(2 * k).cwiseAbs();
       const Eigen::VectorXd per_joint = v.head(k).cwiseMax(v.tail(k));
@@ -156,7 +164,8 @@ UniquenessReport check_uniqueness(const Model& model, int samples) {
 namespace {
 
 // Every check of check_model in require_valid_model's order; the fastest mode only with_fastest.
-void check(const Model& m, int uniqueness_samples, Problems problem, bool with_fastest, ModelReport& r) {
+void check(const Model& m, int uniqueness_samples, Problems problem, bool with_fastest, ModelReport& r,
+           const ScaledModelCheck* scaled = nullptr) {
   if (m.k <= 0 || static_cast<int>(m.links.size()) != m.k) {
     // nothing else can be indexed
     problem(m.source + ": the model has " + std::to_string(m.links.size()) + " links for k = " + std::to_string(m.k));
@@ -205,9 +214,11 @@ void check(const Model& m, int uniqueness_samples, Problems problem, bool with_f
   if (!r.problems.empty()) return;
   // M(q) positive definite over the joint range (a point mass on the axis of the last joint
   // passes every per-body check but leaves that joint without inertia)
-  r.mass = check_mass_matrix(m, std::min(uniqueness_samples, 512));
+  // (a scaled base model's bound decides without the samples: ScaledModelCheck)
+  const bool mass_by_bound = scaled && uniqueness_samples == 4096 && scaled->mass_matrix_ok(m);
+  if (!mass_by_bound) r.mass = check_mass_matrix(m, std::min(uniqueness_samples, 512));
   const MassMatrixReport& mr = r.mass;
-  if (!mr.ok()) {
+  if (!mass_by_bound && !mr.ok()) {
     std::ostringstream s;
     s << m.source << ": the mass matrix M(q) is singular at q = [" << mr.q_worst.transpose() << "] (smallest eigenvalue "
       << mr.lambda_min << " kg m^2 against the largest " << mr.lambda_max << "): " << joint_label(m, mr.joint)
@@ -217,9 +228,10 @@ void check(const Model& m, int uniqueness_samples, Problems problem, bool with_f
     problem(s.str());
   }
   // uniqueness of q̄ (docs/method.md §2): λ_min(K_t) > max ‖∂g/∂q‖₂ over the joint range
-  r.uniqueness = check_uniqueness(m, uniqueness_samples);
+  const bool unique_by_bound = scaled && uniqueness_samples == 4096 && scaled->uniqueness_ok(m);
+  if (!unique_by_bound) r.uniqueness = check_uniqueness(m, uniqueness_samples);
   const UniquenessReport& u = r.uniqueness;
-  if (!u.ok()) {
+  if (!unique_by_bound && !u.ok()) {
     std::ostringstream s;
     s << m.source << ": the equivalent link position is not guaranteed unique (docs/method.md §2): lambda_min(K_t) = "
       << u.lambda_min_K_t << " N m/rad but max ||dg/dq||_2 = " << u.max_dgdq_norm << " N m/rad at q = ["
@@ -239,9 +251,116 @@ ModelReport check_model(const Model& model, int uniqueness_samples) {
   return r;
 }
 
-void require_valid_model(const Model& model, int uniqueness_samples) {
+void require_valid_model(const Model& model, int uniqueness_samples, const ScaledModelCheck* scaled) {
   ModelReport r;
-  check(model, uniqueness_samples, Problems{true, r.problems}, false, r);
+  check(model, uniqueness_samples, Problems{true, r.problems}, false, r, scaled);
+}
+
+ScaledModelCheck::ScaledModelCheck(const Model& base) : base_(base) {
+  const int k = base.k;
+  ratio_min_ = check_mass_matrix(base, 512).ratio_min;
+  // ∂g_i/∂q of link i alone: the model with every other link's mass zero
+  std::vector<Model> alone(static_cast<std::size_t>(k), base);
+  std::vector<Data> data;
+  for (int i = 0; i < k; ++i) {
+    for (int j = 0; j < k; ++j)
+      if (j != i) alone[static_cast<std::size_t>(i)].links[static_cast<std::size_t>(j)].mass = 0.0;
+    data.emplace_back(alone[static_cast<std::size_t>(i)]);
+  }
+  link_norms_.resize(k, 4096);
+  Eigen::Index s = 0;
+  for_each_sampled_pose(base, 4096, [&](const Eigen::VectorXd& q) {
+    if (s >= link_norms_.cols()) link_norms_.conservativeResize(Eigen::NoChange, s + 1);  // the corners of k > 12
+    for (int i = 0; i < k; ++i) {
+      gravity_and_jacobian(alone[static_cast<std::size_t>(i)], data[static_cast<std::size_t>(i)], q);
+      link_norms_(i, s) = spectral_norm_sym(data[static_cast<std::size_t>(i)].dgdq);
+    }
+    ++s;
+  });
+  link_norms_.conservativeResize(Eigen::NoChange, s);
+}
+
+bool ScaledModelCheck::factors(const Model& m, Eigen::VectorXd& f, Eigen::VectorXd& b) const {
+  const int k = base_.k;
+  if (m.k != k || static_cast<int>(m.links.size()) != k || m.gravity != base_.gravity || m.q_min.size() != k ||
+      m.q_max.size() != k || m.q_min != base_.q_min || m.q_max != base_.q_max)
+    return false;
+  f.resize(k);
+  b.resize(k);
+  for (int i = 0; i < k; ++i) {
+    const Link &L = m.links[static_cast<std::size_t>(i)], &L0 = base_.links[static_cast<std::size_t>(i)];
+    if (L.com != L0.com || L.p0 != L0.p0 || L.R0 != L0.R0 || L.axis != L0.axis) return false;
+    // mass = f m₀ (a massless base link stays massless: its mass part is zero whatever f)
+    if (L0.mass > 0.0) f[i] = L.mass / L0.mass;
+    else if (L.mass == 0.0) f[i] = 1.0;
+    else return false;
+    // inertia = b I₀ to round-off
+    const double i0 = L0.inertia.cwiseAbs().maxCoeff();
+    if (i0 > 0.0) {
+      Eigen::Index r = 0, c = 0;
+      L0.inertia.cwiseAbs().maxCoeff(&r, &c);
+      b[i] = L.inertia(r, c) / L0.inertia(r, c);
+      if ((L.inertia - b[i] * L0.inertia).cwiseAbs().maxCoeff() > 1e-14 * L.inertia.cwiseAbs().maxCoeff()) return false;
+    } else if (L.inertia.isZero(0.0)) {
+      b[i] = 1.0;
+    } else {
+      return false;
+    }
+    if (!(f[i] > 0.0) || !(b[i] > 0.0) || !std::isfinite(f[i]) || !std::isfinite(b[i])) return false;
+  }
+  return true;
+}
+
+bool ScaledModelCheck::mass_matrix_ok(const Model& m) const {
+  Eigen::VectorXd f, b;
+  if (!factors(m, f, b)) return false;
+  const double lo = std::min(f.minCoeff(), b.minCoeff()), hi = std::max(f.maxCoeff(), b.maxCoeff());
+  return lo / hi * ratio_min_ > 2.0 * MassMatrixReport::singular_ratio;
+}
+
+bool ScaledModelCheck::uniqueness_ok(const Model& m) const {
+  Eigen::VectorXd f, b;
+  if (!factors(m, f, b) || m.K_t.size() != base_.k) return false;
+  const double bound = (f.transpose() * link_norms_).maxCoeff();
+  // a relative margin far above the round-off of the sums and of the eigenvalues
+  return m.K_t.minCoeff() > bound * (1.0 + 1e-9) + 1e-12;
+}
+
+namespace {
+
+// The bytes of every field ScaledModelCheck reads.
+std::string check_key(const Model& m) {
+  std::string key;
+  auto put = [&key](const double* p, std::size_t n) { key.append(reinterpret_cast<const char*>(p), n * sizeof(double)); };
+  key.append(reinterpret_cast<const char*>(&m.k), sizeof m.k);
+  put(m.gravity.data(), 3);
+  put(m.q_min.data(), static_cast<std::size_t>(m.q_min.size()));
+  put(m.q_max.data(), static_cast<std::size_t>(m.q_max.size()));
+  for (const Link& L : m.links) {
+    put(L.R0.data(), 9);
+    put(L.p0.data(), 3);
+    put(L.axis.data(), 3);
+    put(&L.mass, 1);
+    put(L.com.data(), 3);
+    put(L.inertia.data(), 9);
+  }
+  return key;
+}
+
+}  // namespace
+
+std::shared_ptr<const ScaledModelCheck> scaled_model_check(const Model& base) {
+  static std::mutex mutex;
+  static std::map<std::string, std::shared_ptr<const ScaledModelCheck>> cache;
+  const std::string key = check_key(base);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto it = cache.find(key);
+    if (it != cache.end()) return it->second;
+  }
+  auto made = std::make_shared<const ScaledModelCheck>(base);
+  std::lock_guard<std::mutex> lock(mutex);
+  return cache.emplace(key, std::move(made)).first->second;
 }
 
 }  // namespace psmc

@@ -146,8 +146,10 @@ std::vector<Eigen::VectorXd> per_link_rows(const YamlCursor& c, int k, int width
   return rows;
 }
 
+}  // namespace
+
 // The plant's robot: the nominal model with the plant_model overrides (docs/scenarios.md), validated.
-Model parse_plant_model(const YamlCursor& p, const Model& nominal) {
+Model plant_model_from_yaml(const YamlCursor& p, const Model& nominal, const ScaledModelCheck* scaled) {
   p.require_map();
   p.only_keys(plant_model_keys());
   Model plant = nominal;
@@ -201,12 +203,35 @@ Model parse_plant_model(const YamlCursor& p, const Model& nominal) {
     }
   }
   try {
-    require_valid_model(plant);
+    require_valid_model(plant, 4096, scaled);
   } catch (const Error& e) {
     p.fail(std::string("the plant model is invalid: ") + e.what());
   }
   return plant;
 }
+
+// initial state: rest at q0 with θ0 = q0 + K_t⁻¹ g(q0) unless θ0 is given (the plant's K_t and
+// g: the robot starts at rest)
+Eigen::VectorXd initial_state_from_yaml(const YamlCursor& root, const Model& plant) {
+  const int k = plant.k;
+  Eigen::VectorXd q0 = Eigen::VectorXd::Zero(k);
+  std::optional<Eigen::VectorXd> th0, dq0, dth0;
+  if (root.has("initial")) {
+    const YamlCursor c = root["initial"];
+    c.only_keys({"q", "theta", "dq", "dtheta"});
+    if (c.has("q")) q0 = c["q"].as_vector(k);
+    if (c.has("theta")) th0 = c["theta"].as_vector(k);
+    if (c.has("dq")) dq0 = c["dq"].as_vector(k);
+    if (c.has("dtheta")) dth0 = c["dtheta"].as_vector(k);
+  }
+  Eigen::VectorXd x0 = equilibrium_state(plant, q0);
+  if (th0) x0.segment(k, k) = *th0;
+  if (dq0) x0.segment(2 * k, k) = *dq0;
+  if (dth0) x0.segment(3 * k, k) = *dth0;
+  return x0;
+}
+
+namespace {
 
 // ---- reference ----------------------------------------------------------------------------
 
@@ -449,7 +474,7 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
   sc.model = parse_model(root, base_dir, read);
   const int k = sc.model.k;
   // the plant's robot, when it differs from the controller's (the controller keeps sc.model)
-  if (root.has("plant_model")) sc.plant_model = parse_plant_model(root["plant_model"], sc.model);
+  if (root.has("plant_model")) sc.plant_model = plant_model_from_yaml(root["plant_model"], sc.model);
   sc.reference = parse_reference(root, k, base_dir);
   sc.sim.duration = root.required("duration").as_double();
   if (!(sc.sim.duration > 0) || !std::isfinite(sc.sim.duration)) root["duration"].fail("must be a finite time > 0 [s]");
@@ -483,24 +508,7 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
         if (!(*v > 0) || !std::isfinite(*v)) t[key].fail("must be a finite value > 0");
       }
   }
-  // initial state: rest at q0 with θ0 = q0 + K_t⁻¹ g(q0) unless θ0 is given (the plant's K_t and
-  // g: the robot starts at rest)
-  {
-    Eigen::VectorXd q0 = Eigen::VectorXd::Zero(k);
-    std::optional<Eigen::VectorXd> th0, dq0, dth0;
-    if (root.has("initial")) {
-      const YamlCursor c = root["initial"];
-      c.only_keys({"q", "theta", "dq", "dtheta"});
-      if (c.has("q")) q0 = c["q"].as_vector(k);
-      if (c.has("theta")) th0 = c["theta"].as_vector(k);
-      if (c.has("dq")) dq0 = c["dq"].as_vector(k);
-      if (c.has("dtheta")) dth0 = c["dtheta"].as_vector(k);
-    }
-    sc.x0 = equilibrium_state(sc.plant(), q0);
-    if (th0) sc.x0.segment(k, k) = *th0;
-    if (dq0) sc.x0.segment(2 * k, k) = *dq0;
-    if (dth0) sc.x0.segment(3 * k, k) = *dth0;
-  }
+  sc.x0 = initial_state_from_yaml(root, sc.plant());
   // controller: the robot's defaults at the scenario's T (designed for its initial pose and the
   // poses its reference visits unless the gains are all given), with the scenario's overrides
   {

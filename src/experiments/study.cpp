@@ -17,6 +17,7 @@
 #include <optional>
 #include <sstream>
 
+#include "psmc/dynamics/model_check.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/experiments/loop_guard.hpp"
 #include "psmc/experiments/scenario.hpp"
@@ -24,6 +25,7 @@
 #include "psmc/io/files.hpp"
 #include "psmc/io/json.hpp"
 #include "psmc/io/yaml_util.hpp"
+#include "psmc/sim/plant.hpp"
 
 namespace psmc {
 
@@ -313,19 +315,21 @@ void prepare_study_directory(const std::string& dir, const std::string& key, boo
   if (!same) io::write_text_atomically(key_file, key + "\n");
 }
 
+// The study's fingerprint in DIR/study.key: the resolved study and the scenario's text.
+std::string study_key(const std::string& resolved, const std::string& scenario_text) {
+  return fingerprint(resolved + "\n" + scenario_text);
+}
+
 }  // namespace
 
-StudySummary run_study(const Study& study, const std::string& dir, const StudyOptions& opt) {
-  const auto t_start = std::chrono::steady_clock::now();
-  auto seconds_since = [](std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  const std::string resolved = study_json(study);
-  prepare_study_directory(dir, fingerprint(resolved + "\n" + read_file(study.scenario)), opt.force);
-  tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
-
+StudyPlan plan_study(const Study& study, int threads) {
+  StudyPlan plan;
+  plan.study = study;
+  plan.resolved = study_json(study);
+  plan.scenario_text = read_file(study.scenario);
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   // every grid point's scenario read and checked, and its nominal loop guarded, before any run
-  const long P = study.points(), R = study.runs();
+  const long P = study.points();
   std::vector<std::optional<Scenario>> points(static_cast<std::size_t>(P));
   std::vector<bool> stable(static_cast<std::size_t>(P), true);
   std::vector<std::string> point_error(static_cast<std::size_t>(P));
@@ -341,7 +345,8 @@ StudySummary run_study(const Study& study, const std::string& dir, const StudyOp
         const auto i = static_cast<std::size_t>(p);
         try {
           // the point without perturbation: the scenario, the study's sets and the axes
-          points[i] = io::load_scenario(study.scenario, study_run(grid_only, p, k_unknown).overrides);
+          points[i] = io::parse_scenario(plan.scenario_text, study.scenario, fs::path(study.scenario).parent_path().string(),
+                                         study_run(grid_only, p, k_unknown).overrides);
           stable[i] = check_loop_guard(*points[i]).stable;
         } catch (const Error& e) {
           point_error[i] = e.what();
@@ -357,101 +362,128 @@ StudySummary run_study(const Study& study, const std::string& dir, const StudyOp
       throw InputError(study.file, "grid point " + std::to_string(p) + (where.empty() ? "" : " (" + where + ")"),
                        point_error[static_cast<std::size_t>(p)]);
     }
-  const int k = points[0]->model.k;
+  const int k = plan.k = points[0]->model.k;
   for (long p = 1; p < P; ++p)
     if (points[static_cast<std::size_t>(p)]->model.k != k)
       throw InputError(study.file, "grid", "every grid point must have a robot of the same number of joints");
-  const std::vector<Interaction>& items = points[0]->interaction.items;
+  for (const Interaction& it : points[0]->interaction.items) plan.interactions.push_back(it.name);
+  for (long p = 0; p < P; ++p) {
+    const auto i = static_cast<std::size_t>(p);
+    StudyPlan::Point pt{std::move(*points[i]), stable[i], nullptr};
+    // a grid point's plant is every run's: its automatic RK4 sub-steps chosen once, as the plant
+    // would choose them (a perturbed plant chooses its own in each run)
+    IntegratorOptions& ig = pt.scenario.sim.plant.integrator;
+    if (!study.monte_carlo && ig.method == Integrator::rk4 && pt.scenario.sim.plant.kind == PlantKind::own)
+      ig = resolve_integrator(pt.scenario.plant(), pt.scenario.controller.T, ig);
+    // the perturbed plants are checked against the point's plant's samples (once per distinct plant)
+    if (study.monte_carlo && pt.stable) pt.plant_check = scaled_model_check(pt.scenario.plant());
+    plan.points.push_back(std::move(pt));
+  }
 
   // the header: run, place, status, the axes, the factors, the metrics per joint and per interaction
-  std::string header = "run,point,draw,status";
+  std::string& header = plan.header = "run,point,draw,status";
   for (const StudyAxis& a : study.grid) header += "," + csv_field(a.key);
   for (const StudyPerturbation& p : study.perturbations)
     for (int j = 1; j <= k; ++j) header += "," + p.key + "_scale_" + std::to_string(j);
   for (int m = 0; m < kJointMetricCount; ++m)
     for (int j = 1; j <= k; ++j) header += std::string(",") + kJointMetrics[m] + "_" + std::to_string(j);
-  for (const Interaction& it : items) header += "," + csv_field("peak_force_N_" + it.name) + "," + csv_field("impulse_Ns_" + it.name);
+  for (const std::string& name : plan.interactions) header += "," + csv_field("peak_force_N_" + name) + "," + csv_field("impulse_Ns_" + name);
+  return plan;
+}
 
+Scenario study_scenario(const StudyPlan& plan, const StudyRun& r) {
+  const StudyPlan::Point& point = plan.points.at(static_cast<std::size_t>(r.point));
+  Scenario sc = point.scenario;
+  if (!plan.study.monte_carlo) return sc;
+  // the run's document (the scenario and every override of the run, as `psmc run --set` reads it):
+  // the perturbed plant_model of the point's nominal model, and the plant's rest state
+  io::YamlCursor root = io::load_yaml_string(plan.scenario_text, plan.study.scenario);
+  for (const std::string& o : r.overrides) io::apply_override(root, o);
+  root.sets = std::make_shared<const std::vector<std::string>>(r.overrides);
+  sc.plant_model = io::plant_model_from_yaml(root["plant_model"], sc.model, point.plant_check.get());
+  sc.x0 = io::initial_state_from_yaml(root, sc.plant());
+  return sc;
+}
+
+Scenario study_scenario(const StudyPlan& plan, long run) { return study_scenario(plan, study_run(plan.study, run, plan.k)); }
+
+StudyRow study_row(const StudyPlan& plan, long run, const std::atomic<bool>* stop) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int k = plan.k;
+  const StudyRun r = study_run(plan.study, run, k);
+  StudyRow out;
+  std::optional<ScenarioResult> res;
+  if (!plan.points.at(static_cast<std::size_t>(r.point)).stable) {
+    out.status = "refused";  // the guard on the nominal loop (docs/stability.md)
+  } else {
+    try {
+      Scenario sc = study_scenario(plan, r);
+      sc.sim.keep_log = false;
+      sc.sim.keep_trace = false;
+      sc.sim.stop = stop;
+      res = run_scenario(sc);
+      if (res->sim.health().interrupted) {
+        out.interrupted = true;  // not recorded: run again on resume
+        return out;
+      }
+      out.status = to_string(res->sim.health().status);
+      out.sim_time_s = res->sim.wall_time_s;
+    } catch (const Error& e) {
+      out.status = "invalid";
+      out.message = e.what();
+      res.reset();
+    }
+  }
+  std::string& row = out.row = std::to_string(run) + "," + std::to_string(r.point) + "," + std::to_string(r.draw) + "," + out.status;
+  for (const std::string& v : r.axis_values) row += "," + csv_field(v);
+  for (Eigen::Index i = 0; i < r.factors.rows(); ++i)
+    for (int j = 0; j < k; ++j) row += "," + num(r.factors(i, j));
+  if (res && static_cast<int>(res->metrics.joints.size()) == k) {
+    // metric-major like the header
+    std::vector<std::string> cells(static_cast<std::size_t>(kJointMetricCount * k));
+    for (int j = 0; j < k; ++j) {
+      const std::vector<std::string> one = joint_cells(res->metrics.joints[static_cast<std::size_t>(j)]);
+      for (int m = 0; m < kJointMetricCount; ++m) cells[static_cast<std::size_t>(m * k + j)] = one[static_cast<std::size_t>(m)];
+    }
+    for (const std::string& c : cells) row += "," + c;
+  } else {
+    row += std::string(static_cast<std::size_t>(kJointMetricCount * k), ',');
+  }
+  for (std::size_t i = 0; i < plan.interactions.size(); ++i) {
+    const bool have = res && res->interaction && i < res->interaction->items.size();
+    row += "," + (have ? num(res->interaction->items[i].peak_force_N) : std::string());
+    row += "," + (have ? num(res->interaction->items[i].impulse_Ns) : std::string());
+  }
+  out.task_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+std::vector<std::string> open_study_directory(const StudyPlan& plan, const std::string& dir, bool force) {
+  prepare_study_directory(dir, study_key(plan.resolved, plan.scenario_text), force);
   // the runs recorded by an earlier sweep of this study
-  StudySummary sum;
-  sum.runs = R;
+  const long R = plan.study.runs();
   std::vector<std::string> rows(static_cast<std::size_t>(R));
-  std::vector<long> todo;
   for (long r = 0; r < R; ++r) {
     const std::string f = run_file(dir, r);
     std::string row = fs::exists(f) ? read_file(f) : std::string();
     if (!row.empty() && row.back() == '\n' && row.rfind(std::to_string(r) + ",", 0) == 0) {
       row.pop_back();
       rows[static_cast<std::size_t>(r)] = row;
-      ++sum.reused;
-    } else {
-      todo.push_back(r);
     }
   }
-  std::mutex mu;
-  StudyProgress prog;
-  prog.total = R;
-  prog.done = prog.reused = sum.reused;
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
-      for (std::size_t t = range.begin(); t < range.end(); ++t) {
-        if (opt.stop && opt.stop->load()) return;
-        const auto t0 = std::chrono::steady_clock::now();
-        const long run = todo[t];
-        const StudyRun r = study_run(study, run, k);
-        const auto p = static_cast<std::size_t>(r.point);
-        std::string status;
-        std::optional<ScenarioResult> res;
-        if (!stable[p]) {
-          status = "refused";  // the guard on the nominal loop (docs/stability.md)
-        } else {
-          try {
-            Scenario sc = study.monte_carlo ? io::load_scenario(study.scenario, r.overrides) : *points[p];
-            sc.sim.keep_log = false;
-            sc.sim.keep_trace = false;
-            sc.sim.stop = opt.stop;
-            res = run_scenario(sc);
-            if (res->sim.health().interrupted) return;  // not recorded: run again on resume
-            status = to_string(res->sim.health().status);
-          } catch (const Error& e) {
-            status = "invalid";
-            std::lock_guard<std::mutex> lock(mu);
-            std::fprintf(stderr, "psmc sweep: run %ld invalid: %s\n", run, e.what());
-          }
-        }
-        std::string row = std::to_string(run) + "," + std::to_string(r.point) + "," + std::to_string(r.draw) + "," + status;
-        for (const std::string& v : r.axis_values) row += "," + csv_field(v);
-        for (Eigen::Index i = 0; i < r.factors.rows(); ++i)
-          for (int j = 0; j < k; ++j) row += "," + num(r.factors(i, j));
-        if (res && static_cast<int>(res->metrics.joints.size()) == k) {
-          // metric-major like the header
-          std::vector<std::string> cells(static_cast<std::size_t>(kJointMetricCount * k));
-          for (int j = 0; j < k; ++j) {
-            const std::vector<std::string> one = joint_cells(res->metrics.joints[static_cast<std::size_t>(j)]);
-            for (int m = 0; m < kJointMetricCount; ++m) cells[static_cast<std::size_t>(m * k + j)] = one[static_cast<std::size_t>(m)];
-          }
-          for (const std::string& c : cells) row += "," + c;
-        } else {
-          row += std::string(static_cast<std::size_t>(kJointMetricCount * k), ',');
-        }
-        for (std::size_t i = 0; i < items.size(); ++i) {
-          const bool have = res && res->interaction && i < res->interaction->items.size();
-          row += "," + (have ? num(res->interaction->items[i].peak_force_N) : std::string());
-          row += "," + (have ? num(res->interaction->items[i].impulse_Ns) : std::string());
-        }
-        io::write_text_atomically(run_file(dir, run), row + "\n");
-        std::lock_guard<std::mutex> lock(mu);
-        rows[static_cast<std::size_t>(run)] = std::move(row);
-        ++prog.done;
-        if (status != "ok") ++prog.not_ok;
-        sum.task_time_s += seconds_since(t0);
-        if (res) sum.sim_time_s += res->sim.wall_time_s;
-        prog.elapsed_s = seconds_since(t_start);
-        if (opt.progress) opt.progress(prog);
-      }
-    }, tbb::simple_partitioner());
-  });
-  sum.wall_time_s = seconds_since(t_start);
+  return rows;
+}
+
+void record_study_row(const std::string& dir, long run, const std::string& row) {
+  io::write_text_atomically(run_file(dir, run), row + "\n");
+}
+
+StudySummary write_study_results(const StudyPlan& plan, const std::string& dir, const std::vector<std::string>& rows,
+                                 StudySummary sum, int threads) {
+  const long R = plan.study.runs();
+  sum.runs = R;
+  sum.ok = sum.faulted = sum.diverged = sum.refused = sum.invalid = 0;
+  sum.interrupted = static_cast<long>(rows.size()) != R;
   for (const std::string& row : rows) {
     if (row.empty()) {
       sum.interrupted = true;
@@ -464,15 +496,14 @@ StudySummary run_study(const Study& study, const std::string& dir, const StudyOp
     (s == "ok" ? sum.ok : s == "faulted" ? sum.faulted : s == "diverged" ? sum.diverged : s == "refused" ? sum.refused : sum.invalid)++;
   }
   if (sum.interrupted) return sum;
-  std::string csv = header + "\n";
+  std::string csv = plan.header + "\n";
   for (const std::string& row : rows) csv += row + "\n";
   io::write_text_atomically(dir + "/results.csv", csv);
   const long ran = R - sum.reused;
-  std::string js = "{\n  \"study\": " + resolved + ",\n  \"joints\": " + std::to_string(k) + ",\n  \"counts\": {\"ok\": " +
+  std::string js = "{\n  \"study\": " + plan.resolved + ",\n  \"joints\": " + std::to_string(plan.k) + ",\n  \"counts\": {\"ok\": " +
                    std::to_string(sum.ok) + ", \"faulted\": " + std::to_string(sum.faulted) + ", \"diverged\": " +
                    std::to_string(sum.diverged) + ", \"refused\": " + std::to_string(sum.refused) + ", \"invalid\": " +
-                   std::to_string(sum.invalid) + "},\n  \"timings\": {\"threads\": " +
-                   std::to_string(opt.threads > 0 ? opt.threads : tbb::this_task_arena::max_concurrency()) +
+                   std::to_string(sum.invalid) + "},\n  \"timings\": {\"threads\": " + std::to_string(threads) +
                    ", \"runs_this_sweep\": " + std::to_string(ran) + ", \"reused\": " + std::to_string(sum.reused) +
                    ", \"wall_time_s\": " + io::json_number(sum.wall_time_s) + ", \"task_time_s\": " +
                    io::json_number(sum.task_time_s) + ", \"sim_time_s\": " + io::json_number(sum.sim_time_s) +
@@ -480,6 +511,57 @@ StudySummary run_study(const Study& study, const std::string& dir, const StudyOp
                    io::json_number(sum.sim_time_s > 0 ? (sum.task_time_s - sum.sim_time_s) / sum.sim_time_s : 0.0) + "}\n}\n";
   io::write_text_atomically(dir + "/study.json", js);
   return sum;
+}
+
+StudySummary run_study(const Study& study, const std::string& dir, const StudyOptions& opt) {
+  // the directory is checked before the points are read (a refused one costs nothing)
+  prepare_study_directory(dir, study_key(study_json(study), read_file(study.scenario)), opt.force);
+  return run_study(plan_study(study, opt.threads), dir, opt);
+}
+
+StudySummary run_study(const StudyPlan& plan, const std::string& dir, const StudyOptions& opt) {
+  const auto t_start = std::chrono::steady_clock::now();
+  auto seconds_since = [](std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  std::vector<std::string> rows = open_study_directory(plan, dir, opt.force);
+  const long R = plan.study.runs();
+  StudySummary sum;
+  std::vector<long> todo;
+  for (long r = 0; r < R; ++r) {
+    if (rows[static_cast<std::size_t>(r)].empty()) todo.push_back(r);
+    else ++sum.reused;
+  }
+  tbb::task_arena arena(opt.threads > 0 ? opt.threads : tbb::task_arena::automatic);
+  std::mutex mu;
+  StudyProgress prog;
+  prog.total = R;
+  prog.done = prog.reused = sum.reused;
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
+      for (std::size_t t = range.begin(); t < range.end(); ++t) {
+        if (opt.stop && opt.stop->load()) return;
+        const long run = todo[t];
+        StudyRow r = study_row(plan, run, opt.stop);
+        if (r.interrupted) return;
+        const auto t_record = std::chrono::steady_clock::now();
+        record_study_row(dir, run, r.row);
+        r.task_time_s += seconds_since(t_record);
+        std::lock_guard<std::mutex> lock(mu);
+        if (!r.message.empty()) std::fprintf(stderr, "psmc sweep: run %ld invalid: %s\n", run, r.message.c_str());
+        rows[static_cast<std::size_t>(run)] = std::move(r.row);
+        ++prog.done;
+        if (r.status != "ok") ++prog.not_ok;
+        sum.task_time_s += r.task_time_s;
+        sum.sim_time_s += r.sim_time_s;
+        prog.elapsed_s = seconds_since(t_start);
+        if (opt.progress) opt.progress(prog);
+      }
+    }, tbb::simple_partitioner());
+  });
+  sum.wall_time_s = seconds_since(t_start);
+  return write_study_results(plan, dir, rows, sum,
+                             opt.threads > 0 ? opt.threads : arena.max_concurrency());
 }
 
 }  // namespace psmc

@@ -12,8 +12,9 @@ namespace psmc {
 
 namespace {
 
-// The model's fastest modes (64 poses, once per plant or per choice of sub-steps).
-FastestMode fastest_modes(const Model& model) { return find_fastest_mode(model); }
+// The model's fastest modes (64 poses, once per plant or per choice of sub-steps): the frequency
+// and the rate, so the eigenvalues without the vectors.
+FastestMode fastest_modes(const Model& model) { return find_fastest_mode(model, 64, false); }
 
 int substeps_for(const FastestMode& f, double T) {
   // the stricter of the oscillation and the decay-rate bounds, at least 1; a non-finite value

@@ -4,6 +4,7 @@
 // (docs/method.md §2) and the fastest mode of the plant linearised at rest (docs/simulator.md).
 // check_model returns everything it found; require_valid_model throws the first problem.
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -66,7 +67,9 @@ struct ModelReport {
 ///   M δq̈ = −(K_t + ∂g/∂q) δq + K_t δθ + D_t (δθ̇ − δq̇)                   (eq. 3, 5)
 ///   B δθ̈ = K_t (δq − δθ) + D_t (δq̇ − δθ̇) − D_m δθ̇                          (eq. 4, 5)
 /// (at rest the Coriolis terms and the derivative of M⁻¹ vanish).
-FastestMode find_fastest_mode(const Model& model, int samples = 64);
+/// Without `with_vectors` the eigenvectors are not computed (2.5x fewer flops) and `joint` stays 0;
+/// frequency, rate and q are the same to the bit.
+FastestMode find_fastest_mode(const Model& model, int samples = 64, bool with_vectors = true);
 
 /// λ_min(M(q))/λ_max(M(q)) of eq. (3) over the poses of for_each_sampled_pose (M by CRBA).
 MassMatrixReport check_mass_matrix(const Model& model, int samples = 512);
@@ -82,8 +85,46 @@ UniquenessReport check_uniqueness(const Model& model, int samples = 4096);
 /// expected value (docs/errors.md §3.3).
 ModelReport check_model(const Model& model, int uniqueness_samples = 4096);
 
+class ScaledModelCheck;
+
 /// The checks of check_model up to the first problem (without the fastest mode); throws it as a
-/// ModelError.
-void require_valid_model(const Model& model, int uniqueness_samples = 4096);
+/// ModelError. With `scaled` (built for a base model, see ScaledModelCheck) the sampled checks of
+/// M(q) and of the uniqueness condition are decided by its bounds where they can be: the same
+/// verdict and the same first problem, without the samples.
+void require_valid_model(const Model& model, int uniqueness_samples = 4096, const ScaledModelCheck* scaled = nullptr);
+
+/// The sampled checks of require_valid_model (M(q) over 512 poses, the uniqueness condition over
+/// 4096) for the models of a Monte Carlo study: a base model's samples kept, a model that differs
+/// from it only by positive factors on the link masses (f_i) and inertias (b_i) and by its
+/// actuator values (K_t, D_t, B, D_m, Γ, the motor limits) is decided by bounds:
+///   - M'(q) = Σ_i J_iᵀ (f_i S_i^mass + b_i S_i^rot) J_i ⪰ min(f, b) M(q) and ⪯ max(f, b) M(q), so at
+///     every pose λ_min/λ_max of M' ≥ min/max · that of M: passes when min/max · ratio_min > 2 ·
+///     MassMatrixReport::singular_ratio;
+///   - ∂g'/∂q = Σ_i f_i ∂g_i/∂q (g is linear in the masses at fixed centres of mass), so
+///     ‖∂g'/∂q‖₂ ≤ Σ_i f_i ‖∂g_i/∂q‖₂ at each of the same 4096 poses (the poses depend on the joint
+///     ranges only): passes when λ_min(K_t') exceeds the largest of these sums.
+/// A bound that does not decide, or any other difference (centres of mass, geometry, gravity,
+/// ranges), falls back to the sampled check itself, so the verdict is always require_valid_model's.
+class ScaledModelCheck {
+ public:
+  /// Samples the base model (valid, k > 0): 512 + (k + 1) · 4096 poses, once.
+  explicit ScaledModelCheck(const Model& base);
+  /// The factors f_i, b_i of `m` against the base, or false when `m` is not such a scaling.
+  bool factors(const Model& m, Eigen::VectorXd& f, Eigen::VectorXd& b) const;
+  /// M(q) of `m` positive definite by the bound (false: not decided, run the sampled check).
+  bool mass_matrix_ok(const Model& m) const;
+  /// The uniqueness condition of `m` by the bound (false: not decided, run the sampled check).
+  bool uniqueness_ok(const Model& m) const;
+
+ private:
+  Model base_;
+  double ratio_min_ = 0.0;          // check_mass_matrix(base, 512).ratio_min
+  Eigen::MatrixXd link_norms_;      // [k × 4096] ‖∂g_i/∂q‖₂ of link i alone at each sampled pose
+};
+
+/// The ScaledModelCheck of a base model, built once per process for each distinct base (the key
+/// is every field the check reads: k, gravity, the ranges and each link's geometry, mass, centre
+/// of mass and inertia, bit for bit). Thread-safe.
+std::shared_ptr<const ScaledModelCheck> scaled_model_check(const Model& base);
 
 }  // namespace psmc

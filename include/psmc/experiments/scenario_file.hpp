@@ -13,6 +13,10 @@
 #include "psmc/analysis/gain_design.hpp"
 #include "psmc/experiments/scenario.hpp"
 
+namespace psmc {
+class ScaledModelCheck;
+}
+
 namespace psmc::io {
 
 /// Longest scenario `name` [bytes]: it names the output files (NAME.csv, NAME_force.csv and
@@ -67,6 +71,15 @@ ControllerParams parse_controller_with_defaults(const YamlCursor* node, const Mo
 
 /// Reads a parameter file (the mapping at its root, or under a `controller:` key).
 ControllerParams load_controller_params(const std::string& path, const Model& model);
+
+/// The plant's robot of a scenario's `plant_model:` mapping (docs/scenarios.md): `nominal` with
+/// its overrides, validated by require_valid_model (its sampled checks decided by `scaled`'s bounds
+/// where they can, with the same verdict: ScaledModelCheck). InputError names the key.
+Model plant_model_from_yaml(const YamlCursor& plant_model, const Model& nominal, const ScaledModelCheck* scaled = nullptr);
+
+/// The initial plant state [q; θ; q̇; θ̇] [4k] of a scenario document: rest at `initial.q`
+/// (default 0) of `plant`, θ = q + K_t⁻¹ g(q), unless `initial` gives θ, q̇ or θ̇.
+Eigen::VectorXd initial_state_from_yaml(const YamlCursor& root, const Model& plant);
 
 /// The top-level keys a scenario accepts.
 const std::vector<std::string>& scenario_keys();

@@ -6,10 +6,13 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <Eigen/Core>
+
+#include "psmc/experiments/scenario.hpp"
 
 namespace psmc {
 
@@ -105,11 +108,71 @@ struct StudySummary {
   double task_time_s = 0.0;  ///< sum of the runs' whole tasks: read, guard, simulation, row [s]
 };
 
+class ScaledModelCheck;
+
+/// A study prepared for its runs (plan_study), once per sweep and per process: every grid point's
+/// scenario read and validated (the robot files parsed, the nominal and plant robots checked), its
+/// nominal loop guarded (docs/stability.md), and for a Monte Carlo study the sampled model checks
+/// of its plant kept (ScaledModelCheck, shared by the points with the same plant). A run is then
+/// study_row(plan, run): the point's scenario copied, the run's perturbation applied to its plant
+/// by the `plant_model:` reader itself, nothing read from disk.
+struct StudyPlan {
+  struct Point {
+    Scenario scenario;   ///< the point's scenario (the study's sets and the axes applied)
+    bool stable = true;  ///< the loop guard's verdict on the nominal loop
+    std::shared_ptr<const ScaledModelCheck> plant_check;  ///< Monte Carlo only: the point's plant's samples
+  };
+  Study study;
+  int k = 0;                  ///< joints of every point's robot
+  std::string header;         ///< results.csv's first line (no line break)
+  std::string resolved;       ///< the resolved study as JSON (study.json's "study")
+  std::string scenario_text;  ///< the scenario file's text (each run's document)
+  std::vector<Point> points;
+  std::vector<std::string> interactions;  ///< the interaction items' names (two columns each)
+};
+
+/// Reads and checks every grid point (on `threads` threads, 0: every core). InputError names the
+/// study file and the point, as run_study does.
+StudyPlan plan_study(const Study& study, int threads = 0);
+
+/// The scenario of run `run` (what `psmc run SCENARIO --set ...` with the run's overrides reads,
+/// field for field): the point's scenario, for a Monte Carlo study with the perturbed plant and
+/// its rest state. Throws InputError for a perturbed plant that is not a valid model.
+Scenario study_scenario(const StudyPlan& plan, long run);
+Scenario study_scenario(const StudyPlan& plan, const StudyRun& r);
+
+/// One run's row of results.csv (no line break) and what the sweep counts of it.
+struct StudyRow {
+  std::string row;
+  std::string status;        ///< ok, faulted, diverged, refused or invalid
+  std::string message;       ///< why a run is invalid
+  double sim_time_s = 0.0;   ///< the simulation loop [s]
+  double task_time_s = 0.0;  ///< the whole run: perturbation, checks, simulation, row [s]
+  bool interrupted = false;  ///< stopped by `stop`: no row, run it again
+};
+
+/// Run `run` of the plan: a function of the plan and the index only (the row is the same on any
+/// thread, process or machine).
+StudyRow study_row(const StudyPlan& plan, long run, const std::atomic<bool>* stop = nullptr);
+
+/// The study's output directory (run_study's rules): created, resumed (same study: the rows
+/// recorded in DIR/runs are returned, "" for the runs to do) or refused (InputError) / cleared
+/// with `force`.
+std::vector<std::string> open_study_directory(const StudyPlan& plan, const std::string& dir, bool force);
+/// Records one finished run in DIR/runs (atomically), for a resume.
+void record_study_row(const std::string& dir, long run, const std::string& row);
+/// With every row present: DIR/results.csv and DIR/study.json (the counts from the rows, the
+/// timings of `timing` and `threads`). Returns the summary with the counts.
+StudySummary write_study_results(const StudyPlan& plan, const std::string& dir, const std::vector<std::string>& rows,
+                                 StudySummary timing, int threads);
+
 /// Runs the study into DIR (created if missing): DIR/runs/NNNNN.csv per finished run (atomic),
 /// then DIR/results.csv (header + every run's row in run order) and DIR/study.json (the resolved
 /// study, the counts and the timings). Runs already recorded in DIR by the same study are kept; a
 /// DIR with another study's (or other) files is refused (InputError) unless opt.force. Every grid
 /// point's scenario is read and checked before the first run (InputError names the point).
 StudySummary run_study(const Study& study, const std::string& dir, const StudyOptions& opt = {});
+/// The same with the study already planned (a plan is reused by as many sweeps as wanted).
+StudySummary run_study(const StudyPlan& plan, const std::string& dir, const StudyOptions& opt = {});
 
 }  // namespace psmc
