@@ -313,38 +313,8 @@ std::vector<std::tuple<std::string, std::string, double, double>> plan_rows(cons
   return out;
 }
 
-// DIR as `psmc sweep` writes it, from rows computed elsewhere (a Dask cluster).
-py::dict plan_write(const StudyPlanHandle& h, const std::string& dir, const std::vector<std::string>& rows,
-                    const std::vector<long>& ran, double wall_time_s, double task_time_s, double sim_time_s, int threads) {
-  py::gil_scoped_release nogil;
-  psmc::StudySummary timing;
-  timing.reused = h.plan.study.runs() - static_cast<long>(ran.size());
-  timing.wall_time_s = wall_time_s;
-  timing.task_time_s = task_time_s;
-  timing.sim_time_s = sim_time_s;
-  for (long r : ran) psmc::record_study_row(dir, r, rows.at(static_cast<std::size_t>(r)));
-  const psmc::StudySummary s = psmc::write_study_results(h.plan, dir, rows, timing, threads);
-  py::gil_scoped_acquire gil;
-  py::dict d;
-  d["runs"] = s.runs;
-  d["reused"] = s.reused;
-  d["ok"] = s.ok;
-  d["faulted"] = s.faulted;
-  d["diverged"] = s.diverged;
-  d["refused"] = s.refused;
-  d["invalid"] = s.invalid;
-  return d;
-}
-
-py::dict plan_sweep(const StudyPlanHandle& h, const std::string& dir, int threads, bool force) {
-  psmc::StudyOptions opt;
-  opt.threads = threads;
-  opt.force = force;
-  psmc::StudySummary s;
-  {
-    py::gil_scoped_release nogil;
-    s = psmc::run_study(h.plan, dir, opt);
-  }
+// A sweep's counts and timings as a dict.
+py::dict summary_dict(const psmc::StudySummary& s) {
   py::dict d;
   d["runs"] = s.runs;
   d["reused"] = s.reused;
@@ -357,6 +327,33 @@ py::dict plan_sweep(const StudyPlanHandle& h, const std::string& dir, int thread
   d["task_time_s"] = s.task_time_s;
   d["sim_time_s"] = s.sim_time_s;
   return d;
+}
+
+// DIR as `psmc sweep` writes it, from rows computed elsewhere (a Dask cluster).
+py::dict plan_write(const StudyPlanHandle& h, const std::string& dir, const std::vector<std::string>& rows,
+                    const std::vector<long>& ran, double wall_time_s, double task_time_s, double sim_time_s, int threads) {
+  py::gil_scoped_release nogil;
+  psmc::StudySummary timing;
+  timing.reused = h.plan.study.runs() - static_cast<long>(ran.size());
+  timing.wall_time_s = wall_time_s;
+  timing.task_time_s = task_time_s;
+  timing.sim_time_s = sim_time_s;
+  for (long r : ran) psmc::record_study_row(dir, r, rows.at(static_cast<std::size_t>(r)));
+  const psmc::StudySummary s = psmc::write_study_results(h.plan, dir, rows, timing, threads);
+  py::gil_scoped_acquire gil;
+  return summary_dict(s);
+}
+
+py::dict plan_sweep(const StudyPlanHandle& h, const std::string& dir, int threads, bool force) {
+  psmc::StudyOptions opt;
+  opt.threads = threads;
+  opt.force = force;
+  psmc::StudySummary s;
+  {
+    py::gil_scoped_release nogil;
+    s = psmc::run_study(h.plan, dir, opt);
+  }
+  return summary_dict(s);
 }
 
 }  // namespace

@@ -261,7 +261,7 @@ TEST(Study, ScaledModelCheckKeepsTheSampledVerdict) {
   EXPECT_GT(invalid, 0);
   // a moved centre of mass is no scaling: the sampled checks run
   Model moved = base;
-  moved.links[1].com *= 1.1;
+  moved.links[1].com += Eigen::Vector3d(0.01, 0.0, 0.0);
   Eigen::VectorXd f, b;
   EXPECT_FALSE(check.factors(moved, f, b));
   EXPECT_FALSE(check.uniqueness_ok(moved));

@@ -57,8 +57,9 @@ def run(scenario, overrides=None, base_dir=None):
 
 class StudyTable:
     """The results of a study (psmc.sweep): .columns (results.csv's header), .rows (one list per
-    run, in run order: numbers as int or float, an empty cell as None, text as str), .csv (the
-    exact text of results.csv), .to_pandas() (pandas must be installed)."""
+    run, in run order: run, point and draw as int, the other numbers as float, an empty cell as
+    None, text as str), .csv (the exact text of results.csv), .to_pandas() (pandas must be
+    installed)."""
 
     def __init__(self, csv_text):
         import csv as _csv
@@ -67,7 +68,7 @@ class StudyTable:
         self.csv = csv_text
         lines = list(_csv.reader(_io.StringIO(csv_text)))
         self.columns = lines[0] if lines else []
-        self.rows = [[_cell(c) for c in line] for line in lines[1:]]
+        self.rows = [[int(c) if i < 3 else _cell(c) for i, c in enumerate(line)] for line in lines[1:]]
 
     def column(self, name):
         """One column by its header name, e.g. "overshoot_pct_1"."""
@@ -87,10 +88,6 @@ class StudyTable:
 def _cell(text):
     if text == "":
         return None
-    try:
-        return int(text)
-    except ValueError:
-        pass
     try:
         return float(text)
     except ValueError:

@@ -9,6 +9,8 @@
 #include <complex>
 #include <cstddef>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -143,13 +145,31 @@ LqDesign design_lq(const VectorXd& K_t, const VectorXd& D_t, const VectorXd& B, 
   const Index k = K_t.size();
   // no joints: nothing to weight (the general overload reports the sizes)
   if (k == 0) return design_lq(K_t, D_t, B, MatrixXd(), MatrixXd(), w.mu);
+  // a design is a function of its inputs alone: the last ones are kept per process (every run of
+  // a study's grid point builds its controller from the same nominal actuators), keyed by their
+  // bits; a design that throws is not kept
+  std::string key;
+  for (const VectorXd* v : {&K_t, &D_t, &B})
+    key.append(reinterpret_cast<const char*>(v->data()), static_cast<std::size_t>(v->size()) * sizeof(double)).push_back('|');
+  for (double x : {w.q_phi, w.q_dphi, w.q_tauI, w.r, w.mu}) key.append(reinterpret_cast<const char*>(&x), sizeof x);
+  static std::mutex mutex;
+  static std::map<std::string, LqDesign> designs;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    const auto it = designs.find(key);
+    if (it != designs.end()) return it->second;
+  }
   // Q = diag(q_phi I_k, q_dphi I_k, q_tauI I_k) [3k×3k], R = r I_k [k×k].
   MatrixXd Q = MatrixXd::Zero(3 * k, 3 * k);
   Q.diagonal().segment(0, k).setConstant(w.q_phi);
   Q.diagonal().segment(k, k).setConstant(w.q_dphi);
   Q.diagonal().segment(2 * k, k).setConstant(w.q_tauI);
   const MatrixXd R = w.r * MatrixXd::Identity(k, k);
-  return design_lq(K_t, D_t, B, Q, R, w.mu);
+  LqDesign d = design_lq(K_t, D_t, B, Q, R, w.mu);
+  std::lock_guard<std::mutex> lock(mutex);
+  if (designs.size() >= 64) designs.clear();  // a bound on the memory of a long process
+  designs.emplace(std::move(key), d);
+  return d;
 }
 
 }  // namespace psmc
