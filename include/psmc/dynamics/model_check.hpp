@@ -107,7 +107,7 @@ void require_valid_model(const Model& model, int uniqueness_samples = 4096, cons
 /// ranges), falls back to the sampled check itself, so the verdict is always require_valid_model's.
 class ScaledModelCheck {
  public:
-  /// Samples the base model (valid, k > 0): 512 + (k + 1) · 4096 poses, once.
+  /// Samples the base model (valid, k > 0) once: M(q) at 512 poses, ∂g_i/∂q of each link at 4096.
   explicit ScaledModelCheck(const Model& base);
   /// The factors f_i, b_i of `m` against the base, or false when `m` is not such a scaling.
   bool factors(const Model& m, Eigen::VectorXd& f, Eigen::VectorXd& b) const;
