@@ -142,4 +142,8 @@ inline constexpr double video_duration = 1e-3;     ///< ffprobe's duration vs fr
 inline constexpr double frame_not_blank_stddev = 10.0;  ///< a rendered frame's pixel standard deviation is above this (0..255; a blank frame has 0)
 inline constexpr double arm_moved_pixels = 0.01;   ///< fraction of pixels that change between the first and the last frame of the step run (without the overlay)
 inline constexpr int pixel_change = 24;            ///< a pixel channel differing by more than this has changed (H.264 noise is below it)
+
+// Studies (docs/studies.md)
+inline constexpr double scaled_model_bound = 1e-12;  ///< λ_min/λ_max of M(q) of a scaled model vs min/max factor × the base's: eigenvalue round-off (relative)
+
 }  // namespace psmc::tol
