@@ -207,27 +207,34 @@ TEST(GainDesignArms, Compact4HeavyElbowMeetsEveryClaim) {
 TEST(GainDesignArms, Ur5LikeMeetsEveryClaim) { expect_arm_meets_every_claim(test::ur5_like()); }
 TEST(GainDesignArms, PandaLikeMeetsEveryClaim) { expect_arm_meets_every_claim(test::panda_like()); }
 
-// A chain on which eq. (31) finds no stable gains at T = 2 ms (a slow real mode of q4 above
-// |z| = 1 however far joint 4 is backed off): the design falls back to the passive torque loop
-// with K_T = 0, which meets every target; its YAML block reads back as the same controller.
+// The fallback to the passive torque loop (K_T = 0) when eq. (31) misses its targets. Eq. (31)
+// is made to miss by construction: LQ weights with R = 1e-12 give torque-loop gains that no
+// sampled loop survives (ρ ≈ 2·10⁴), while the passive loop does not use them. (Chains on which
+// eq. (31) misses with its own weights, e.g. random6_1019 at 2 ms, sit at ρ within 10⁻³ of 1:
+// whether they miss depends on the build's round-off, docs/gain_design.md.) The passive design of
+// this chain meets every target with margin in the GCC Release and the clang sanitizer builds,
+// and its YAML block reads back as the same controller.
 TEST(GainDesign, FallsBackToThePassiveLoopWhereEq31MissesItsTargets) {
-  const Model m = test::random_chain(6, 1019, test::ActuatorDraw::wide);
-  const GainDesign d = design_gains(m, 2e-3);
+  const Model m = test::random_chain(3, 1044, test::ActuatorDraw::wide);
+  GainDesignOptions opt;
+  opt.lq.r = 1e-12;
+  const GainDesign d = design_gains(m, 2e-3, opt);
   for (const std::string& line : d.account) std::printf("  %s\n", line.c_str());
   ASSERT_TRUE(d.ok);
   EXPECT_EQ(d.params.torque_loop, ControllerParams::TorqueLoop::passive);
-  EXPECT_EQ(d.params.K_T, Eigen::VectorXd::Zero(6));
+  ASSERT_EQ(d.params.K_T.size(), 3);
+  EXPECT_EQ(d.params.K_T, Eigen::VectorXd::Zero(3));
   EXPECT_TRUE(std::any_of(d.account.begin(), d.account.end(),
                           [](const std::string& l) { return l.find("designed on the passive torque loop") != std::string::npos; }));
   expect_claims(m, d, {d.worst_pose, d.poses.front()});
   expect_step_settles(m, d);
   // without the fallback the same design misses (eq. 31 alone)
-  GainDesignOptions no_fallback;
+  GainDesignOptions no_fallback = opt;
   no_fallback.passive_fallback = false;
   const GainDesign f = design_gains(m, 2e-3, no_fallback);
   EXPECT_FALSE(f.ok);
   EXPECT_EQ(f.params.torque_loop, ControllerParams::TorqueLoop::fl_lq);
-  EXPECT_GE(f.spectral_radius, 1.0);
+  EXPECT_GT(f.spectral_radius, 10.0);
   // the tune output's controller block reads back as the designed controller
   const ControllerParams back = io::parse_controller_params(
       io::load_yaml_string(io::controller_params_yaml(d.params), "tune.yaml")["controller"], m, ControllerParams{});
