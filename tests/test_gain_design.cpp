@@ -102,10 +102,12 @@ ScenarioResult step_run(const Model& m, const ControllerParams& p, int step, dou
 // Every joint's step response (one joint at a time): no fault, overshoot ≤ 20 %, settled.
 void expect_step_settles(const Model& m, const GainDesign& d) {
   for (int i = 0; i < m.k; ++i) {
-    // about 12 time constants of the joint's slowest rigid-loop pole (≈ ω/2 at the smallest inertia)
-    // and 24 of the proxy's lag λ (at least 2/ω): a slow design gets a long window (a 0.15 rad/s
-    // joint settles in about 50 s)
-    const double duration = std::max({1.0, 24.0 / d.joints[static_cast<std::size_t>(i)].omega, 24.0 * d.params.lambda[i]});
+    // about 12 time constants of the joint's slowest rigid-loop pole (≈ ω/2 at the smallest inertia),
+    // 24 of the proxy's lag λ (at least 2/ω) and 12 of the loop's slowest mode, −T / ln ρ: a slow
+    // design gets a long window (a 0.15 rad/s joint settles in about 50 s)
+    const double slowest = -d.params.T / std::log(d.spectral_radius);
+    const double duration = std::min(
+        600.0, std::max({1.0, 24.0 / d.joints[static_cast<std::size_t>(i)].omega, 24.0 * d.params.lambda[i], 12.0 * slowest}));
     const ScenarioResult r = step_run(m, d.params, i, duration);
     EXPECT_EQ(r.metrics.faults, 0u) << m.name << " step on joint " << i + 1;
     const JointMetrics& jm = r.metrics.joints[static_cast<std::size_t>(i)];
