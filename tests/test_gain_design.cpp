@@ -270,8 +270,8 @@ void random_shard(int shard, int count) {
   }
 }
 
-// DISABLED: 200 designs take over an hour on a 2-core machine, and the design misses its targets
-// on some of these chains (docs/gain_design.md, "Status and limits"); run them with
+// DISABLED: 200 designs take about an hour on a shared 2-core machine, and 6 of the 200 miss a
+// damping target (docs/gain_design.md, "Status and limits"); run them with
 // --gtest_also_run_disabled_tests --gtest_filter='GainDesignRandom.*'.
 constexpr int kShards = 8, kPerShard = 25;  // 200 chains
 TEST(GainDesignRandom, DISABLED_Shard0) { random_shard(0, kPerShard); }
