@@ -623,11 +623,11 @@ GainDesign design_gains(const Model& model, double T, const GainDesignOptions& o
                      alt.ok ? "eq. (31) missed its targets: designed on the passive torque loop instead"
                             : "eq. (31) missed its targets, and so did the passive torque loop:");
   alt.seconds += out.seconds;
-  return alt.ok ? alt : [&] {
-    out.account = alt.account;
-    out.seconds = alt.seconds;
-    return out;
-  }();
+  if (alt.ok) return alt;
+  // neither met its targets: eq. (31)'s design, with both accounts
+  out.account = std::move(alt.account);
+  out.seconds = alt.seconds;
+  return out;
 }
 
 bool is_compact4(const Model& m) {
