@@ -6,6 +6,9 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <string>
+#include <vector>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "psmc/control/lq_design.hpp"
@@ -118,6 +121,21 @@ std::vector<std::complex<double>> expand(const std::vector<Mode>& modes) {
   }
   std::sort(v.begin(), v.end(), [](auto a, auto b) { return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag(); });
   return v;
+}
+
+// The eigenvalues-only spectral radius is the modes' largest |z| to the last bit (the gain design
+// decides with one and blames with the other), and ρ of a diagonal matrix is its largest entry.
+TEST(Stability, SpectralRadiusAloneEqualsTheLargestModeMagnitude) {
+  std::srand(7);
+  for (int n : {1, 2, 5, 16, 40}) {
+    const Eigen::MatrixXd A = Eigen::MatrixXd::Random(n, n) * 0.4;
+    std::vector<std::string> names(static_cast<std::size_t>(n), "x");
+    double rho = 0.0;
+    for (const Mode& m : sampled_modes(A, 1e-3, names)) rho = std::max(rho, m.magnitude);
+    EXPECT_EQ(sampled_spectral_radius(A), rho) << n;
+  }
+  EXPECT_EQ(sampled_spectral_radius(Eigen::Vector3d(0.5, -0.9, 0.2).asDiagonal().toDenseMatrix()), 0.9);
+  EXPECT_EQ(sampled_spectral_radius(Eigen::MatrixXd(0, 0)), 0.0);
 }
 
 TEST(Stability, SampledJacobianMatchesTheHandDerivedLinearLoop) {

@@ -126,9 +126,11 @@ std::uint32_t chain_jacobian(SampledLoopMap& phi, const VecRef& y0, const PlantL
 // is known in closed form: q̄ = q, τ_c = 0 (a = ȧ = 0), and eq. (31) gives τ_m = g(q) when
 // B K_τI τ̃_I = −B K_φ φ, so τ̃_I = −K_φ φ / K_τI. The residual ‖Φ(y0) − y0‖∞ is checked; if
 // it is not at round-off (another torque loop), analyze_stability's Gauss–Newton finds it.
-// `plant` is the pose's plant linearisation (computed here when empty).
+// `plant` is the pose's plant linearisation (computed here when empty). Without need_modes only ρ
+// is computed when it is < 1 (the margin checks: the modes serve only to blame a failure).
 PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerParams& p, const LqDesign& lq,
-                     const Eigen::VectorXd& q, const IntegratorOptions& integ, PlantLinearisation& plant) {
+                     const Eigen::VectorXd& q, const IntegratorOptions& integ, PlantLinearisation& plant,
+                     bool need_modes = true) {
   const int k = model.k;
   const Eigen::VectorXd x0 = equilibrium_state(model, q);
   phi.hold_reference(q, Eigen::VectorXd::Zero(k));
@@ -172,7 +174,12 @@ PoseCheck check_pose(const Model& model, SampledLoopMap& phi, const ControllerPa
     for (Eigen::Index jj = 0; jj < n; ++jj)
       R(i, jj) = J(kept[static_cast<std::size_t>(i)], kept[static_cast<std::size_t>(jj)]);
   }
+  if (!need_modes) {
+    out.rho = sampled_spectral_radius(R);
+    if (out.rho < 1.0) return out;
+  }
   out.modes = sampled_modes(R, p.T, names);
+  out.rho = 0.0;
   for (const Mode& m : out.modes) out.rho = std::max(out.rho, m.magnitude);
   return out;
 }
@@ -294,7 +301,7 @@ bool reduced_passes(const std::vector<Model>& reduced, const JointGainDesign& jd
     for (double f : {1.0, opt.margin, 1.0 / opt.margin}) {
       const ControllerParams pf = scaled(p, f);
       SampledLoopMap phi = make_map(s, pf, opt.integrator);
-      const PoseCheck c = check_pose(s, phi, pf, lq, q0, opt.integrator, plants[r]);
+      const PoseCheck c = check_pose(s, phi, pf, lq, q0, opt.integrator, plants[r], f == 1.0);
       if (!(c.rho < 1.0)) return false;
       if (f == 1.0 && dominant_damping(c.modes, {omega}, opt.dominance, zeta) < opt.min_damping) return false;
     }
@@ -387,12 +394,19 @@ void parallel_strided(std::size_t n, int threads, const std::function<void(std::
 }
 
 // One pass of the verification: ρ and dominant damping at every pose for the gains ×1, ×margin,
-// ×1/margin (out's figures); blame[i] counts the failures whose mode is dominated by joint i.
+// ×1/margin (out's figures); blame.count[i] counts the failures whose mode is dominated by joint i,
+// blame.cap[i] is the bandwidth below which joint i's failing resonances stop being dominant.
+struct Blame {
+  std::vector<int> count;    // [k]
+  std::vector<double> cap;   // [k] rad/s (+∞: no resonance found)
+};
+
 bool verify(const Model& model, const ControllerParams& params, const std::vector<Eigen::VectorXd>& poses,
-            const GainDesignOptions& opt, GainDesign& out, std::vector<int>& blame, std::vector<PlantLinearisation>& plants) {
+            const GainDesignOptions& opt, GainDesign& out, Blame& blame, std::vector<PlantLinearisation>& plants) {
   const int k = model.k;
   const LqDesign lq = design_lq(model.K_t, model.D_t, model.B, params.lq);
-  blame.assign(static_cast<std::size_t>(k), 0);
+  blame.count.assign(static_cast<std::size_t>(k), 0);
+  blame.cap.assign(static_cast<std::size_t>(k), std::numeric_limits<double>::infinity());
   plants.resize(poses.size());
   std::vector<double> zeta(static_cast<std::size_t>(k), 1.0);
   // dominant modes: slower than `dominance` times the rigid-loop bandwidth √(K_P / M̄) of their joint
@@ -403,15 +417,23 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
   out.worst_pose = poses.front();
   // the joints owning the failing modes: every mode with |z| ≥ 1, or every dominant mode with
   // ζ < min_damping (each joint counted once per pose)
+  // A poorly damped dominant mode well above its joint's bandwidth (ω_n > 2 ω_j) is not the joint's
+  // own PD mode but a resonance of the link on its spring or of the coupled links, whose damping
+  // the joint's gains barely move: the joint's bandwidth is capped so that the mode is no longer
+  // dominant (ω_j < ω_n / dominance).
   auto blame_mode = [&](const std::vector<Mode>& modes, bool damping) {
     std::vector<bool> hit(static_cast<std::size_t>(k), false);
     for (const Mode& m : modes) {
       const bool fails = damping ? is_dominant(m, omega, opt.dominance) && m.damping_ratio < opt.min_damping
                                  : !(m.magnitude < 1.0);
       const int j = fails ? mode_joint(m, k) : -1;
-      if (j >= 0) hit[static_cast<std::size_t>(j)] = true;
+      if (j < 0) continue;
+      const auto ju = static_cast<std::size_t>(j);
+      hit[ju] = true;
+      if (damping && m.natural_frequency > 2.0 * omega[ju])
+        blame.cap[ju] = std::min(blame.cap[ju], 0.95 * m.natural_frequency / opt.dominance);
     }
-    for (int j = 0; j < k; ++j) blame[static_cast<std::size_t>(j)] += hit[static_cast<std::size_t>(j)] ? 1 : 0;
+    for (int j = 0; j < k; ++j) blame.count[static_cast<std::size_t>(j)] += hit[static_cast<std::size_t>(j)] ? 1 : 0;
   };
   const ControllerParams p_hi = scaled(params, opt.margin), p_lo = scaled(params, 1.0 / opt.margin);
   // every pose at ×1, ×margin, ×1/margin, spread over the threads (each with its own maps; every
@@ -426,8 +448,8 @@ bool verify(const Model& model, const ControllerParams& params, const std::vecto
                    phi_lo = make_map(model, p_lo, opt.integrator);
     for (std::size_t i = first; i < poses.size(); i += stride) {
       results[i].c = check_pose(model, phi, params, lq, poses[i], opt.integrator, plants[i]);
-      results[i].hi = check_pose(model, phi_hi, p_hi, lq, poses[i], opt.integrator, plants[i]);
-      results[i].lo = check_pose(model, phi_lo, p_lo, lq, poses[i], opt.integrator, plants[i]);
+      results[i].hi = check_pose(model, phi_hi, p_hi, lq, poses[i], opt.integrator, plants[i], false);
+      results[i].lo = check_pose(model, phi_lo, p_lo, lq, poses[i], opt.integrator, plants[i], false);
     }
   });
   for (const Eigen::VectorXd& q : poses) {
@@ -469,7 +491,7 @@ bool check_gains(const Model& model, const ControllerParams& params, const std::
   if (poses.empty()) throw InputError("", "poses", "expected at least 1 pose");
   validate_params(model, params);
   inertia_ranges(model, opt.inertia_samples, out.joints);
-  std::vector<int> blame;
+  Blame blame;
   std::vector<PlantLinearisation> plants;
   return verify(model, params, poses, opt, out, blame, plants);
 }
@@ -556,7 +578,7 @@ GainDesign design_for(const Model& model, double T, const GainDesignOptions& opt
   // for the figures reported)
   std::vector<Eigen::VectorXd> screen;
   for (std::size_t j = 0; j < out.poses.size(); j += 4) screen.push_back(out.poses[j]);
-  std::vector<int> blame;
+  Blame blame;
   // the plant linearisation of each pose, shared by every gain set and round
   std::vector<PlantLinearisation> plants_screen, plants_all;
   for (int round = 0;; ++round) {
@@ -566,12 +588,14 @@ GainDesign design_for(const Model& model, double T, const GainDesignOptions& opt
     if (out.ok || last) out.ok = verify(model, out.params, out.poses, opt, out, blame, plants_all);
     if (out.ok || last) break;
     bool any = false;
-    // a blamed joint searches its reduced loops again below backoff · ω (D_a chosen anew)
+    // a blamed joint searches its reduced loops again below backoff · ω, and below the cap of its
+    // resonances (D_a chosen anew)
     for (int i = 0; i < k; ++i)
-      if (blame[static_cast<std::size_t>(i)] > 0) {
+      if (blame.count[static_cast<std::size_t>(i)] > 0) {
         JointGainDesign& jd = out.joints[static_cast<std::size_t>(i)];
-        const auto [w, d] = search_joint(model, i, jd, T, out.params.lq, tl, opt, opt.backoff * jd.omega);
-        jd.omega = w > 0.0 ? w : opt.backoff * jd.omega;
+        const double below = std::min(opt.backoff * jd.omega, blame.cap[static_cast<std::size_t>(i)]);
+        const auto [w, d] = search_joint(model, i, jd, T, out.params.lq, tl, opt, below);
+        jd.omega = w > 0.0 ? w : below;
         if (w > 0.0) jd.D_a = d;
         ++jd.backoffs;
         any = true;

@@ -316,6 +316,13 @@ std::vector<Mode> sampled_modes(const Eigen::MatrixXd& A, double T, const std::v
   return modes;
 }
 
+double sampled_spectral_radius(const Eigen::MatrixXd& A) {
+  if (A.rows() == 0) return 0.0;
+  Eigen::EigenSolver<Eigen::MatrixXd> es(A, false);
+  if (es.info() != Eigen::Success) throw Error("stability: the eigenvalue solver did not converge");
+  return es.eigenvalues().cwiseAbs().maxCoeff();
+}
+
 std::vector<Mode> continuous_modes(const Eigen::MatrixXd& A, const std::vector<std::string>& names) {
   auto modes = modes_of(A, names, false, [](std::complex<double> s) { return s; });
   std::stable_sort(modes.begin(), modes.end(), [](const Mode& a, const Mode& b) { return a.z.real() > b.z.real(); });

@@ -198,6 +198,10 @@ std::vector<int> split_decoupled(const Eigen::MatrixXd& A, const std::vector<std
 
 /// Modes of a sampled-loop matrix A_d (period T), sorted by |z| descending.
 std::vector<Mode> sampled_modes(const Eigen::MatrixXd& A, double T, const std::vector<std::string>& names);
+/// ρ(A_d) from the eigenvalues alone: the same value as the largest magnitude of sampled_modes
+/// (Eigen's real Schur form takes the same steps with or without the Schur vectors), at about
+/// 0.4 of its cost.
+double sampled_spectral_radius(const Eigen::MatrixXd& A);
 /// Modes of a continuous-loop matrix A_c, sorted by Re s descending.
 std::vector<Mode> continuous_modes(const Eigen::MatrixXd& A, const std::vector<std::string>& names);
 
