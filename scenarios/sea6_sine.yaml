@@ -8,12 +8,12 @@ model:
   actuators: ../models/sea6.yaml
 controller:
   # designed by `psmc tune --urdf models/sea6.urdf --actuators models/sea6.yaml` at T = 1 ms
-  # (worst spectral radius 0.997023 over 64 poses (x2: 0.997557, x0.5: 0.998174), min zeta 0.538; docs/gain_design.md, docs/robots.md)
+  # (worst spectral radius 0.996741 over 64 poses (x2: 0.997240, x0.5: 0.998063), min zeta 0.636; docs/gain_design.md, docs/robots.md)
   kind: psmc
-  K_P: [380.537, 403.587, 60.7568, 0.557174, 0.0709583, 0.0170869]
-  K_D: [78.5287, 79.7542, 12.7938, 0.150186, 0.0324938, 0.00446827]
+  K_P: [243.46, 403.587, 61.2591, 0.540094, 0.0900034, 0.0101839]
+  K_D: [62.8121, 79.7542, 12.8466, 0.147866, 0.0365956, 0.00344958]
   D_a: [0, 0, 0, 0, 0, 0]
-  lambda: [0.206363, 0.197614, 0.210574, 0.269549, 0.457928, 0.261503]
+  lambda: [0.257998, 0.197614, 0.209709, 0.273778, 0.406602, 0.338728]
   lq: {mu: 100}
 initial:
   q: [0, -1.2, 1.4, -1.77, -1.5708, 0]
