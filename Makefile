@@ -16,9 +16,9 @@ configure: deps $(BUILD)/CMakeCache.txt
 build: configure
 	cmake --build $(BUILD) -j$(JOBS)
 
-# the tests need the checked library, the test binary and the CLI (not the benchmarks)
+# the tests need the checked library, the test binaries and the CLI (not the benchmarks)
 test: configure
-	cmake --build $(BUILD) -j$(JOBS) --target psmc_tests psmc_render_tests psmc_cli python
+	cmake --build $(BUILD) -j$(JOBS) --target psmc_tests psmc_render_tests psmc_design_tests psmc_cli python
 	cd $(BUILD) && ctest --output-on-failure -j$(JOBS) --timeout 600
 
 # the Python package in $(BUILD)/python/psmc (PYTHONPATH=$(BUILD)/python /usr/bin/python3 -c "import psmc")

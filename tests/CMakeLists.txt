@@ -84,3 +84,14 @@ add_dependencies(psmc_render_tests psmc_cli)
 gtest_discover_tests(psmc_render_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120 TEST_FILTER "-RenderPaper.Videos*")
 gtest_discover_tests(psmc_render_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120 TEST_FILTER "RenderPaper.Videos*"
                      PROPERTIES FIXTURES_REQUIRED paper_e2e ENVIRONMENT PSMC_PAPER_E2E_DIR=${PSMC_PAPER_E2E_DIR})
+
+# The gain design on 200 random chains (tests/design/, docs/gain_design.md): against the Release
+# libraries (the checked -O1 build would take an hour), one ctest case per chain. Not in the
+# sanitizer build, whose instrumented design takes too long for CI.
+if(NOT PSMC_SANITIZE AND NOT PSMC_FUZZ)
+  add_executable(psmc_design_tests ${CMAKE_CURRENT_SOURCE_DIR}/design/test_random_chains.cpp)
+  target_link_libraries(psmc_design_tests PRIVATE psmc GTest::gtest_main)
+  target_include_directories(psmc_design_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(psmc_design_tests PRIVATE ${PSMC_WARNINGS})
+  gtest_discover_tests(psmc_design_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} DISCOVERY_TIMEOUT 120)
+endif()

@@ -23,6 +23,7 @@
 #include "psmc/experiments/scenario.hpp"
 #include "psmc/experiments/scenario_file.hpp"
 #include "psmc/analysis/stability.hpp"
+#include "design_checks.hpp"
 #include "random_chain.hpp"
 #include "test_arms.hpp"
 #include "tolerances.hpp"
@@ -30,6 +31,10 @@
 namespace {
 
 using namespace psmc;
+using test::analyze_at;
+using test::expect_claims;
+using test::expect_step_settles;
+using test::times;
 
 // compact4 with the heavier elbow motors of scenarios/stability_B0.3_*.yaml: not the built-in.
 Model compact4_heavy_elbow() {
@@ -37,84 +42,6 @@ Model compact4_heavy_elbow() {
   m.B << 0.6, 0.6, 0.3, 0.3;
   require_valid_model(m);
   return m;
-}
-
-ControllerParams times(ControllerParams p, double f) {
-  p.K_P *= f;
-  p.K_D *= f;
-  p.D_a *= f;
-  return p;
-}
-
-// analyze_stability (sampled loop, Gauss–Newton equilibrium) at rest at pose q, q_d = q.
-StabilityReport analyze_at(const Model& m, const ControllerParams& p, const Eigen::VectorXd& q) {
-  SimOptions sim;
-  StabilityOptions so;
-  so.continuous = false;
-  return analyze_stability(m, p, ReferenceTrajectory::held(q), sim, equilibrium_state(m, q), so);
-}
-
-// The independent check of the design's claims at `poses`: ρ < 1 at ×1, ×2, ×0.5 and ζ ≥ 0.5 for
-// every dominant mode: ω_n ≤ 4 √(K_P,j / max_q M_jj), j the joint of the mode's dominant state
-// (the fastest joint's bandwidth for a mode of no joint), as docs/gain_design.md defines it.
-void expect_claims(const Model& m, const GainDesign& d, const std::vector<Eigen::VectorXd>& poses) {
-  std::vector<double> w(static_cast<std::size_t>(m.k));
-  for (int i = 0; i < m.k; ++i)
-    w[static_cast<std::size_t>(i)] = std::sqrt(d.params.K_P[i] / d.joints[static_cast<std::size_t>(i)].M_max);
-  const double w_max = *std::max_element(w.begin(), w.end());
-  for (const Eigen::VectorXd& q : poses) {
-    const StabilityReport r = analyze_at(m, d.params, q);
-    EXPECT_LT(r.sampled.spectral_radius, 1.0) << m.name << " at q = " << q.transpose();
-    EXPECT_LT(r.sampled.equilibrium_residual, tol::gain_design_equilibrium);
-    for (const Mode& mode : r.sampled.modes) {
-      const int j = joint_of_state(mode.dominant_state, m.k);
-      if (mode.natural_frequency <= 4.0 * (j > 0 ? w[static_cast<std::size_t>(j - 1)] : w_max)) {
-        EXPECT_GE(mode.damping_ratio, 0.5 - tol::gain_design_damping)
-            << m.name << ": mode " << mode.s << " (" << mode.dominant_state << ") at q = " << q.transpose();
-      }
-    }
-    for (double f : {2.0, 0.5})
-      EXPECT_LT(analyze_at(m, times(d.params, f), q).sampled.spectral_radius, 1.0)
-          << m.name << ": gains x" << f << " at q = " << q.transpose();
-  }
-}
-
-// A 0.1 rad step on joint `step` at t = 0.05 s from rest at the range centre (the other joints
-// held), with the designed gains.
-ScenarioResult step_run(const Model& m, const ControllerParams& p, int step, double duration) {
-  Scenario sc = default_scenario(m, m.name + "_step", duration, p);
-  const Eigen::VectorXd q0 = design_poses(m, 1).front();
-  std::vector<JointReference> j(static_cast<std::size_t>(m.k));
-  for (int i = 0; i < m.k; ++i) {
-    j[static_cast<std::size_t>(i)].terms = {ReferenceTerm::constant(q0[i])};
-    if (i == step) j[static_cast<std::size_t>(i)].terms.push_back(ReferenceTerm::step(0.05, 0.1));
-  }
-  sc.reference = ReferenceTrajectory(std::move(j));
-  sc.x0 = equilibrium_state(m, q0);
-  sc.metrics.event_time = 0.05;
-  sc.metrics.jump = Eigen::VectorXd::Zero(m.k);
-  sc.metrics.jump[step] = 0.1;
-  sc.metrics.window = duration - 0.05;
-  sc.sim.keep_trace = false;
-  return run_scenario(sc);
-}
-
-// Every joint's step response (one joint at a time): no fault, overshoot ≤ 20 %, settled.
-void expect_step_settles(const Model& m, const GainDesign& d) {
-  for (int i = 0; i < m.k; ++i) {
-    // about 12 time constants of the joint's slowest rigid-loop pole (≈ ω/2 at the smallest inertia),
-    // 24 of the proxy's lag λ (at least 2/ω) and 12 of the loop's slowest mode, −T / ln ρ: a slow
-    // design gets a long window (a 0.15 rad/s joint settles in about 50 s)
-    const double slowest = -d.params.T / std::log(d.spectral_radius);
-    const double duration = std::min(
-        600.0, std::max({1.0, 24.0 / d.joints[static_cast<std::size_t>(i)].omega, 24.0 * d.params.lambda[i], 12.0 * slowest}));
-    const ScenarioResult r = step_run(m, d.params, i, duration);
-    EXPECT_EQ(r.metrics.faults, 0u) << m.name << " step on joint " << i + 1;
-    const JointMetrics& jm = r.metrics.joints[static_cast<std::size_t>(i)];
-    ASSERT_TRUE(jm.overshoot_pct.has_value());
-    EXPECT_LE(*jm.overshoot_pct, 20.0) << m.name << " joint " << i + 1;
-    EXPECT_TRUE(jm.settling_time_s.has_value()) << m.name << " joint " << i + 1 << " did not settle in " << duration << " s";
-  }
 }
 
 TEST(GainDesign, Compact4KeepsThePaperValues) {
@@ -244,45 +171,6 @@ TEST(GainDesign, FallsBackToThePassiveLoopWhereEq31MissesItsTargets) {
   EXPECT_EQ(back.K_T, d.params.K_T);
   EXPECT_EQ(back.K_P, d.params.K_P);
 }
-
-// ≥ 200 random chains: k = 2…8, K_t 50–5000, B 0.005–2, T = 0.5, 1, 2 ms. Each TEST is a shard.
-void random_shard(int shard, int count) {
-  for (int n = 0; n < count; ++n) {
-    const std::uint64_t seed = 1000u + static_cast<std::uint64_t>(shard * count + n);
-    const int k = 2 + static_cast<int>(seed % 7);
-    const double T = std::array<double, 3>{5e-4, 1e-3, 2e-3}[seed % 3];
-    const Model m = test::random_chain(k, seed, test::ActuatorDraw::wide);
-    const GainDesign d = design_gains(m, T);
-    std::printf("%s at T = %g ms: %s, rho %.6f (x2 %.6f, x0.5 %.6f), min zeta %.3f, %.2f s\n", m.name.c_str(), T * 1e3,
-                d.ok ? "ok" : "MISSED", d.spectral_radius, d.spectral_radius_high, d.spectral_radius_low, d.min_damping,
-                d.seconds);
-    if (!d.ok)
-      for (const std::string& line : d.account) std::printf("  %s\n", line.c_str());
-    EXPECT_TRUE(d.ok) << m.name << " at T = " << T;
-    if (!d.ok) continue;
-    EXPECT_LT(d.spectral_radius, 1.0);
-    EXPECT_LT(d.spectral_radius_high, 1.0);
-    EXPECT_LT(d.spectral_radius_low, 1.0);
-    EXPECT_GE(d.min_damping, 0.5);
-    // the independent check at the worst pose and the range centre
-    expect_claims(m, d, {d.worst_pose, d.poses.front()});
-    expect_step_settles(m, d);
-  }
-}
-
-// DISABLED: 200 designs take about an hour on a shared 2-core machine, and 6 of the 200 miss a
-// damping target (docs/gain_design.md, "Status and limits"); run them with
-// --gtest_also_run_disabled_tests --gtest_filter='GainDesignRandom.*'.
-constexpr int kShards = 8, kPerShard = 25;  // 200 chains
-TEST(GainDesignRandom, DISABLED_Shard0) { random_shard(0, kPerShard); }
-TEST(GainDesignRandom, DISABLED_Shard1) { random_shard(1, kPerShard); }
-TEST(GainDesignRandom, DISABLED_Shard2) { random_shard(2, kPerShard); }
-TEST(GainDesignRandom, DISABLED_Shard3) { random_shard(3, kPerShard); }
-TEST(GainDesignRandom, DISABLED_Shard4) { random_shard(4, kPerShard); }
-TEST(GainDesignRandom, DISABLED_Shard5) { random_shard(5, kPerShard); }
-TEST(GainDesignRandom, DISABLED_Shard6) { random_shard(6, kPerShard); }
-TEST(GainDesignRandom, DISABLED_Shard7) { random_shard(7, kPerShard); }
-static_assert(kShards * kPerShard >= 200);
 
 TEST(GainDesign, ScenarioUsesItsTAndKeepsExplicitGains) {
   const std::string robot = "model: {B: [0.6, 0.6, 0.3, 0.3]}\n";
