@@ -1,6 +1,7 @@
 #include "psmc/dynamics/data.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace psmc {
 
@@ -15,6 +16,9 @@ Data::Data(const Model& model)
       R(model.k, Eigen::Matrix3d::Identity()),
       cos_q(model.k, 1.0),
       sin_q(model.k, 0.0),
+      cell_a(model.k, std::numeric_limits<double>::quiet_NaN()),
+      cell_cos(model.k, 1.0),
+      cell_sin(model.k, 0.0),
       R_w(model.k, Eigen::Matrix3d::Identity()),
       p_w(model.k, Eigen::Vector3d::Zero()),
       z_w(model.k, Eigen::Vector3d::Zero()),

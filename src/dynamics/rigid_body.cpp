@@ -10,6 +10,34 @@ namespace psmc {
 
 namespace {
 
+// cos a, sin a for joint i [rad]: with a_c the nearest multiple of 1/32 and d = a − a_c (exact,
+// |d| ≤ 1/64), cos a = cos a_c + (cos a_c (cos d − 1) − sin a_c sin d), sin a = sin a_c +
+// (sin a_c (cos d − 1) + cos a_c sin d), sin d and cos d − 1 by their Taylor series to d⁷ and d⁶
+// (truncation below 1e-19); within 2 ulp of std::cos, std::sin (test_sincos_cells.cpp). cos a_c,
+// sin a_c are std::cos, std::sin, kept per joint while a stays in the cell, so the result depends
+// on a alone. Outside |a| < 2^40 (and for NaN) std::cos, std::sin.
+inline void joint_sin_cos(Data& data, int i, double a, double& c, double& s) {
+  if (!(std::abs(a) < 0x1p40)) {
+    c = std::cos(a);
+    s = std::sin(a);
+    return;
+  }
+  // round a·32 to the nearest integer (ties to even) by the 1.5·2^52 shift, exact for |a·32| < 2^51
+  constexpr double shift = 0x1.8p52;
+  const double a_c = ((a * 32.0 + shift) - shift) * (1.0 / 32.0);
+  if (a_c != data.cell_a[i]) {
+    data.cell_a[i] = a_c;
+    data.cell_cos[i] = std::cos(a_c);
+    data.cell_sin[i] = std::sin(a_c);
+  }
+  const double d = a - a_c, d2 = d * d;
+  const double sd = d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
+  const double cm1 = d2 * (-0.5 + d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)));
+  const double cc = data.cell_cos[i], sc = data.cell_sin[i];
+  c = cc + (cc * cm1 - sc * sd);
+  s = sc + (sc * cm1 + cc * sd);
+}
+
 // Rot(s_i, q_i): about a coordinate axis ±x/±y/±z (the usual URDF joint) written out
 // (about −x by q = about +x by −q), keeping cos, sin for the products below; otherwise Rodrigues.
 inline void axis_rotation(Data& data, const Link& L, int i, double q, Eigen::Matrix3d& R) {
@@ -18,8 +46,8 @@ inline void axis_rotation(Data& data, const Link& L, int i, double q, Eigen::Mat
     R = Eigen::AngleAxisd(q, L.axis).toRotationMatrix();
     return;
   }
-  const double a = data.axis_sign[i] * q;
-  const double c = std::cos(a), sn = std::sin(a);
+  double c, sn;
+  joint_sin_cos(data, i, data.axis_sign[i] * q, c, sn);
   data.cos_q[i] = c;
   data.sin_q[i] = sn;
   switch (axis) {

@@ -37,6 +37,10 @@ struct Data {
   // Per-link kinematics (index i = 0..k-1), filled by the algorithms.
   std::vector<Eigen::Matrix3d> R;      ///< [k] rotation parent body → body i: R0_i · Rot(s_i, q_i)
   std::vector<double> cos_q, sin_q;    ///< [k] cos, sin of axis_sign_i · q_i (with R, for coord_axis joints)
+  // sin/cos of a coordinate-axis joint from the nearest cell centre a_c = j/32 rad by the angle sum
+  // (docs/hardening.md, instructions per sample): a function of a = axis_sign_i · q_i alone; the
+  // centre's own sin/cos are kept while a stays in its cell (RK4 stages, Newton steps move a by far less).
+  std::vector<double> cell_a, cell_cos, cell_sin;  ///< [k] the last cell centre a_c [rad] (NaN: none yet), cos a_c, sin a_c
   std::vector<Eigen::Matrix3d> R_w;    ///< [k] body i orientation in the world frame
   std::vector<Eigen::Vector3d> p_w;    ///< [k] joint i origin in the world frame
   std::vector<Eigen::Vector3d> z_w;    ///< [k] joint i axis in the world frame
