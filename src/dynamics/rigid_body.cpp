@@ -17,7 +17,7 @@ namespace {
 // sin a_c are std::cos, std::sin, kept per joint while a stays in the cell, so the result depends
 // on a alone. Outside |a| < 2^40 (and for NaN) std::cos, std::sin.
 inline void joint_sin_cos(Data& data, int i, double a, double& c, double& s) {
-  if (!(std::abs(a) < 0x1p40)) {
+  if (data.generic_kernels || !(std::abs(a) < 0x1p40)) {
     c = std::cos(a);
     s = std::sin(a);
     return;
@@ -147,8 +147,10 @@ namespace {
 
 // The RNEA recursions on the joint rotations already in data.R (data.tau = M q̈ + c + g);
 // ddq == nullptr: q̈ = 0 (the non-linear effects), its terms skipped.
-void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const VecRef* ddq, bool with_gravity) {
-  const int k = model.k;
+// flatten: every helper and Eigen expression inlined (GCC's size limits left some calls out)
+template <int K>
+[[gnu::flatten]] void rnea_kernel(const Model& model, Data& data, const VecRef& dq, const VecRef* ddq, bool with_gravity) {
+  const int k = K > 0 ? K : model.k;
   // Base: gravity enters as an upward acceleration of the base (a_{-1} = −g0).
   Eigen::Vector3d w_p = Eigen::Vector3d::Zero(), dw_p = Eigen::Vector3d::Zero();
   Eigen::Vector3d a_p = with_gravity ? Eigen::Vector3d(-model.gravity) : Eigen::Vector3d::Zero();
@@ -188,8 +190,9 @@ void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const V
 }
 
 // The CRBA on the joint rotations already in data.R (data.M = M(q)).
-void crba_at_rotations(const Model& model, Data& data) {
-  const int k = model.k;
+template <int K>
+[[gnu::flatten]] void crba_kernel(const Model& model, Data& data) {
+  const int k = K > 0 ? K : model.k;
   // Composite bodies from the tip: mass m, first moment h = m c, inertia about the origin I_o.
   for (int i = k - 1; i >= 0; --i) {
     const Link& L = model.links[i];
@@ -231,6 +234,27 @@ void crba_at_rotations(const Model& model, Data& data) {
     }
   }
 }
+
+// The kernels with k fixed at compile time for 2 to 8 joints (the loops unroll; the same
+// operations in the same order as k = 0, the generic loops), chosen from model.k at each call;
+// data.generic_kernels takes the generic loops (the oracle of test_specialised_kernels.cpp).
+#define PSMC_DISPATCH_K(kernel, ...)                 \
+  switch (data.generic_kernels ? 0 : model.k) {      \
+    case 2: return kernel<2>(__VA_ARGS__);           \
+    case 3: return kernel<3>(__VA_ARGS__);           \
+    case 4: return kernel<4>(__VA_ARGS__);           \
+    case 5: return kernel<5>(__VA_ARGS__);           \
+    case 6: return kernel<6>(__VA_ARGS__);           \
+    case 7: return kernel<7>(__VA_ARGS__);           \
+    case 8: return kernel<8>(__VA_ARGS__);           \
+    default: return kernel<0>(__VA_ARGS__);          \
+  }
+
+void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const VecRef* ddq, bool with_gravity) {
+  PSMC_DISPATCH_K(rnea_kernel, model, data, dq, ddq, with_gravity)
+}
+
+void crba_at_rotations(const Model& model, Data& data) { PSMC_DISPATCH_K(crba_kernel, model, data) }
 
 }  // namespace
 

@@ -27,6 +27,10 @@ struct Data {
   explicit Data(const Model& model);
 
   int k = 0;
+  /// false (the default): the kernels specialised for the model (k fixed at compile time for 2–8
+  /// joints, sin/cos from cell centres); true: the generic loops and std::sin/std::cos, the
+  /// reference of test_specialised_kernels.cpp. The two agree to round-off.
+  bool generic_kernels = false;
   // Joint structure, read from the model once (the rotations skip the general case).
   std::vector<int> axis_index;     ///< [k] 0, 1, 2 when joint i turns about ±x, ±y, ±z; −1 for another axis
   std::vector<double> axis_sign;   ///< [k] +1 or −1: the sign of that coordinate axis (1 for another axis)
