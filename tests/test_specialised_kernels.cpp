@@ -16,7 +16,6 @@
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/equivalent_position.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
-#include "psmc/dynamics/model_check.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "random_chain.hpp"
@@ -30,9 +29,10 @@ double rel_err(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 }
 
 // A random chain whose joints are mostly about ±x/±y/±z with R0 = I, some at their parent's
-// origin, stiffened until the model is valid (as KdlDynamics.RandomChainsWithCoordinateAxes).
+// origin (as KdlDynamics.RandomChainsWithCoordinateAxes); not validated: the rigid-body
+// algorithms do not need the uniqueness bound of q̄.
 psmc::Model coordinate_chain(int k, std::uint64_t seed) {
-  psmc::Model model = psmc::test::random_chain(k, 1000 * seed + static_cast<std::uint64_t>(k));
+  psmc::Model model = psmc::test::random_chain_unchecked(k, 1000 * seed + static_cast<std::uint64_t>(k));
   std::mt19937_64 rng(seed * 13 + static_cast<std::uint64_t>(k));
   for (auto& L : model.links) {
     if (rng() % 3 == 0) L.p0.setZero();
@@ -41,12 +41,6 @@ psmc::Model coordinate_chain(int k, std::uint64_t seed) {
     L.R0.setIdentity();
     L.axis = Eigen::Vector3d::Unit(static_cast<Eigen::Index>(pick % 3)) * (pick < 3 ? 1.0 : -1.0);
   }
-  for (bool ok = false; !ok;) try {
-      psmc::require_valid_model(model, 64);
-      ok = true;
-    } catch (const psmc::ModelError&) {
-      model.K_t *= 2.0;
-    }
   return model;
 }
 
@@ -110,7 +104,7 @@ TEST(SpecialisedKernels, RandomChainsAgreeWithTheGenericPath) {
       for (int i = 0; i < k; ++i) (d.coord_axis[i] >= 0 ? coord : general)++;
       worst = std::max(worst, compare_paths(model, 20, seed * 31 + static_cast<std::uint64_t>(k)));
       // the unmodified random chain: general axes only
-      const psmc::Model plain = psmc::test::random_chain(k, seed + 77);
+      const psmc::Model plain = psmc::test::random_chain_unchecked(k, seed + 77);
       worst = std::max(worst, compare_paths(plain, 10, seed * 37 + static_cast<std::uint64_t>(k)));
     }
   EXPECT_GT(coord, 50);
@@ -142,7 +136,8 @@ TEST(SpecialisedKernels, CellSinCosWithinTwoUlpOfTheLibrary) {
     worst = std::max({worst, ec, es});
   }
   std::printf("cell sin/cos vs std: max abs difference %.3e over %zu angles\n", worst, angles.size());
-  for (double a : {std::numeric_limits<double>::quiet_NaN(), INFINITY, -INFINITY}) {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  for (double a : {std::numeric_limits<double>::quiet_NaN(), inf, -inf}) {
     q[j] = a;
     psmc::crba(model, data, q);
     EXPECT_TRUE(std::isnan(data.cos_q[j]) && std::isnan(data.sin_q[j])) << a;
