@@ -13,9 +13,10 @@ namespace {
 // cos a, sin a for joint i [rad]: with a_c the nearest multiple of 1/32 and d = a − a_c (exact,
 // |d| ≤ 1/64), cos a = cos a_c + (cos a_c (cos d − 1) − sin a_c sin d), sin a = sin a_c +
 // (sin a_c (cos d − 1) + cos a_c sin d), sin d and cos d − 1 by their Taylor series to d⁷ and d⁶
-// (truncation below 1e-19); within 2 ulp of std::cos, std::sin (test_sincos_cells.cpp). cos a_c,
-// sin a_c are std::cos, std::sin, kept per joint while a stays in the cell, so the result depends
-// on a alone. Outside |a| < 2^40 (and for NaN) std::cos, std::sin.
+// (truncation below 1e-19); within 2 ulp of std::cos, std::sin (tests/test_specialised_kernels.cpp;
+// docs/hardening.md, instructions per sample). cos a_c, sin a_c are std::cos, std::sin, kept per
+// joint while a stays in the cell, so the result depends on a alone. Outside |a| < 2^40 (and for
+// NaN), or with data.generic_kernels, std::cos and std::sin of a itself.
 inline void joint_sin_cos(Data& data, int i, double a, double& c, double& s) {
   if (data.generic_kernels || !(std::abs(a) < 0x1p40)) {
     c = std::cos(a);
