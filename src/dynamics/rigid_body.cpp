@@ -10,6 +10,35 @@ namespace psmc {
 
 namespace {
 
+// cos a, sin a for joint i [rad]: with a_c the nearest multiple of 1/32 and d = a − a_c (exact,
+// |d| ≤ 1/64), cos a = cos a_c + (cos a_c (cos d − 1) − sin a_c sin d), sin a = sin a_c +
+// (sin a_c (cos d − 1) + cos a_c sin d), sin d and cos d − 1 by their Taylor series to d⁷ and d⁶
+// (truncation below 1e-19); within 2 ulp of std::cos, std::sin (tests/test_specialised_kernels.cpp;
+// docs/hardening.md, instructions per sample). cos a_c, sin a_c are std::cos, std::sin, kept per
+// joint while a stays in the cell, so the result depends on a alone. Outside |a| < 2^40 (and for
+// NaN), or with data.generic_kernels, std::cos and std::sin of a itself.
+inline void joint_sin_cos(Data& data, int i, double a, double& c, double& s) {
+  if (data.generic_kernels || !(std::abs(a) < 0x1p40)) {
+    c = std::cos(a);
+    s = std::sin(a);
+    return;
+  }
+  // round a·32 to the nearest integer (ties to even) by the 1.5·2^52 shift, exact for |a·32| < 2^51
+  constexpr double shift = 0x1.8p52;
+  const double a_c = ((a * 32.0 + shift) - shift) * (1.0 / 32.0);
+  if (a_c != data.cell_a[i]) {
+    data.cell_a[i] = a_c;
+    data.cell_cos[i] = std::cos(a_c);
+    data.cell_sin[i] = std::sin(a_c);
+  }
+  const double d = a - a_c, d2 = d * d;
+  const double sd = d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 - d2 * (1.0 / 5040.0)));
+  const double cm1 = d2 * (-0.5 + d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)));
+  const double cc = data.cell_cos[i], sc = data.cell_sin[i];
+  c = cc + (cc * cm1 - sc * sd);
+  s = sc + (sc * cm1 + cc * sd);
+}
+
 // Rot(s_i, q_i): about a coordinate axis ±x/±y/±z (the usual URDF joint) written out
 // (about −x by q = about +x by −q), keeping cos, sin for the products below; otherwise Rodrigues.
 inline void axis_rotation(Data& data, const Link& L, int i, double q, Eigen::Matrix3d& R) {
@@ -18,8 +47,8 @@ inline void axis_rotation(Data& data, const Link& L, int i, double q, Eigen::Mat
     R = Eigen::AngleAxisd(q, L.axis).toRotationMatrix();
     return;
   }
-  const double a = data.axis_sign[i] * q;
-  const double c = std::cos(a), sn = std::sin(a);
+  double c, sn;
+  joint_sin_cos(data, i, data.axis_sign[i] * q, c, sn);
   data.cos_q[i] = c;
   data.sin_q[i] = sn;
   switch (axis) {
@@ -119,8 +148,10 @@ namespace {
 
 // The RNEA recursions on the joint rotations already in data.R (data.tau = M q̈ + c + g);
 // ddq == nullptr: q̈ = 0 (the non-linear effects), its terms skipped.
-void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const VecRef* ddq, bool with_gravity) {
-  const int k = model.k;
+// flatten: every helper and Eigen expression inlined (GCC's size limits left some calls out)
+template <int K>
+[[gnu::flatten]] void rnea_kernel(const Model& model, Data& data, const VecRef& dq, const VecRef* ddq, bool with_gravity) {
+  const int k = K > 0 ? K : model.k;
   // Base: gravity enters as an upward acceleration of the base (a_{-1} = −g0).
   Eigen::Vector3d w_p = Eigen::Vector3d::Zero(), dw_p = Eigen::Vector3d::Zero();
   Eigen::Vector3d a_p = with_gravity ? Eigen::Vector3d(-model.gravity) : Eigen::Vector3d::Zero();
@@ -160,8 +191,9 @@ void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const V
 }
 
 // The CRBA on the joint rotations already in data.R (data.M = M(q)).
-void crba_at_rotations(const Model& model, Data& data) {
-  const int k = model.k;
+template <int K>
+[[gnu::flatten]] void crba_kernel(const Model& model, Data& data) {
+  const int k = K > 0 ? K : model.k;
   // Composite bodies from the tip: mass m, first moment h = m c, inertia about the origin I_o.
   for (int i = k - 1; i >= 0; --i) {
     const Link& L = model.links[i];
@@ -203,6 +235,27 @@ void crba_at_rotations(const Model& model, Data& data) {
     }
   }
 }
+
+// The kernels with k fixed at compile time for 2 to 8 joints (the loops unroll; the same
+// operations in the same order as k = 0, the generic loops), chosen from model.k at each call;
+// data.generic_kernels takes the generic loops (the oracle of test_specialised_kernels.cpp).
+#define PSMC_DISPATCH_K(kernel, ...)                 \
+  switch (data.generic_kernels ? 0 : model.k) {      \
+    case 2: return kernel<2>(__VA_ARGS__);           \
+    case 3: return kernel<3>(__VA_ARGS__);           \
+    case 4: return kernel<4>(__VA_ARGS__);           \
+    case 5: return kernel<5>(__VA_ARGS__);           \
+    case 6: return kernel<6>(__VA_ARGS__);           \
+    case 7: return kernel<7>(__VA_ARGS__);           \
+    case 8: return kernel<8>(__VA_ARGS__);           \
+    default: return kernel<0>(__VA_ARGS__);          \
+  }
+
+void rnea_at_rotations(const Model& model, Data& data, const VecRef& dq, const VecRef* ddq, bool with_gravity) {
+  PSMC_DISPATCH_K(rnea_kernel, model, data, dq, ddq, with_gravity)
+}
+
+void crba_at_rotations(const Model& model, Data& data) { PSMC_DISPATCH_K(crba_kernel, model, data) }
 
 }  // namespace
 
