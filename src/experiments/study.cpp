@@ -369,7 +369,7 @@ StudyPlan plan_study(const Study& study, int threads) {
   for (const Interaction& it : points[0]->interaction.items) plan.interactions.push_back(it.name);
   for (long p = 0; p < P; ++p) {
     const auto i = static_cast<std::size_t>(p);
-    StudyPlan::Point pt{std::move(*points[i]), stable[i], nullptr};
+    StudyPlan::Point pt{std::move(*points[i]), stable[i], nullptr, nullptr};
     // a grid point's plant is every run's: its automatic RK4 sub-steps chosen once, as the plant
     // would choose them (a perturbed plant chooses its own in each run)
     IntegratorOptions& ig = pt.scenario.sim.plant.integrator;
@@ -377,6 +377,10 @@ StudyPlan plan_study(const Study& study, int threads) {
       ig = resolve_integrator(pt.scenario.plant(), pt.scenario.controller.T, ig);
     // the perturbed plants are checked against the point's plant's samples (once per distinct plant)
     if (study.monte_carlo && pt.stable) pt.plant_check = scaled_model_check(pt.scenario.plant());
+    // and their automatic RK4 sub-steps against the point's plant's poses (ScaledSubsteps: the
+    // same count as the plant's own choice, mostly without its eigenvalue problems)
+    if (study.monte_carlo && pt.stable && ig.method == Integrator::rk4 && ig.substeps == 0)
+      pt.plant_substeps = scaled_substeps(pt.scenario.plant());
     plan.points.push_back(std::move(pt));
   }
 
@@ -402,6 +406,10 @@ Scenario study_scenario(const StudyPlan& plan, const StudyRun& r) {
   root.sets = std::make_shared<const std::vector<std::string>>(r.overrides);
   sc.plant_model = io::plant_model_from_yaml(root["plant_model"], sc.model, point.plant_check.get());
   sc.x0 = io::initial_state_from_yaml(root, sc.plant());
+  // the plant's automatic sub-steps (auto_substeps of the perturbed plant), given to it explicitly
+  IntegratorOptions& ig = sc.sim.plant.integrator;
+  if (point.plant_substeps && ig.method == Integrator::rk4 && ig.substeps == 0 && sc.controller.T > 0.0)
+    ig.substeps = point.plant_substeps->substeps(sc.plant(), sc.controller.T);
   return sc;
 }
 

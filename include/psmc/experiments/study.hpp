@@ -121,6 +121,9 @@ struct StudyPlan {
     Scenario scenario;   ///< the point's scenario (the study's sets and the axes applied)
     bool stable = true;  ///< the loop guard's verdict on the nominal loop
     std::shared_ptr<const ScaledModelCheck> plant_check;  ///< Monte Carlo only: the point's plant's samples
+    /// Monte Carlo with automatic RK4 sub-steps only: each perturbed plant's sub-steps, decided
+    /// against the point's plant's poses (ScaledSubsteps, sim/plant.hpp)
+    std::shared_ptr<const ScaledSubsteps> plant_substeps;
   };
   Study study;
   int k = 0;                  ///< joints of every point's robot

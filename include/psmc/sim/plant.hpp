@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "psmc/fwd.hpp"
 #include "psmc/dynamics/data.hpp"
@@ -44,6 +45,58 @@ inline constexpr double kRk4MaxRateStep = 1.0;
 ///   max(1, ceil(ω T / kRk4MaxFrequencyStep), ceil(r T / kRk4MaxRateStep)),
 /// ω and r the frequency and rate of find_fastest_mode(model).
 int auto_substeps(const Model& model, double T);
+
+/// auto_substeps(m, T) for the perturbed plants of a Monte Carlo study (docs/studies.md, "Per-run
+/// overhead"), decided by bounds where they can, always the same count. The base model's 64 poses
+/// are kept with, at each, M(q) and ∂g/∂q split by link: a model m that differs from the base only
+/// by positive factors f_i on the link masses and b_i on the link inertias, and by its actuator
+/// values (K_t, D_t, B, D_m, Γ, the limits), has at each pose
+///   M'(q) = Σ_i f_i M_i^mass(q) + b_i M_i^rot(q),   ∂g'/∂q = Σ_i f_i ∂g_i/∂q        [k×k]
+/// and the modes s of eq. (3)–(5) linearised at rest (find_fastest_mode) solve the quadratic
+/// eigenvalue problem (s² M̄ + s D̄ + K̄) v = 0 [2k], M̄ = diag(M', B), K̄ = [K_t + ∂g'/∂q, −K_t;
+/// −K_t, K_t], D̄ = [D_t, −D_t; −D_t, D_t + D_m] (symmetric, M̄ ≻ 0, D̄ ⪰ 0). With m = v*M̄v,
+/// d = v*D̄v, κ = v*K̄v of the mode's v: m s² + d s + κ = 0, so a complex s has Re s = −d/(2m),
+/// (Im s)² = κ/m − (d/2m)² ≤ (κ − α d)/m + α² for every α, and
+///   (W² − α²) M̄ − K̄ + α D̄ ≻ 0 for some α   ⇒   |Im s| < W at that pose;
+/// a complex s has |s|² = κ/m, a real one is a root of m s² + d s + κ, both of whose roots lie in
+/// (−R, R) when it is positive at ±R and its vertex −d/(2m) is inside, so
+///   R² M̄ − K̄ ≻ 0,  R² M̄ − R D̄ + K̄ ≻ 0,  2R M̄ − D̄ ≻ 0   ⇒   |s| < R at that pose.
+/// Each is one Cholesky factorisation of 2k × 2k. substeps() solves the eigenvalues (as
+/// find_fastest_mode does, the same values) at the pose where the base model needs the most
+/// sub-steps, takes the count n they give, and proves at every other pose, in the order of the
+/// base's need, that |Im s| < 0.1 n / T and |s| < n / T (kRk4MaxFrequencyStep, kRk4MaxRateStep);
+/// a pose not proved is solved too (n can only grow). Any other model (another geometry, gravity, range, a non-finite value) is
+/// auto_substeps itself. Thread-safe (substeps() keeps nothing).
+class ScaledSubsteps {
+ public:
+  /// Samples the base model (k > 0, M(q) positive definite) at the 64 poses of find_fastest_mode.
+  explicit ScaledSubsteps(const Model& base);
+  /// What substeps() did: the poses whose eigenvalues were solved, and whether it fell back to
+  /// auto_substeps (every pose solved).
+  struct Stats {
+    int solved = 0;
+    bool full = false;
+  };
+  /// auto_substeps(m, T), the same value for every model and T.
+  int substeps(const Model& m, double T, Stats* stats = nullptr) const;
+  /// The factors f_i, b_i of `m` against the base [k], or false when `m` is not such a scaling.
+  bool factors(const Model& m, Eigen::VectorXd& f, Eigen::VectorXd& b) const;
+
+ private:
+  struct Pose {
+    Eigen::VectorXd q;                 // [k]
+    std::vector<Eigen::MatrixXd> M_mass, M_rot, dgdq;  // [k] of k×k: link i's part of M(q), ∂g/∂q
+    double sigma = 0.0;  // −Re s of the base model's fastest oscillation here (the α of its frequency bound)
+    double need = 0.0;   // the base's max(|Im s| / kRk4MaxFrequencyStep, |s| / kRk4MaxRateStep) here [1/s]
+  };
+  Model base_;
+  std::vector<Pose> poses_;  // empty: the base cannot be sampled (every model is auto_substeps itself)
+  std::vector<int> order_;   // the poses by need, largest first
+};
+
+/// The ScaledSubsteps of a base model, built once per process for each distinct base (keyed by
+/// every field it reads, bit for bit). Thread-safe.
+std::shared_ptr<const ScaledSubsteps> scaled_substeps(const Model& base);
 
 /// opt with substeps = auto_substeps(model, T) when opt.substeps is 0 (what a plant advanced over
 /// T would choose; computed once for tools that build many plants, and for display); opt
