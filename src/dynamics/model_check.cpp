@@ -8,13 +8,12 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
-#include <map>
-#include <mutex>
 #include <sstream>
 #include <utility>
 
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
+#include "psmc/model/model_key.hpp"
 
 namespace psmc {
 
@@ -281,34 +280,7 @@ ScaledModelCheck::ScaledModelCheck(const Model& base) : base_(base) {
 }
 
 bool ScaledModelCheck::factors(const Model& m, Eigen::VectorXd& f, Eigen::VectorXd& b) const {
-  const int k = base_.k;
-  if (m.k != k || static_cast<int>(m.links.size()) != k || m.gravity != base_.gravity || m.q_min.size() != k ||
-      m.q_max.size() != k || m.q_min != base_.q_min || m.q_max != base_.q_max)
-    return false;
-  f.resize(k);
-  b.resize(k);
-  for (int i = 0; i < k; ++i) {
-    const Link &L = m.links[static_cast<std::size_t>(i)], &L0 = base_.links[static_cast<std::size_t>(i)];
-    if (L.com != L0.com || L.p0 != L0.p0 || L.R0 != L0.R0 || L.axis != L0.axis) return false;
-    // mass = f m₀ (a massless base link stays massless: its mass part is zero whatever f)
-    if (L0.mass > 0.0) f[i] = L.mass / L0.mass;
-    else if (L.mass == 0.0) f[i] = 1.0;
-    else return false;
-    // inertia = b I₀ to round-off
-    const double i0 = L0.inertia.cwiseAbs().maxCoeff();
-    if (i0 > 0.0) {
-      Eigen::Index r = 0, c = 0;
-      L0.inertia.cwiseAbs().maxCoeff(&r, &c);
-      b[i] = L.inertia(r, c) / L0.inertia(r, c);
-      if ((L.inertia - b[i] * L0.inertia).cwiseAbs().maxCoeff() > 1e-14 * L.inertia.cwiseAbs().maxCoeff()) return false;
-    } else if (L.inertia.isZero(0.0)) {
-      b[i] = 1.0;
-    } else {
-      return false;
-    }
-    if (!(f[i] > 0.0) || !(b[i] > 0.0) || !std::isfinite(f[i]) || !std::isfinite(b[i])) return false;
-  }
-  return true;
+  return link_scale_factors(base_, m, f, b);
 }
 
 bool ScaledModelCheck::mass_matrix_ok(const Model& m) const {
@@ -326,41 +298,9 @@ bool ScaledModelCheck::uniqueness_ok(const Model& m) const {
   return m.K_t.minCoeff() > bound * (1.0 + 1e-9) + 1e-12;
 }
 
-namespace {
-
-// The bytes of every field ScaledModelCheck reads.
-std::string check_key(const Model& m) {
-  std::string key;
-  auto put = [&key](const double* p, std::size_t n) { key.append(reinterpret_cast<const char*>(p), n * sizeof(double)); };
-  key.append(reinterpret_cast<const char*>(&m.k), sizeof m.k);
-  put(m.gravity.data(), 3);
-  put(m.q_min.data(), static_cast<std::size_t>(m.q_min.size()));
-  put(m.q_max.data(), static_cast<std::size_t>(m.q_max.size()));
-  for (const Link& L : m.links) {
-    put(L.R0.data(), 9);
-    put(L.p0.data(), 3);
-    put(L.axis.data(), 3);
-    put(&L.mass, 1);
-    put(L.com.data(), 3);
-    put(L.inertia.data(), 9);
-  }
-  return key;
-}
-
-}  // namespace
-
 std::shared_ptr<const ScaledModelCheck> scaled_model_check(const Model& base) {
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const ScaledModelCheck>> cache;
-  const std::string key = check_key(base);
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    const auto it = cache.find(key);
-    if (it != cache.end()) return it->second;
-  }
-  auto made = std::make_shared<const ScaledModelCheck>(base);
-  std::lock_guard<std::mutex> lock(mutex);
-  return cache.emplace(key, std::move(made)).first->second;
+  // the fields ScaledModelCheck reads: the geometry, inertias, ranges and gravity
+  return once_per_model<ScaledModelCheck>(base, false);
 }
 
 }  // namespace psmc

@@ -6,12 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
-#include <map>
-#include <mutex>
 #include <string>
 
+#include "psmc/dynamics/cholesky.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
+#include "psmc/model/model_key.hpp"
 #include "psmc/sim/flexible_joint_plant.hpp"
 #include "psmc/sim/mujoco/mujoco_plant.hpp"
 
@@ -76,22 +76,10 @@ class RestModes {
   Eigen::EigenSolver<Eigen::MatrixXd> es_;
 };
 
-// P ≻ 0 by a Cholesky factorisation in place (P [n × n] symmetric, overwritten): every pivot > 0.
-bool positive_definite(Eigen::MatrixXd& P) {
-  const Eigen::Index n = P.rows();
-  for (Eigen::Index j = 0; j < n; ++j) {
-    double d = P(j, j);
-    for (Eigen::Index l = 0; l < j; ++l) d -= P(j, l) * P(j, l);
-    if (!(d > 0.0)) return false;
-    const double r = std::sqrt(d);
-    P(j, j) = r;
-    for (Eigen::Index i = j + 1; i < n; ++i) {
-      double v = P(i, j);
-      for (Eigen::Index l = 0; l < j; ++l) v -= P(i, l) * P(j, l);
-      P(i, j) = v / r;
-    }
-  }
-  return true;
+// P ≻ 0 [n × n symmetric]: its Cholesky factorisation has only finite positive pivots.
+bool positive_definite(const Eigen::MatrixXd& P) {
+  SmallCholesky chol(static_cast<int>(P.rows()));
+  return chol.compute(P);
 }
 
 bool finite_vector(const Eigen::VectorXd& v, int k, double lower, bool strict) {
@@ -162,34 +150,7 @@ ScaledSubsteps::ScaledSubsteps(const Model& base) : base_(base) {
 }
 
 bool ScaledSubsteps::factors(const Model& m, Eigen::VectorXd& f, Eigen::VectorXd& b) const {
-  const int k = base_.k;
-  if (m.k != k || static_cast<int>(m.links.size()) != k || m.gravity != base_.gravity || m.q_min.size() != k ||
-      m.q_max.size() != k || m.q_min != base_.q_min || m.q_max != base_.q_max)
-    return false;
-  f.resize(k);
-  b.resize(k);
-  for (int i = 0; i < k; ++i) {
-    const Link &L = m.links[static_cast<std::size_t>(i)], &L0 = base_.links[static_cast<std::size_t>(i)];
-    if (L.com != L0.com || L.p0 != L0.p0 || L.R0 != L0.R0 || L.axis != L0.axis) return false;
-    // mass = f m₀ (a massless base link stays massless)
-    if (L0.mass > 0.0) f[i] = L.mass / L0.mass;
-    else if (L.mass == 0.0) f[i] = 1.0;
-    else return false;
-    // inertia = b I₀ to round-off (the bounds keep a margin far above it)
-    const double i0 = L0.inertia.cwiseAbs().maxCoeff();
-    if (i0 > 0.0) {
-      Eigen::Index r = 0, c = 0;
-      L0.inertia.cwiseAbs().maxCoeff(&r, &c);
-      b[i] = L.inertia(r, c) / L0.inertia(r, c);
-      if (!((L.inertia - b[i] * L0.inertia).cwiseAbs().maxCoeff() <= 1e-14 * L.inertia.cwiseAbs().maxCoeff())) return false;
-    } else if (L.inertia.isZero(0.0)) {
-      b[i] = 1.0;
-    } else {
-      return false;
-    }
-    if (!(f[i] > 0.0) || !(b[i] > 0.0) || !std::isfinite(f[i]) || !std::isfinite(b[i])) return false;
-  }
-  return true;
+  return link_scale_factors(base_, m, f, b);
 }
 
 int ScaledSubsteps::substeps(const Model& m, double T, Stats* stats) const {
@@ -287,44 +248,9 @@ int ScaledSubsteps::substeps(const Model& m, double T, Stats* stats) const {
   return n;
 }
 
-namespace {
-
-// The bytes of every field ScaledSubsteps reads.
-std::string substeps_key(const Model& m) {
-  std::string key;
-  auto put = [&key](const double* p, std::size_t n) { key.append(reinterpret_cast<const char*>(p), n * sizeof(double)); };
-  key.append(reinterpret_cast<const char*>(&m.k), sizeof m.k);
-  put(m.gravity.data(), 3);
-  for (const Eigen::VectorXd* v : {&m.q_min, &m.q_max, &m.K_t, &m.D_t, &m.B, &m.D_m}) {
-    const auto n = static_cast<std::size_t>(v->size());
-    key.append(reinterpret_cast<const char*>(&n), sizeof n);
-    put(v->data(), n);
-  }
-  for (const Link& L : m.links) {
-    put(L.R0.data(), 9);
-    put(L.p0.data(), 3);
-    put(L.axis.data(), 3);
-    put(&L.mass, 1);
-    put(L.com.data(), 3);
-    put(L.inertia.data(), 9);
-  }
-  return key;
-}
-
-}  // namespace
-
 std::shared_ptr<const ScaledSubsteps> scaled_substeps(const Model& base) {
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const ScaledSubsteps>> cache;
-  const std::string key = substeps_key(base);
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    const auto it = cache.find(key);
-    if (it != cache.end()) return it->second;
-  }
-  auto made = std::make_shared<const ScaledSubsteps>(base);
-  std::lock_guard<std::mutex> lock(mutex);
-  return cache.emplace(key, std::move(made)).first->second;
+  // the fields ScaledSubsteps reads: the model's and its actuators' K_t, D_t, B, D_m
+  return once_per_model<ScaledSubsteps>(base, true);
 }
 
 IntegratorOptions resolve_integrator(const Model& model, double T, IntegratorOptions opt) {
