@@ -11,7 +11,8 @@
 //     of the mode's joint) has ζ ≥ min_damping (0.5),
 //   - as fast as that allows: per joint the largest bandwidth ω_i that passes these checks on a
 //     reduced single-joint loop, then searched again below backoff · ω_i for the joints that own
-//     the failing modes of the full loop, until it passes.
+//     the failing modes of the full loop, until it passes; below ω_n / dominance as well when the
+//     failing mode is a poorly damped resonance well above the joint's bandwidth (ω_n > 2 ω_i).
 // Per joint, from ω_i and the largest link inertia M̄_i = max_q M_ii(q) the joint carries:
 //   K_P = M̄_i ω_i²,  K_D = 2 ζ_p M̄_i ω_i  (the rigid PD loop M̄ s² + K_D s + K_P critically damped),
 //   λ = K_D / K_P (PSMC's proxy then pushes at a jump with K_D/λ = K_P, no harder than the PD of
