@@ -167,7 +167,6 @@ TEST(ScaledSubsteps, ADrawWhoseFastestPoseMovesIsSolvedWhereTheBoundsFail) {
 TEST(ScaledSubsteps, AnythingButAScalingIsAutoSubstepsItself) {
   const Model base = robot("compact4");
   const ScaledSubsteps s(base);
-  Tally t;
   Model moved = base;
   moved.links[1].com += Eigen::Vector3d(0.01, 0.0, 0.0);
   Model tilted = base;
