@@ -75,12 +75,13 @@ san-configure: deps
 	  "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$(SAN_FLAGS)" -DPSMC_SANITIZE=ON -DPSMC_CHECKED=ON -DPSMC_FUZZ=ON \
 	  -DPSMC_BUILD_BENCH=OFF -DPSMC_PYTHON=OFF > $(SAN_BUILD)/configure.log 2>&1 || { cat $(SAN_BUILD)/configure.log; exit 1; }
 
-# The gain-design acceptance runs of the two big arms are numerics over code the other tests
-# already drive (4 min of the sanitized suite): they run in the Release suite only.
+# The gain-design acceptance runs of the two big arms and the sub-step bounds on the perturbed
+# shipped arms are numerics over code the other tests already drive (4 and 6 min of the sanitized
+# suite; the bounds' random chains stay in it): they run in the Release suite only.
 # The renders of psmc render (Render.*) draw with Mesa's llvmpipe: uninstrumented CPU rendering,
 # slow under ASan, and Mesa keeps driver allocations to exit, which LeakSanitizer may report: Release only (the
 # log reader, RenderLog.*, runs in both).
-SAN_EXCLUDE ?= ^GainDesignArms\.(PandaLike|Ur5Like)|^Render(Paper)?\.
+SAN_EXCLUDE ?= ^GainDesignArms\.(PandaLike|Ur5Like)|^ScaledSubsteps\.TheSameCountAsAutoSubstepsOnPerturbedShippedArms|^Render(Paper)?\.
 test-sanitize: san-configure
 	cmake --build $(SAN_BUILD) -j$(JOBS) --target psmc_tests psmc_render_tests psmc_cli
 	cd $(SAN_BUILD) && $(SAN_ENV) ctest --output-on-failure -j$(JOBS) --timeout 900 -E '$(SAN_EXCLUDE)'
