@@ -88,6 +88,20 @@ file(GLOB_RECURSE PSMC_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
 # (analysis/) and the experiments with their files and reports (experiments/)
 file(GLOB_RECURSE PSMC_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/sim/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/src/analysis/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/src/experiments/*.cpp)
+# The batch kernels in SIMD lanes (src/sim/lanes/, docs/simulator.md "Batches in SIMD lanes"): one
+# source per instruction set, chosen at run time by CPU dispatch, so the build stays portable.
+# No FMA contraction, so a lane rounds as the scalar path does. Source properties are per
+# directory: every directory that compiles these files calls this (the checked test library
+# builds PSMC_SOURCES in tests/).
+function(psmc_lane_flags)
+  set(dir ${PROJECT_SOURCE_DIR}/src/sim/lanes)
+  # (GCC cannot see that the scratch arrays of k entries are written before they are read)
+  set(common -ffp-contract=off $<$<CXX_COMPILER_ID:GNU>:-Wno-psabi> $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>)
+  set_source_files_properties(${dir}/lanes_avx512.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64-v4;${common}")
+  set_source_files_properties(${dir}/lanes_avx2.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64-v3;${common}")
+  set_source_files_properties(${dir}/lanes_sse2.cpp PROPERTIES COMPILE_OPTIONS "${common}")
+endfunction()
+psmc_lane_flags()
 # every source (the checked test library, tests/CMakeLists.txt)
 set(PSMC_SOURCES ${PSMC_CORE_SOURCES} ${PSMC_IO_SOURCES} ${PSMC_SIM_SOURCES})
 

@@ -12,6 +12,7 @@ if(PSMC_CHECKED)
   add_library(psmc_checked ALIAS psmc)
 else()
   add_library(psmc_checked STATIC ${PSMC_SOURCES})
+  psmc_lane_flags()  # the kernels' instruction sets (CMakeLists.txt)
   target_include_directories(psmc_checked PUBLIC ${CMAKE_SOURCE_DIR}/include)
   target_include_directories(psmc_checked SYSTEM PRIVATE ${urdfdom_INCLUDE_DIRS})
   target_link_libraries(psmc_checked

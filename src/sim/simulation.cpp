@@ -12,6 +12,7 @@
 #include "psmc/errors.hpp"
 #include "psmc/sim/closed_loop.hpp"
 #include "psmc/sim/integrators.hpp"
+#include "run_book.hpp"
 
 namespace psmc {
 
@@ -75,52 +76,79 @@ std::string describe_divergence(const Model& model, const DivergenceLimits& lim,
   return buf;
 }
 
-// The run's own bookkeeping of sample n: health (first fault, first divergence), the count of
-// non-finite samples, the largest Newton–Raphson count; then every recorder.
-struct SampleBook {
-  const Model& model;
-  SimResult& res;
-  const SimOptions& opt;
-  std::vector<Recorder*> recorders;
-  int diverged_at = -1;     // entry of x that diverged first (−1: none)
-  double diverged_value = 0.0;
-  long first_non_finite = -1;  // first sample with a non-finite q_d, q, q̇ or τ_m (−1: none)
-  Eigen::VectorXd tau_m_applied = Eigen::VectorXd::Zero(model.k);  // [k]
-
-  void record(long n, double t, const Eigen::VectorXd& x, const LoopSignals& io, std::uint32_t faults) {
-    const int k = model.k;
-    const auto q = x.segment(0, k), dq = x.segment(2 * k, k);
-    const Reference& r = io.r;
-    const Command& c = io.cmd;
-    // the first sample whose update latched a fault, the first diverged plant state
-    RunHealth& h = res.run_health;
-    if (faults != 0 && !h.fault_sample) {
-      h.fault_sample = n;
-      h.fault_time_s = t;
-    }
-    if (!h.divergence_sample) {
-      const int e = diverged_entry(model, opt.divergence, x);
-      if (e >= 0) {
-        h.divergence_sample = n;
-        h.divergence_time_s = t;
-        diverged_at = e;
-        diverged_value = x[e];
-      }
-    }
-    h.samples_run = n + 1;
-    res.nr_iterations_max = std::max(res.nr_iterations_max, c.nr_iterations);
-    if (!(r.q_d.allFinite() && q.allFinite() && dq.allFinite() && c.tau_m.allFinite())) {
-      ++res.non_finite_samples;
-      if (first_non_finite < 0) first_non_finite = n;
-    }
-    // τ_m as the actuator applies it at this state (the plant's limits, at the sample time)
-    apply_motor_limits(model, x.segment(3 * k, k), c.tau_m, tau_m_applied);
-    const SampleRecord sample{n, t, x, r, c, tau_m_applied, faults, h.divergence_sample.has_value()};
-    for (Recorder* rec : recorders) rec->record(sample);
-  }
-};
-
 }  // namespace
+
+namespace detail {
+
+RunBook::RunBook(const Model& plant, const SimOptions& opt, const std::vector<Recorder*>& extra, const RunLayout& layout,
+                 std::string name)
+    : model_(plant), opt_(opt), log_(plant, opt.log_every), tau_m_applied_(Eigen::VectorXd::Zero(plant.k)) {
+  res_.controller = std::move(name);
+  res_.trace.T = layout.T;
+  res_.log.k = layout.k;
+  if (opt.keep_log) recorders_.push_back(&log_);
+  if (opt.keep_trace) recorders_.push_back(&trace_);
+  recorders_.insert(recorders_.end(), opt.recorders.begin(), opt.recorders.end());
+  recorders_.insert(recorders_.end(), extra.begin(), extra.end());
+  for (Recorder* rec : recorders_) rec->begin(layout);
+}
+
+void RunBook::record(long n, double t, const Eigen::VectorXd& x, const Reference& r, const Command& c,
+                     std::uint32_t faults) {
+  const int k = model_.k;
+  const auto q = x.segment(0, k), dq = x.segment(2 * k, k);
+  // the first sample whose update latched a fault, the first diverged plant state
+  RunHealth& h = res_.run_health;
+  if (faults != 0 && !h.fault_sample) {
+    h.fault_sample = n;
+    h.fault_time_s = t;
+  }
+  if (!h.divergence_sample) {
+    const int e = diverged_entry(model_, opt_.divergence, x);
+    if (e >= 0) {
+      h.divergence_sample = n;
+      h.divergence_time_s = t;
+      diverged_at_ = e;
+      diverged_value_ = x[e];
+    }
+  }
+  h.samples_run = n + 1;
+  res_.nr_iterations_max = std::max(res_.nr_iterations_max, c.nr_iterations);
+  if (!(r.q_d.allFinite() && q.allFinite() && dq.allFinite() && c.tau_m.allFinite())) {
+    ++res_.non_finite_samples;
+    if (first_non_finite_ < 0) first_non_finite_ = n;
+  }
+  // τ_m as the actuator applies it at this state (the plant's limits, at the sample time)
+  apply_motor_limits(model_, x.segment(3 * k, k), c.tau_m, tau_m_applied_);
+  const SampleRecord sample{n, t, x, r, c, tau_m_applied_, faults, h.divergence_sample.has_value()};
+  for (Recorder* rec : recorders_) rec->record(sample);
+}
+
+SimResult RunBook::finish(const Eigen::VectorXd& x_final, std::uint32_t faults, double wall_time_s,
+                          long integrator_steps) {
+  SimResult res = std::move(res_);
+  res.wall_time_s = wall_time_s;
+  if (opt_.keep_log) res.log = std::move(log_.log());
+  if (opt_.keep_trace) res.trace = std::move(trace_.trace());
+  res.x_final = x_final;
+  res.faults = faults;
+  res.integrator_steps = integrator_steps;
+  RunHealth& health = res.run_health;
+  // a non-finite τ_m or q_d (the plant state was checked above) is a divergence too
+  if (!health.divergence_sample && first_non_finite_ >= 0) {
+    health.divergence_sample = first_non_finite_;
+    health.divergence_time_s = static_cast<double>(*health.divergence_sample) * res.trace.T;
+    health.divergence = "a non-finite reference or motor torque";
+  } else if (health.divergence_sample) {
+    health.divergence = describe_divergence(model_, opt_.divergence, diverged_at_, diverged_value_);
+  }
+  health.status = health.divergence_sample ? RunStatus::diverged
+                  : res.faults != 0        ? RunStatus::faulted
+                                           : RunStatus::ok;
+  return res;
+}
+
+}  // namespace detail
 
 SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_in, const VecRef& x0,
                          const std::vector<Recorder*>& extra) {
@@ -147,18 +175,8 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
   // every buffer of the loop, allocated here
   const long N = std::lround(opt_.duration / T);
   const RunLayout layout{k, T, N};
-  SimResult res;
-  res.controller = controller.name();
-  res.trace.T = T;
-  res.log.k = k;
-  LogRecorder log(model, opt_.log_every);
-  TraceRecorder trace;
-  SampleBook book{model, res, opt_, {}};
-  if (opt_.keep_log) book.recorders.push_back(&log);
-  if (opt_.keep_trace) book.recorders.push_back(&trace);
-  book.recorders.insert(book.recorders.end(), opt_.recorders.begin(), opt_.recorders.end());
-  book.recorders.insert(book.recorders.end(), extra.begin(), extra.end());
-  for (Recorder* rec : book.recorders) rec->begin(layout);
+  detail::RunBook book(model, opt_, extra, layout, controller.name());
+  SimResult& res = book.result();
   // the reference with its steps in a schedule for this T, for the continuous loop's stage times;
   // the discrete loop walks it sample by sample (steps counted on, sines turned by a rotation)
   const ReferenceTrajectory ref = ref_in.sampled(T);
@@ -187,7 +205,7 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       if (n == 0) controller.reset(io.s);
       sampler.at_sample(n, io.r);
       control_sample(controller, t, T, io);
-      book.record(n, t, x, io, controller.faults());
+      book.record(n, t, x, io.r, io.cmd, controller.faults());
       if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) {
         res.run_health.interrupted = n < N;
         break;
@@ -213,7 +231,7 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       // the sample's output: the controller at (t_n, x, z)
       ref.evaluate(n, t, T, io.r);
       continuous_output(*form, t, y, io, dz);
-      book.record(n, t, x, io, controller.faults());
+      book.record(n, t, x, io.r, io.cmd, controller.faults());
       if (n == N) break;
       if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) {
         res.run_health.interrupted = true;
@@ -223,26 +241,9 @@ SimResult Simulator::run(Controller& controller, const ReferenceTrajectory& ref_
       else dp.interval(f, t, T, y);
     }
   }
-  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-  if (opt_.keep_log) res.log = std::move(log.log());
-  if (opt_.keep_trace) res.trace = std::move(trace.trace());
-  res.x_final = x;
-  res.faults = controller.faults();
-  res.integrator_steps = method != Integrator::dopri5 ? 0 : nz > 0 ? dp.steps : plant.integrator_steps() - steps0;
-  RunHealth& health = res.run_health;
-  // a non-finite τ_m or q_d (the plant state was checked above) is a divergence too
-  if (!health.divergence_sample && book.first_non_finite >= 0) {
-    health.divergence_sample = book.first_non_finite;
-    health.divergence_time_s = static_cast<double>(*health.divergence_sample) * T;
-    health.divergence = "a non-finite reference or motor torque";
-  } else if (health.divergence_sample) {
-    health.divergence = describe_divergence(model, opt_.divergence, book.diverged_at, book.diverged_value);
-  }
-  health.status = health.divergence_sample ? RunStatus::diverged
-                  : res.faults != 0        ? RunStatus::faulted
-                                           : RunStatus::ok;
-  return res;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const long steps = method != Integrator::dopri5 ? 0 : nz > 0 ? dp.steps : plant.integrator_steps() - steps0;
+  return book.finish(x, controller.faults(), wall, steps);
 }
 
 }  // namespace psmc
