@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <memory>
@@ -24,6 +25,7 @@
 #include "psmc/experiments/scenario_file.hpp"
 #include "psmc/experiments/sim_output.hpp"
 #include "psmc/experiments/study.hpp"
+#include "psmc/sim/lanes.hpp"
 #include "psmc/io/json.hpp"
 
 #include <sstream>
@@ -303,12 +305,17 @@ std::vector<std::tuple<std::string, std::string, double, double>> plan_rows(cons
                                                                             const std::vector<long>& runs) {
   std::vector<std::tuple<std::string, std::string, double, double>> out(runs.size());
   py::gil_scoped_release nogil;
-  for (std::size_t i = 0; i < runs.size(); ++i) {
+  for (std::size_t i = 0; i < runs.size(); ++i)
     if (runs[i] < 0 || runs[i] >= h.plan.study.runs())
       throw psmc::InputError("", "runs", "run " + std::to_string(runs[i]) + " is not a run of the study (0 to " +
                                              std::to_string(h.plan.study.runs() - 1) + ")");
-    psmc::StudyRow r = psmc::study_row(h.plan, runs[i]);
-    out[i] = {std::move(r.row), std::move(r.status), r.sim_time_s, r.task_time_s};
+  // kLaneWidth runs at a time, as psmc sweep computes them (the rows do not depend on it)
+  const std::size_t chunk = static_cast<std::size_t>(psmc::kLaneWidth);
+  for (std::size_t a = 0; a < runs.size(); a += chunk) {
+    const std::vector<long> part(runs.begin() + static_cast<long>(a), runs.begin() + static_cast<long>(std::min(runs.size(), a + chunk)));
+    std::vector<psmc::StudyRow> rows = psmc::study_rows(h.plan, part);
+    for (std::size_t i = 0; i < part.size(); ++i)
+      out[a + i] = {std::move(rows[i].row), std::move(rows[i].status), rows[i].sim_time_s, rows[i].task_time_s};
   }
   return out;
 }

@@ -7,12 +7,14 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "psmc/analysis/gain_design.hpp"
 #include "psmc/control/controller.hpp"
+#include "psmc/experiments/scenario.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/lanes.hpp"
 #include "psmc/sim/simulation.hpp"
@@ -97,8 +99,16 @@ double check_batch(const Batch& b, const std::vector<bool>& expect_left = {}) {
   double worst = 0.0;
   std::vector<SimResult> ref;
   for (const LaneRun& r : b.runs) ref.push_back(scalar(r));
+  std::vector<std::optional<SimResult>> first;
   for (const std::string& isa : lane_isas()) {
     const auto out = run_in_lanes(b.runs, isa.c_str());
+    // every instruction set computes the same numbers, bit for bit (IEEE operations in one order)
+    if (first.empty()) first = out;
+    for (std::size_t l = 0; l < out.size(); ++l)
+      if (out[l] && first[l]) {
+        EXPECT_EQ(out[l]->trace.q, first[l]->trace.q) << isa << " lane " << l;
+        EXPECT_EQ(out[l]->trace.tau_m_cmd, first[l]->trace.tau_m_cmd) << isa << " lane " << l;
+      }
     EXPECT_EQ(out.size(), b.runs.size());
     for (std::size_t l = 0; l < out.size(); ++l) {
       const bool left = l < expect_left.size() && expect_left[l];
@@ -169,6 +179,58 @@ TEST(Lanes, AFaultingLaneLeavesAndTheOthersGoOn) {
   b->runs[2].x0[model.k] = b->runs[2].x0[0];
   EXPECT_NE(scalar(b->runs[2]).health().status, RunStatus::ok);
   check_batch(*b, {false, false, true, false});
+}
+
+TEST(Lanes, LanesWithDifferentSubstepsShareABatch) {
+  const Model model = io::load_default_robot();
+  auto b = make_batch(model, paper_params(model), 4, 0.5);
+  b->runs[1].sim.plant.integrator.substeps = 3;
+  b->runs[3].sim.plant.integrator.substeps = 5;
+  EXPECT_TRUE(lane_compatible(b->runs[0], b->runs[3]));
+  check_batch(*b);
+}
+
+TEST(Lanes, ALaneDoesNotDependOnTheRunsBesideIt) {
+  // run 0 alone and with seven others: the same numbers, bit for bit
+  const Model model = io::load_default_robot();
+  const auto b = make_batch(model, paper_params(model), 8, 0.5);
+  const auto alone = run_in_lanes({b->runs[0]});
+  const auto together = run_in_lanes(b->runs);
+  ASSERT_TRUE(alone[0] && together[0]);
+  EXPECT_EQ(alone[0]->trace.q, together[0]->trace.q);
+  EXPECT_EQ(alone[0]->trace.tau_m_cmd, together[0]->trace.tau_m_cmd);
+  EXPECT_EQ(alone[0]->x_final, together[0]->x_final);
+}
+
+TEST(Lanes, RunScenariosBatchesTheLaneRunsAndMatchesRunScenario) {
+  // five scenarios: four go in lanes (two PSMC, two PD: two batches), one with a sensor model does not
+  const Model model = io::load_default_robot();
+  std::vector<Scenario> scs;
+  for (int i = 0; i < 5; ++i) {
+    Scenario sc = default_scenario(model, "s" + std::to_string(i), 0.4, paper_params(model));
+    sc.reference = ReferenceTrajectory::held(Eigen::VectorXd::Constant(model.k, 0.1 * (i + 1)));
+    if (i % 2) sc.controller.kind = ControllerParams::Kind::pd;
+    sc.sim.keep_log = false;
+    scs.push_back(sc);
+  }
+  scs[4].sim.sensors.motor_velocity_noise = 1e-3;
+  std::vector<const Scenario*> ptrs;
+  for (const Scenario& sc : scs) ptrs.push_back(&sc);
+  for (int i = 0; i < 4; ++i) EXPECT_TRUE(runs_in_lanes(scs[static_cast<std::size_t>(i)])) << i;
+  EXPECT_FALSE(runs_in_lanes(scs[4]));
+  const std::vector<ScenarioResult> got = run_scenarios(ptrs);
+  ASSERT_EQ(got.size(), scs.size());
+  for (std::size_t i = 0; i < scs.size(); ++i) {
+    const ScenarioResult want = run_scenario(scs[i]);
+    EXPECT_EQ(got[i].name, want.name);
+    EXPECT_EQ(got[i].sim.health().status, want.sim.health().status);
+    EXPECT_EQ(got[i].metrics.substeps, want.metrics.substeps);
+    EXPECT_LE(trace_difference(got[i].sim.trace, want.sim.trace), tol::lanes_vs_scalar) << i;
+    ASSERT_EQ(got[i].metrics.joints.size(), want.metrics.joints.size());
+    for (std::size_t j = 0; j < want.metrics.joints.size(); ++j)
+      EXPECT_NEAR(got[i].metrics.joints[j].rms_error_rad, want.metrics.joints[j].rms_error_rad,
+                  tol::lanes_vs_scalar * std::max(1.0, want.metrics.joints[j].rms_error_rad)) << i << " joint " << j;
+  }
 }
 
 TEST(Lanes, UnsupportedRunsAreNamed) {

@@ -25,6 +25,7 @@
 #include "psmc/io/files.hpp"
 #include "psmc/io/json.hpp"
 #include "psmc/io/yaml_util.hpp"
+#include "psmc/sim/lanes.hpp"
 #include "psmc/sim/plant.hpp"
 
 namespace psmc {
@@ -415,34 +416,13 @@ Scenario study_scenario(const StudyPlan& plan, const StudyRun& r) {
 
 Scenario study_scenario(const StudyPlan& plan, long run) { return study_scenario(plan, study_run(plan.study, run, plan.k)); }
 
-StudyRow study_row(const StudyPlan& plan, long run, const std::atomic<bool>* stop) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+// One run's row of results.csv from its status and result (none: the metric cells empty).
+std::string study_row_text(const StudyPlan& plan, const StudyRun& r, const std::string& status,
+                           const std::optional<ScenarioResult>& res) {
   const int k = plan.k;
-  const StudyRun r = study_run(plan.study, run, k);
-  StudyRow out;
-  std::optional<ScenarioResult> res;
-  if (!plan.points.at(static_cast<std::size_t>(r.point)).stable) {
-    out.status = "refused";  // the guard on the nominal loop (docs/stability.md)
-  } else {
-    try {
-      Scenario sc = study_scenario(plan, r);
-      sc.sim.keep_log = false;
-      sc.sim.keep_trace = false;
-      sc.sim.stop = stop;
-      res = run_scenario(sc);
-      if (res->sim.health().interrupted) {
-        out.interrupted = true;  // not recorded: run again on resume
-        return out;
-      }
-      out.status = to_string(res->sim.health().status);
-      out.sim_time_s = res->sim.wall_time_s;
-    } catch (const Error& e) {
-      out.status = "invalid";
-      out.message = e.what();
-      res.reset();
-    }
-  }
-  std::string& row = out.row = std::to_string(run) + "," + std::to_string(r.point) + "," + std::to_string(r.draw) + "," + out.status;
+  std::string row = std::to_string(r.run) + "," + std::to_string(r.point) + "," + std::to_string(r.draw) + "," + status;
   for (const std::string& v : r.axis_values) row += "," + csv_field(v);
   for (Eigen::Index i = 0; i < r.factors.rows(); ++i)
     for (int j = 0; j < k; ++j) row += "," + num(r.factors(i, j));
@@ -462,8 +442,82 @@ StudyRow study_row(const StudyPlan& plan, long run, const std::atomic<bool>* sto
     row += "," + (have ? num(res->interaction->items[i].peak_force_N) : std::string());
     row += "," + (have ? num(res->interaction->items[i].impulse_Ns) : std::string());
   }
-  out.task_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return row;
+}
+
+}  // namespace
+
+std::vector<StudyRow> study_rows(const StudyPlan& plan, const std::vector<long>& runs, const std::atomic<bool>* stop) {
+  const std::size_t n = runs.size();
+  std::vector<StudyRow> out(n);
+  std::vector<StudyRun> rs;
+  const auto t0 = std::chrono::steady_clock::now();
+  // each run's scenario, checked as run_scenario would (a run that cannot start is invalid)
+  std::vector<std::optional<Scenario>> scs(n);
+  std::vector<std::optional<ScenarioResult>> res(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    rs.push_back(study_run(plan.study, runs[i], plan.k));
+    if (!plan.points.at(static_cast<std::size_t>(rs[i].point)).stable) {
+      out[i].status = "refused";  // the guard on the nominal loop (docs/stability.md)
+      continue;
+    }
+    try {
+      Scenario sc = study_scenario(plan, rs[i]);
+      sc.sim.keep_log = false;
+      sc.sim.keep_trace = false;
+      sc.sim.stop = stop;
+      // the controller's validation and design (their messages are run_scenario's)
+      try {
+        make_controller(sc.model, sc.controller);
+      } catch (const DesignError& e) {
+        if (sc.file.empty()) throw;
+        throw scenario_design_error(sc, e);
+      }
+      scs[i] = std::move(sc);
+    } catch (const Error& e) {
+      out[i].status = "invalid";
+      out[i].message = e.what();
+    }
+  }
+  // the runs, those in SIMD lanes together (run_scenarios)
+  std::vector<const Scenario*> todo;
+  std::vector<std::size_t> where;
+  for (std::size_t i = 0; i < n; ++i)
+    if (scs[i]) todo.push_back(&*scs[i]), where.push_back(i);
+  try {
+    std::vector<ScenarioResult> done = run_scenarios(todo);
+    for (std::size_t j = 0; j < where.size(); ++j) res[where[j]] = std::move(done[j]);
+  } catch (const Error&) {
+    // one of them failed: each on its own, so that the message is its own
+    for (std::size_t j = 0; j < where.size(); ++j) {
+      try {
+        res[where[j]] = run_scenario(*todo[j]);
+      } catch (const Error& e) {
+        out[where[j]].status = "invalid";
+        out[where[j]].message = e.what();
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    StudyRow& o = out[i];
+    if (res[i]) {
+      if (res[i]->sim.health().interrupted) {
+        o.interrupted = true;  // not recorded: run again on resume
+        continue;
+      }
+      o.status = to_string(res[i]->sim.health().status);
+      o.sim_time_s = res[i]->sim.wall_time_s;
+    }
+    o.row = study_row_text(plan, rs[i], o.status, res[i]);
+  }
+  // the runs' tasks overlap (lanes): each row is given an equal share of the whole
+  const double task = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  for (StudyRow& o : out) o.task_time_s = task / static_cast<double>(n);
   return out;
+}
+
+StudyRow study_row(const StudyPlan& plan, long run, const std::atomic<bool>* stop) {
+  return study_rows(plan, {run}, stop).front();
 }
 
 std::vector<std::string> open_study_directory(const StudyPlan& plan, const std::string& dir, bool force) {
@@ -546,24 +600,32 @@ StudySummary run_study(const StudyPlan& plan, const std::string& dir, const Stud
   prog.total = R;
   prog.done = prog.reused = sum.reused;
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, todo.size(), 1), [&](const tbb::blocked_range<std::size_t>& range) {
+    // tasks of kLaneWidth runs: those that run in SIMD lanes go together (study_rows)
+    const std::size_t chunk = static_cast<std::size_t>(kLaneWidth);
+    const std::size_t tasks = (todo.size() + chunk - 1) / chunk;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tasks, 1), [&](const tbb::blocked_range<std::size_t>& range) {
       for (std::size_t t = range.begin(); t < range.end(); ++t) {
         if (opt.stop && opt.stop->load()) return;
-        const long run = todo[t];
-        StudyRow r = study_row(plan, run, opt.stop);
-        if (r.interrupted) return;
-        const auto t_record = std::chrono::steady_clock::now();
-        record_study_row(dir, run, r.row);
-        r.task_time_s += seconds_since(t_record);
-        std::lock_guard<std::mutex> lock(mu);
-        if (!r.message.empty()) std::fprintf(stderr, "psmc sweep: run %ld invalid: %s\n", run, r.message.c_str());
-        rows[static_cast<std::size_t>(run)] = std::move(r.row);
-        ++prog.done;
-        if (r.status != "ok") ++prog.not_ok;
-        sum.task_time_s += r.task_time_s;
-        sum.sim_time_s += r.sim_time_s;
-        prog.elapsed_s = seconds_since(t_start);
-        if (opt.progress) opt.progress(prog);
+        const std::vector<long> runs(todo.begin() + static_cast<long>(t * chunk),
+                                     todo.begin() + static_cast<long>(std::min(todo.size(), (t + 1) * chunk)));
+        std::vector<StudyRow> rows_here = study_rows(plan, runs, opt.stop);
+        for (std::size_t i = 0; i < runs.size(); ++i) {
+          const long run = runs[i];
+          StudyRow& r = rows_here[i];
+          if (r.interrupted) return;
+          const auto t_record = std::chrono::steady_clock::now();
+          record_study_row(dir, run, r.row);
+          r.task_time_s += seconds_since(t_record);
+          std::lock_guard<std::mutex> lock(mu);
+          if (!r.message.empty()) std::fprintf(stderr, "psmc sweep: run %ld invalid: %s\n", run, r.message.c_str());
+          rows[static_cast<std::size_t>(run)] = std::move(r.row);
+          ++prog.done;
+          if (r.status != "ok") ++prog.not_ok;
+          sum.task_time_s += r.task_time_s;
+          sum.sim_time_s += r.sim_time_s;
+          prog.elapsed_s = seconds_since(t_start);
+          if (opt.progress) opt.progress(prog);
+        }
       }
     }, tbb::simple_partitioner());
   });

@@ -158,6 +158,14 @@ const lanes::Kernels& kernels() {
 
 const char* lane_isa() { return kernels().isa; }
 
+bool lanes_enabled() {
+  static const bool on = [] {
+    const char* v = std::getenv("PSMC_LANES");
+    return !(v && std::strcmp(v, "off") == 0);
+  }();
+  return on;
+}
+
 std::vector<std::string> lane_isas() {
   std::vector<std::string> out;
   for (const char* isa : {"avx512", "avx2", "sse2"})
@@ -183,8 +191,7 @@ std::string lane_unsupported(const LaneRun& r) {
 bool lane_compatible(const LaneRun& a, const LaneRun& b) {
   const ControllerParams &p = *a.params, &q = *b.params;
   return same_structure(*a.model, *b.model) && p.kind == q.kind && p.torque_loop == q.torque_loop && p.T == q.T &&
-         same_qbar(p.qbar, q.qbar) && a.sim.plant.integrator.substeps == b.sim.plant.integrator.substeps &&
-         a.sim.duration == b.sim.duration && a.sim.stop == b.sim.stop;
+         same_qbar(p.qbar, q.qbar) && a.sim.duration == b.sim.duration && a.sim.stop == b.sim.stop;
 }
 
 std::vector<std::optional<SimResult>> run_in_lanes(const std::vector<LaneRun>& runs, const char* isa) {
@@ -204,9 +211,10 @@ std::vector<std::optional<SimResult>> run_in_lanes(const std::vector<LaneRun>& r
   const ControllerParams& p0 = *r0.params;
   const double T = p0.T;
   const long N = std::lround(r0.sim.duration / T);
-  const int m = r0.sim.plant.integrator.substeps;
   const std::size_t K = static_cast<std::size_t>(k);
   auto lane_run = [&](int l) -> const LaneRun& { return runs[static_cast<std::size_t>(std::min(l, n_runs - 1))]; };
+  int m[W];  // each lane's RK4 sub-steps
+  for (int l = 0; l < W; ++l) m[l] = lane_run(l).sim.plant.integrator.substeps;
 
   // the models and the controller's gains in lanes (unused lanes repeat the last run)
   std::vector<const Model*> cms, pms;

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "psmc/analysis/interaction_metrics.hpp"
 #include "psmc/analysis/metrics.hpp"
@@ -55,6 +56,20 @@ DesignError scenario_design_error(const Scenario& sc, const DesignError& e);
 /// tau_ext: optional external joint torque hook (contacts, pushes), added to the torque of
 /// sc.interaction; with interactions the result carries their safety metrics.
 ScenarioResult run_scenario(const Scenario& sc, const ExternalTorque& tau_ext = {});
+
+/// Whether run_scenarios runs `sc` in SIMD lanes (psmc/sim/lanes.hpp, docs/simulator.md "Batches in
+/// SIMD lanes"): no interactions, and a run lane_unsupported accepts (the discrete PSMC or PD
+/// cascade, ideal sensors, our plant with RK4). Resolves the automatic sub-steps (auto_substeps).
+bool runs_in_lanes(const Scenario& sc);
+
+/// run_scenario of every scenario, in order. Those runs_in_lanes accepts run in SIMD lanes, up to
+/// kLaneWidth compatible ones together; a lane that leaves the healthy path (a fault, a divergence)
+/// is run again by run_scenario. A scenario's result does not depend on the others it ran with
+/// (the lanes are independent, and their arithmetic is the same in every instruction set), so a
+/// study's rows are the same for any thread count, batch or resume; it agrees with run_scenario's
+/// to round-off (tests/test_lanes.cpp). Each scenario's controller must build (make_controller);
+/// throws InputError as run_scenario does otherwise.
+std::vector<ScenarioResult> run_scenarios(const std::vector<const Scenario*>& scenarios);
 
 /// A scenario in code: the model's default controller, zero reference, rest at q = 0.
 Scenario default_scenario(const Model& model, const std::string& name, double duration);

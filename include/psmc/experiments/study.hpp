@@ -157,6 +157,11 @@ struct StudyRow {
 /// Run `run` of the plan: a function of the plan and the index only (the row is the same on any
 /// thread, process or machine).
 StudyRow study_row(const StudyPlan& plan, long run, const std::atomic<bool>* stop = nullptr);
+/// study_row of each of `runs`, in order, computed together: the runs that go in SIMD lanes share
+/// batches (run_scenarios), each row the same as study_row's. task_time_s and sim_time_s are the
+/// batch's shares. psmc sweep calls it on kLaneWidth runs at a time.
+std::vector<StudyRow> study_rows(const StudyPlan& plan, const std::vector<long>& runs,
+                                 const std::atomic<bool>* stop = nullptr);
 
 /// The study's output directory (run_study's rules): created, resumed (same study: the rows
 /// recorded in DIR/runs are returned, "" for the runs to do) or refused (InputError) / cleared

@@ -43,12 +43,16 @@ struct LaneRun {
 std::string lane_unsupported(const LaneRun& run);
 
 /// Whether two supported runs can share a batch: the same structure, controller kind, torque
-/// loop, period, Newton–Raphson options, sub-steps and length.
+/// loop, period, Newton–Raphson options and length. Their sub-steps may differ: a batch takes as
+/// many RK4 steps as its lane with the most, a lane with fewer keeps its state through the extra ones.
 bool lane_compatible(const LaneRun& a, const LaneRun& b);
 
 /// The instruction set of the kernels: "avx512", "avx2" or "sse2", the best the CPU has, or the
 /// environment's PSMC_LANES when it names one the CPU has.
 const char* lane_isa();
+/// False when the environment's PSMC_LANES is "off": the runs that would go in lanes take the
+/// scalar loop (run_scenarios; a study's rows then differ from the lanes' at round-off).
+bool lanes_enabled();
 /// The instruction sets this CPU can run the kernels with, best first (sse2 always).
 std::vector<std::string> lane_isas();
 

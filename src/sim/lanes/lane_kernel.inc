@@ -5,7 +5,8 @@
 // no inline function of another header, so no code of one ISA build can stand in for another's.
 // The operations are those of the scalar code in the same order (rigid_body.cpp, cholesky.cpp,
 // equivalent_position.cpp, psmc_law.cpp, controller.cpp, flexible_joint.cpp, integrators.hpp), on
-// vectors of W doubles (GCC's vector extension); contraction into FMA is off for these files, so
+// vectors of VW doubles, one register (GCC's vector extension: 8 on AVX-512, 4 on AVX2, 2 on SSE2),
+// W / VW of them per batch; contraction into FMA is off for these files, so
 // a lane differs from the scalar path by the round-off of sin/cos only (tests/test_lanes.cpp).
 // Branches are the structure's (the same in every lane); per-lane decisions are masks.
 #include <immintrin.h>
@@ -18,26 +19,35 @@ namespace psmc::lanes {
 namespace PSMC_LANE_ISA {
 namespace {
 
-typedef double V __attribute__((vector_size(8 * W)));
-typedef long long M __attribute__((vector_size(8 * W)));  // masks: −1 true, 0 false
+// The lanes of one register: the W lanes of a batch (the [n][W] layout) are processed W / VW at a time.
+#if defined(__AVX512F__)
+constexpr int VW = 8;
+#elif defined(__AVX__)
+constexpr int VW = 4;
+#else
+constexpr int VW = 2;
+#endif
+static_assert(W % VW == 0);
+typedef double V __attribute__((vector_size(8 * VW)));
+typedef long long M __attribute__((vector_size(8 * VW)));  // masks: −1 true, 0 false
 
 inline V load(const double* p) { return *reinterpret_cast<const V*>(p); }
 inline void store(double* p, V v) { *reinterpret_cast<V*>(p) = v; }
 inline V splat(double a) {
   V v;
-  for (int l = 0; l < W; ++l) v[l] = a;  // a broadcast (V{} + a would turn −0 into +0)
+  for (int l = 0; l < VW; ++l) v[l] = a;  // a broadcast (V{} + a would turn −0 into +0)
   return v;
 }
 // m ? a : b lane by lane
 inline V select(M m, V a, V b) { return (V)(((M)a & m) | ((M)b & ~m)); }
 inline bool any(M m) {
   long long r = 0;
-  for (int l = 0; l < W; ++l) r |= m[l];
+  for (int l = 0; l < VW; ++l) r |= m[l];
   return r != 0;
 }
 inline V vabs(V a) {
   M magnitude;
-  for (int l = 0; l < W; ++l) magnitude[l] = 0x7fffffffffffffffLL;  // every bit but the sign
+  for (int l = 0; l < VW; ++l) magnitude[l] = 0x7fffffffffffffffLL;  // every bit but the sign
   return (V)((M)a & magnitude);
 }
 inline M finite(V a) { return vabs(a) < splat(__builtin_inf()); }  // false for ±inf and NaN
@@ -46,19 +56,9 @@ inline V vsqrt(V a) {
 #if defined(__AVX512F__)
   return (V)_mm512_sqrt_pd((__m512d)a);
 #elif defined(__AVX__)
-  V r;
-  for (int h = 0; h < W; h += 4) {
-    const __m256d s = _mm256_sqrt_pd(_mm256_loadu_pd(reinterpret_cast<const double*>(&a) + h));
-    _mm256_storeu_pd(reinterpret_cast<double*>(&r) + h, s);
-  }
-  return r;
+  return (V)_mm256_sqrt_pd((__m256d)a);
 #else
-  V r;
-  for (int h = 0; h < W; h += 2) {
-    const __m128d s = _mm_sqrt_pd(_mm_loadu_pd(reinterpret_cast<const double*>(&a) + h));
-    _mm_storeu_pd(reinterpret_cast<double*>(&r) + h, s);
-  }
-  return r;
+  return (V)_mm_sqrt_pd((__m128d)a);
 #endif
 }
 
@@ -82,7 +82,7 @@ inline void sin_cos(V a, V& c, V& s) {
                          z * (splat(-2.75573143513906633035e-07) +
                               z * (splat(2.08757232129817482790e-09) + z * splat(-1.13596475577881948265e-11)))));
   const V cr = splat(1.0) - splat(0.5) * z + z * z * pc;
-  typedef long long I __attribute__((vector_size(8 * W)));
+  typedef long long I __attribute__((vector_size(8 * VW)));
   const I q = __builtin_convertvector(n, I);
   const M odd = (q & 1) != 0, neg_s = (q & 2) != 0, neg_c = ((q + 1) & 2) != 0;
   const V s0 = select(odd, cr, sr), c0 = select(odd, sr, cr);
@@ -460,15 +460,15 @@ inline M fault_mask(const ControlLanes& c, int k, const SensorLanes& s, const do
 }
 
 inline void mark(std::uint32_t* off, M m, std::uint32_t bits) {
-  for (int l = 0; l < W; ++l)
+  for (int l = 0; l < VW; ++l)
     if (m[l] && !off[l]) off[l] = bits;
 }
 
-void reset(const ModelLanes& md, const ControlLanes& c, ControlState& st, const double* x, std::uint32_t* off) {
+void reset_part(const ModelLanes& md, const ControlLanes& c, ControlState& st, const double* x, std::uint32_t* off) {
   const int k = md.k;
   SensorLanes s;
   sense(k, x, s);
-  for (int l = 0; l < W; ++l) off[l] = 0;
+  for (int l = 0; l < VW; ++l) off[l] = 0;
   mark(off, fault_mask(c, k, s, nullptr, nullptr), kLeft);
   // q̄ from θ (cold start), the law's states at zero, τ̃_I balancing the deflection (start_state)
   V qbar[kMaxJoints], g[kMaxJoints], dqbar[kMaxJoints], it, rn;
@@ -489,13 +489,13 @@ void reset(const ModelLanes& md, const ControlLanes& c, ControlState& st, const 
 // τ_c = Γ sat(x / Γ) as the exact clamp of psmc_law.hpp (saturate), NaN passing
 inline V saturate(V x, V Gamma) { return select(x > Gamma, Gamma, select(x < -Gamma, -Gamma, x)); }
 
-void update(const ModelLanes& md, const ControlLanes& c, ControlState& st, const double* x, const double* q_d,
-            const double* dq_d, CommandLanes& out) {
+void update_part(const ModelLanes& md, const ControlLanes& c, ControlState& st, const double* x, const double* q_d,
+                 const double* dq_d, CommandLanes& out) {
   const int k = md.k;
   const double T = c.T;
   SensorLanes s;
   sense(k, x, s);
-  for (int l = 0; l < W; ++l) out.off[l] = 0;
+  for (int l = 0; l < VW; ++l) out.off[l] = 0;
   // the input checks (a lane with a fault goes to the scalar controller's safe state)
   mark(out.off, fault_mask(c, k, s, q_d, dq_d), 1u << 0);
   // q̄, q̄̇ (eq. 7–9) from the last sample's q̄
@@ -620,25 +620,77 @@ inline void derivative(const ModelLanes& md, const V* tau_hold, const V* y, V* d
   }
 }
 
-void advance(const ModelLanes& md, const double* tau_m, double* x, double T, int m) {
+void advance_part(const ModelLanes& md, const double* tau_m, double* x, double T, const int* m) {
   const int n = 4 * md.k;
   V y[4 * kMaxJoints], k1[4 * kMaxJoints], k2[4 * kMaxJoints], k3[4 * kMaxJoints], k4[4 * kMaxJoints],
       yt[4 * kMaxJoints], tau[kMaxJoints];
   for (int i = 0; i < n; ++i) y[i] = load(x + i * W);
   for (int i = 0; i < md.k; ++i) tau[i] = load(tau_m + i * W);
-  // classical RK4 in m equal steps (integrators.hpp, Rk4::interval)
-  const double h = T / m;
-  for (int step = 0; step < m; ++step) {
+  // classical RK4 in m_l equal steps per lane (integrators.hpp, Rk4::interval); a lane with fewer
+  // steps than the others keeps its state through the extra ones
+  V ml, h;
+  int m_max = 1;
+  for (int l = 0; l < VW; ++l) {
+    ml[l] = m[l];
+    h[l] = T / m[l];
+    m_max = m[l] > m_max ? m[l] : m_max;
+  }
+  const V half_h = splat(0.5) * h, sixth_h = h / splat(6.0);
+  for (int step = 0; step < m_max; ++step) {
+    const M on = splat(step) < ml;
     derivative(md, tau, y, k1);
-    for (int i = 0; i < n; ++i) yt[i] = y[i] + (0.5 * h) * k1[i];
+    for (int i = 0; i < n; ++i) yt[i] = y[i] + half_h * k1[i];
     derivative(md, tau, yt, k2);
-    for (int i = 0; i < n; ++i) yt[i] = y[i] + (0.5 * h) * k2[i];
+    for (int i = 0; i < n; ++i) yt[i] = y[i] + half_h * k2[i];
     derivative(md, tau, yt, k3);
     for (int i = 0; i < n; ++i) yt[i] = y[i] + h * k3[i];
     derivative(md, tau, yt, k4);
-    for (int i = 0; i < n; ++i) y[i] = y[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (int i = 0; i < n; ++i)
+      y[i] = select(on, y[i] + sixth_h * (k1[i] + splat(2.0) * k2[i] + splat(2.0) * k3[i] + k4[i]), y[i]);
   }
   for (int i = 0; i < n; ++i) store(x + i * W, y[i]);
+}
+
+// The views of lanes o .. o + VW − 1 (every lane array moved by o).
+ModelLanes shifted(const ModelLanes& a, int o) {
+  ModelLanes b = a;
+  const double** ps[] = {&b.mass, &b.com, &b.inertia, &b.I_o, &b.K_t, &b.D_t, &b.B, &b.D_m, &b.tau_max, &b.w_max, &b.knee};
+  for (const double** p : ps) *p += o;
+  return b;
+}
+ControlLanes shifted(const ControlLanes& a, int o) {
+  ControlLanes b = a;
+  const double** ps[] = {&b.K_P, &b.K_I,    &b.K_D,   &b.Gamma, &b.lambda, &b.D_a,      &b.K_phi,
+                         &b.K_dphi, &b.K_tauI, &b.K_T, &b.lo, &b.hi, &b.max_speed};
+  for (const double** p : ps) *p += o;
+  return b;
+}
+ControlState shifted(const ControlState& a, int o) {
+  return {a.a1 + o, a.da1 + o, a.integral + o, a.tau_I + o, a.qbar + o};
+}
+CommandLanes shifted(const CommandLanes& a, int o) {
+  return {a.tau_m + o, a.qbar + o, a.dqbar + o, a.p + o, a.tau_r + o, a.tau_c + o, a.tau_t + o, a.tau_I + o,
+          a.dtau_I + o, a.nr_iterations + o, a.nr_residual + o, a.off + o};
+}
+
+void reset(const ModelLanes& md, const ControlLanes& c, ControlState& st, const double* x, std::uint32_t* off) {
+  for (int o = 0; o < W; o += VW) {
+    ControlState s = shifted(st, o);
+    reset_part(shifted(md, o), shifted(c, o), s, x + o, off + o);
+  }
+}
+
+void update(const ModelLanes& md, const ControlLanes& c, ControlState& st, const double* x, const double* q_d,
+            const double* dq_d, CommandLanes& out) {
+  for (int o = 0; o < W; o += VW) {
+    ControlState s = shifted(st, o);
+    CommandLanes cmd = shifted(out, o);
+    update_part(shifted(md, o), shifted(c, o), s, x + o, q_d + o, dq_d + o, cmd);
+  }
+}
+
+void advance(const ModelLanes& md, const double* tau_m, double* x, double T, const int* m) {
+  for (int o = 0; o < W; o += VW) advance_part(shifted(md, o), tau_m + o, x + o, T, m + o);
 }
 
 }  // namespace

@@ -84,8 +84,9 @@ struct Kernels {
   // CascadeController::update up to the anti-wind-up: x [4k][W], q_d, dq_d [k][W] → out, st
   void (*update)(const ModelLanes& cm, const ControlLanes& c, ControlState& st, const double* x, const double* q_d,
                  const double* dq_d, CommandLanes& out);
-  // FlexibleJointPlant::advance with RK4: x [4k][W] over T in m sub-steps with tau_m [k][W] held
-  void (*advance)(const ModelLanes& pm, const double* tau_m, double* x, double T, int m);
+  // FlexibleJointPlant::advance with RK4: x [4k][W] over T in m[l] sub-steps in lane l ([W]) with
+  // tau_m [k][W] held
+  void (*advance)(const ModelLanes& pm, const double* tau_m, double* x, double T, const int* m);
 };
 
 const Kernels& kernels_avx512();
