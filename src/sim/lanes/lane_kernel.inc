@@ -329,12 +329,16 @@ inline void cholesky_solve(int n, const V* L, M ok, V* b) {
   for (int i = 0; i < n; ++i) b[i] = select(ok, b[i], splat(__builtin_nan("")));
 }
 
-// g(q) and ∂g/∂q (rigid_body.cpp, gravity and gravity_jacobian_at_last) into g [k], dgdq [k×k];
-// the rotations into kin
-inline void gravity_and_jacobian(const ModelLanes& md, const V* q, Kin& kin, V* g, V* dgdq) {
+// The world-frame axes z_i and subtree moments h_i of the last gravity evaluation.
+struct GravityKin {
+  V3 z_w[kMaxJoints], h_w[kMaxJoints];
+};
+
+// g(q) (rigid_body.cpp, gravity) into g [k]; the rotations into kin, z_i and h_i into gk
+inline void gravity(const ModelLanes& md, const V* q, Kin& kin, GravityKin& gk, V* g) {
   const int k = md.k;
   joint_rotations(md, q, kin);
-  V3 p_w[kMaxJoints], z_w[kMaxJoints], c_w[kMaxJoints], h_w[kMaxJoints];
+  V3 p_w[kMaxJoints], c_w[kMaxJoints];
   M3 R_w[kMaxJoints];
   M3 R_parent = {{splat(1), splat(0), splat(0), splat(0), splat(1), splat(0), splat(0), splat(0), splat(1)}};
   V3 p_parent = {{splat(0), splat(0), splat(0)}};
@@ -345,24 +349,28 @@ inline void gravity_and_jacobian(const ModelLanes& md, const V* q, Kin& kin, V* 
       for (int cl = 0; cl < 3; ++cl)
         R_w[i].m[3 * r + cl] = R_parent.m[3 * r] * kin.R[i].m[cl] + R_parent.m[3 * r + 1] * kin.R[i].m[3 + cl] +
                                R_parent.m[3 * r + 2] * kin.R[i].m[6 + cl];
-    z_w[i] = mul(R_w[i], shared3(J.axis));
+    gk.z_w[i] = mul(R_w[i], shared3(J.axis));
     c_w[i] = add(p_w[i], mul(R_w[i], lane3(md.com + 3 * i * W)));
     R_parent = R_w[i];
     p_parent = p_w[i];
   }
   V3 H = {{splat(0), splat(0), splat(0)}};
   V m_sub = splat(0);
-  const double* g0 = md.gravity;
   for (int i = k - 1; i >= 0; --i) {
     const V m = load(md.mass + i * W);
     H = add(H, scale(m, c_w[i]));
     m_sub = m_sub + m;
-    h_w[i] = {{H.v[0] - m_sub * p_w[i].v[0], H.v[1] - m_sub * p_w[i].v[1], H.v[2] - m_sub * p_w[i].v[2]}};
-    g[i] = -dot(g0, cross(z_w[i], h_w[i]));
+    gk.h_w[i] = {{H.v[0] - m_sub * p_w[i].v[0], H.v[1] - m_sub * p_w[i].v[1], H.v[2] - m_sub * p_w[i].v[2]}};
+    g[i] = -dot(md.gravity, cross(gk.z_w[i], gk.h_w[i]));
   }
+}
+
+// ∂g/∂q at the last gravity evaluation (rigid_body.cpp, gravity_jacobian_at_last) into dgdq [k×k]
+inline void gravity_jacobian(const ModelLanes& md, const GravityKin& gk, V* dgdq) {
+  const int k = md.k;
   for (int l = 0; l < k; ++l) {
-    const V3 dh = cross(z_w[l], h_w[l]);
-    for (int i = 0; i <= l; ++i) dgdq[i * k + l] = dgdq[l * k + i] = -dot(g0, cross(z_w[i], dh));
+    const V3 dh = cross(gk.z_w[l], gk.h_w[l]);
+    for (int i = 0; i <= l; ++i) dgdq[i * k + l] = dgdq[l * k + i] = -dot(md.gravity, cross(gk.z_w[i], dh));
   }
 }
 
@@ -384,12 +392,20 @@ inline M solve_qbar(const ModelLanes& md, const ControlLanes& c, const V* theta,
                     V* dqbar, V& iterations, V& residual_norm) {
   const int k = md.k;
   Kin kin;
-  V r[kMaxJoints], step[kMaxJoints], J[kMaxJoints * kMaxJoints], L[kMaxJoints * kMaxJoints], dgdq[kMaxJoints * kMaxJoints];
+  GravityKin gk;
+  V r[kMaxJoints], step[kMaxJoints], J[kMaxJoints * kMaxJoints], L[kMaxJoints * kMaxJoints];
+  // r = g(q̄) − K_t (θ − q̄) at every lane's q̄ (a lane that has stopped does not move, so after
+  // the loop g, r and the kinematics are every lane's at its returned q̄)
   auto residual = [&]() {
-    // r = g(q̄) − K_t (θ − q̄) with g, ∂g/∂q at q̄
-    gravity_and_jacobian(md, qbar, kin, g, dgdq);
+    gravity(md, qbar, kin, gk, g);
     for (int i = 0; i < k; ++i) r[i] = g[i] - load(md.K_t + i * W) * (theta[i] - qbar[i]);
     return norm_inf(k, r);
+  };
+  // J_U = K_t + ∂g/∂q (eq. 8) at the last evaluation, factored into L
+  auto factor_J_U = [&]() {
+    gravity_jacobian(md, gk, J);
+    for (int i = 0; i < k; ++i) J[i * k + i] = J[i * k + i] + load(md.K_t + i * W);
+    return cholesky(k, J, L);
   };
   M active = splat(0.0) == splat(0.0), converged = splat(0.0) != splat(0.0);
   iterations = splat(0.0);
@@ -401,10 +417,8 @@ inline M solve_qbar(const ModelLanes& md, const ControlLanes& c, const V* theta,
     active = active & finite(rn) & ~small;
     if (it >= c.r_max) active = active & (splat(0.0) != splat(0.0));
     if (!any(active)) break;
-    // J_U = K_t + ∂g/∂q (eq. 8), factored; a lane whose J_U is not positive definite stops
-    for (int e = 0; e < k * k; ++e) J[e] = dgdq[e];
-    for (int i = 0; i < k; ++i) J[i * k + i] = J[i * k + i] + load(md.K_t + i * W);
-    const M ok = cholesky(k, J, L);
+    // a lane whose J_U is not positive definite stops
+    const M ok = factor_J_U();
     active = active & ok;
     if (!any(active)) break;
     // q̄ ← q̄ − J_U⁻¹ r (eq. 7) in the active lanes
@@ -419,11 +433,9 @@ inline M solve_qbar(const ModelLanes& md, const ControlLanes& c, const V* theta,
     converged = converged | (tiny & finite(rn));
     active = active & ~tiny;
   }
-  // g, J_U at the returned q̄ in every lane; q̄̇ = J_U⁻¹ K_t θ̇ (eq. 9)
-  residual_norm = residual();
-  for (int e = 0; e < k * k; ++e) J[e] = dgdq[e];
-  for (int i = 0; i < k; ++i) J[i * k + i] = J[i * k + i] + load(md.K_t + i * W);
-  const M ok = cholesky(k, J, L);
+  // J_U at the returned q̄ in every lane; q̄̇ = J_U⁻¹ K_t θ̇ (eq. 9)
+  residual_norm = norm_inf(k, r);
+  const M ok = factor_J_U();
   for (int i = 0; i < k; ++i) dqbar[i] = load(md.K_t + i * W) * dtheta[i];
   cholesky_solve(k, L, ok, dqbar);
   M dq_finite = ok;
