@@ -488,10 +488,10 @@ std::vector<StudyRow> study_rows(const StudyPlan& plan, const std::vector<long>&
     std::vector<ScenarioResult> done = run_scenarios(todo);
     for (std::size_t j = 0; j < where.size(); ++j) res[where[j]] = std::move(done[j]);
   } catch (const Error&) {
-    // one of them failed: each on its own, so that the message is its own
+    // one of them failed: each on its own (its row as in any batch), so that the message is its own
     for (std::size_t j = 0; j < where.size(); ++j) {
       try {
-        res[where[j]] = run_scenario(*todo[j]);
+        res[where[j]] = std::move(run_scenarios({todo[j]}).front());
       } catch (const Error& e) {
         out[where[j]].status = "invalid";
         out[where[j]].message = e.what();
@@ -570,7 +570,8 @@ StudySummary write_study_results(const StudyPlan& plan, const std::string& dir, 
                    ", \"wall_time_s\": " + io::json_number(sum.wall_time_s) + ", \"task_time_s\": " +
                    io::json_number(sum.task_time_s) + ", \"sim_time_s\": " + io::json_number(sum.sim_time_s) +
                    ", \"overhead_fraction\": " +
-                   io::json_number(sum.sim_time_s > 0 ? (sum.task_time_s - sum.sim_time_s) / sum.sim_time_s : 0.0) + "}\n}\n";
+                   io::json_number(sum.sim_time_s > 0 ? (sum.task_time_s - sum.sim_time_s) / sum.sim_time_s : 0.0) +
+                   ", \"lanes\": \"" + (lanes_enabled() ? lane_isa() : "off") + "\"}\n}\n";
   io::write_text_atomically(dir + "/study.json", js);
   return sum;
 }
