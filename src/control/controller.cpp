@@ -128,6 +128,11 @@ Eigen::VectorXd passive_torque_gain(const Model& model, double T, const Eigen::V
   return K_T;
 }
 
+bool integral_pushes_beyond_limit(const Model& model, int i, double dtheta, double tau_m, double push) noexcept {
+  const MotorTorqueRange r = motor_torque_range(model, i, dtheta);
+  return (tau_m > r.hi && push > 0.0) || (tau_m < r.lo && push < 0.0);
+}
+
 namespace {
 
 // The gains in use and what is derived from them outside the loop.
@@ -506,9 +511,8 @@ class CascadeController : public ControllerBase, public DiscreteState {
   template <class V>
   void hold_integral_at_limit(const Sensors& s, Command& out, V&& d, bool undo) noexcept {
     for (int i = 0; i < model_.k; ++i) {
-      const MotorTorqueRange r = motor_torque_range(model_, i, s.dtheta[i]);
       const double push = -model_.B[i] * lq_.K_tauI[i] * d[i];
-      if (!((out.tau_m[i] > r.hi && push > 0.0) || (out.tau_m[i] < r.lo && push < 0.0))) continue;
+      if (!integral_pushes_beyond_limit(model_, i, s.dtheta[i], out.tau_m[i], push)) continue;
       if (undo) {
         tau_I_[i] -= d[i];
         out.tau_I[i] = tau_I_[i];

@@ -89,12 +89,12 @@ struct ModelPack {
     }
     for (int l = 0; l < W; ++l) {
       const Model& m = *models[std::min<std::size_t>(static_cast<std::size_t>(l), models.size() - 1)];
+      const Data d_l(m);
       for (int i = 0; i < k; ++i) {
         const Link& L = m.links[static_cast<std::size_t>(i)];
         const std::size_t row = static_cast<std::size_t>(i);
         mass.at(row, l) = L.mass;
-        // I_o = I_c + m (|c|² I − c cᵀ), as Data's
-        const Eigen::Matrix3d Io = L.inertia + L.mass * (L.com.squaredNorm() * Eigen::Matrix3d::Identity() - L.com * L.com.transpose());
+        const Eigen::Matrix3d& Io = d_l.I_o[row];  // the inertia about the body origin, Data's
         for (int r = 0; r < 3; ++r) {
           com.at(3 * row + static_cast<std::size_t>(r), l) = L.com[r];
           for (int c = 0; c < 3; ++c) {
@@ -326,9 +326,9 @@ std::vector<std::optional<SimResult>> run_in_lanes(const std::vector<LaneRun>& r
         for (int i = 0; i < k; ++i) {
           const std::size_t row = static_cast<std::size_t>(i);
           const double d = cdtau_I.at(row, l);
-          const MotorTorqueRange rg = motor_torque_range(model, i, x.at(static_cast<std::size_t>(3 * k + i), l));
           const double push = -model.B[i] * K_tauI.at(row, l) * d;
-          if (!((o.tau_m[i] > rg.hi && push > 0.0) || (o.tau_m[i] < rg.lo && push < 0.0))) continue;
+          if (!integral_pushes_beyond_limit(model, i, x.at(static_cast<std::size_t>(3 * k + i), l), o.tau_m[i], push))
+            continue;
           tau_I.at(row, l) -= d;
           o.tau_I[i] = tau_I.at(row, l);
           o.tau_m[i] -= push;

@@ -124,6 +124,12 @@ inline constexpr double kPassiveTorqueGainMax = 3.0;
 /// (0 where even K_T = 0 breaks the first bound). D_a [k].
 Eigen::VectorXd passive_torque_gain(const Model& model, double T, const Eigen::VectorXd& D_a);
 
+/// The conditional integration of the torque loop's integral τ̃_I (eq. 26; docs/controllers.md,
+/// "Anti-wind-up"): true when joint i's actuator cannot deliver τ_m,i at θ̇_i (motor_torque_range)
+/// and the integral's change d pushes τ_m,i further out, its term push = −B_i K_τI,i d having the
+/// sign of the excess; that change is then held.
+bool integral_pushes_beyond_limit(const Model& model, int i, double dtheta, double tau_m, double push) noexcept;
+
 /// Gains that may change while the controller runs (set_gains): the position loop's K_P, K_I, K_D,
 /// Γ and Λ (the PsmcGains the per-sample laws take) and the active damping D_a of eq. (31). All [k].
 struct ControllerGains : PsmcGains {
