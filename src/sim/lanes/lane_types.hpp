@@ -70,8 +70,9 @@ struct CommandLanes {
   double *tau_m = nullptr, *qbar = nullptr, *dqbar = nullptr, *p = nullptr, *tau_r = nullptr, *tau_c = nullptr,
          *tau_t = nullptr, *tau_I = nullptr, *dtau_I = nullptr;
   double *nr_iterations = nullptr, *nr_residual = nullptr;  // [W]
-  // [W] the lane left the healthy path at this sample: the fault bits the scalar controller
-  // would latch (Fault, controller.hpp), or kLeft for a reset whose Newton–Raphson did not converge
+  // [W] nonzero: the lane left the healthy path at this sample, where the scalar controller would
+  // latch a fault (marked by kind only roughly: every input fault as Fault bit 0, q̄ as bit 3, a
+  // non-finite output as bit 4; controller.hpp), or kLeft for a reset that did not converge
   std::uint32_t* off = nullptr;
 };
 inline constexpr std::uint32_t kLeft = 1u << 31;
