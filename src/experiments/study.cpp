@@ -452,7 +452,7 @@ std::vector<StudyRow> study_rows(const StudyPlan& plan, const std::vector<long>&
   std::vector<StudyRow> out(n);
   std::vector<StudyRun> rs;
   const auto t0 = std::chrono::steady_clock::now();
-  // each run's scenario, checked as run_scenario would (a run that cannot start is invalid)
+  // each run's scenario (a run whose scenario cannot be made is invalid)
   std::vector<std::optional<Scenario>> scs(n);
   std::vector<std::optional<ScenarioResult>> res(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -466,13 +466,6 @@ std::vector<StudyRow> study_rows(const StudyPlan& plan, const std::vector<long>&
       sc.sim.keep_log = false;
       sc.sim.keep_trace = false;
       sc.sim.stop = stop;
-      // the controller's validation and design (their messages are run_scenario's)
-      try {
-        make_controller(sc.model, sc.controller);
-      } catch (const DesignError& e) {
-        if (sc.file.empty()) throw;
-        throw scenario_design_error(sc, e);
-      }
       scs[i] = std::move(sc);
     } catch (const Error& e) {
       out[i].status = "invalid";
@@ -488,10 +481,16 @@ std::vector<StudyRow> study_rows(const StudyPlan& plan, const std::vector<long>&
     std::vector<ScenarioResult> done = run_scenarios(todo);
     for (std::size_t j = 0; j < where.size(); ++j) res[where[j]] = std::move(done[j]);
   } catch (const Error&) {
-    // one of them failed: each on its own (its row as in any batch), so that the message is its own
+    // one of them cannot start (its controller does not validate or design): each on its own, its
+    // row as in any batch; the one that fails again fails through run_scenario, whose message
+    // names the scenario's key
     for (std::size_t j = 0; j < where.size(); ++j) {
       try {
-        res[where[j]] = std::move(run_scenarios({todo[j]}).front());
+        try {
+          res[where[j]] = std::move(run_scenarios({todo[j]}).front());
+        } catch (const Error&) {
+          res[where[j]] = run_scenario(*todo[j]);
+        }
       } catch (const Error& e) {
         out[where[j]].status = "invalid";
         out[where[j]].message = e.what();

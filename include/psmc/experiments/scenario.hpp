@@ -67,8 +67,8 @@ bool runs_in_lanes(const Scenario& sc);
 /// is run again by run_scenario. A scenario's result does not depend on the others it ran with
 /// (the lanes are independent, and their arithmetic is the same in every instruction set), so a
 /// study's rows are the same for any thread count, batch or resume; it agrees with run_scenario's
-/// to round-off (tests/test_lanes.cpp). Each scenario's controller must build (make_controller);
-/// throws InputError as run_scenario does otherwise.
+/// to round-off (tests/test_lanes.cpp). Throws when a scenario's controller does not validate or
+/// design (InputError, DesignError; run_scenario of that scenario alone names its key).
 std::vector<ScenarioResult> run_scenarios(const std::vector<const Scenario*>& scenarios);
 
 /// A scenario in code: the model's default controller, zero reference, rest at q = 0.
