@@ -51,6 +51,7 @@ class StopOnSignal {
 };
 
 void add_dynamics_command(CLI::App& app);
+void add_codegen_command(CLI::App& app);
 void add_lq_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_paper_command(CLI::App& app);

@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("psmc ") + PSMC_VERSION, "print the version and exit");
   psmc::cli::add_dynamics_command(app);
+  psmc::cli::add_codegen_command(app);
   psmc::cli::add_lq_command(app);
   psmc::cli::add_run_command(app);
   psmc::cli::add_paper_command(app);

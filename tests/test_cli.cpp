@@ -175,10 +175,10 @@ TEST(Cli, MistypedSubcommandGetsTheClosestNameAndExitsTwo) {
   EXPECT_TRUE(has(err, "unknown subcommand 'anlyze', did you mean 'analyze'?")) << err;
   // nothing close: the valid names
   EXPECT_EQ(cli("frobnicate", err), 2);
-  EXPECT_TRUE(has(err, "unknown subcommand 'frobnicate'; expected one of: dynamics, lq, run, paper, analyze, export-mjcf, tune, plot, sweep, render"))
+  EXPECT_TRUE(has(err, "unknown subcommand 'frobnicate'; expected one of: dynamics, codegen, lq, run, paper, analyze, export-mjcf, tune, plot, sweep, render"))
       << err;
   EXPECT_EQ(cli("", err), 2);
-  EXPECT_TRUE(has(err, "a subcommand is required: one of dynamics, lq, run")) << err;
+  EXPECT_TRUE(has(err, "a subcommand is required: one of dynamics, codegen, lq, run")) << err;
 }
 
 TEST(Cli, MistypedOptionGetsTheClosestOptionOfTheSubcommandAndNothingRuns) {
@@ -403,3 +403,27 @@ TEST(Cli, SweepDrawsItsFigures) {
 }
 
 }  // namespace
+
+// ---- psmc codegen ---------------------------------------------------------------------------
+
+TEST(Cli, CodegenWritesTheCommittedKernelsAndRejectsBadInput) {
+  // the built-in robot's kernels are the committed file (src/dynamics/compiled/compact4.inc)
+  std::string out, err;
+  ASSERT_EQ(cli("codegen --symbol compact4", out, err), 0) << err;
+  EXPECT_EQ(out, psmc::test::read_file(kSource + "/src/dynamics/compiled/compact4.inc"));
+  EXPECT_TRUE(has(err, "derived parameters")) << err;
+  // --out writes the same text; sea6 from its files
+  const fs::path dir = fresh_dir("codegen");
+  fs::create_directories(dir);
+  const std::string file = (dir / "sea6.inc").string();
+  ASSERT_EQ(cli("codegen --urdf " + kSource + "/models/sea6.urdf --actuators " + kSource +
+                    "/models/sea6.yaml --symbol sea6 --out " + file, err),
+            0)
+      << err;
+  EXPECT_EQ(psmc::test::read_file(file), psmc::test::read_file(kSource + "/src/dynamics/compiled/sea6.inc"));
+  // a symbol that is not a C++ identifier names the option; no file is written
+  EXPECT_EQ(cli("codegen --symbol 7arm --out " + (dir / "bad.cpp").string(), err), 2) << err;
+  EXPECT_TRUE(has(err, "--symbol")) << err;
+  EXPECT_FALSE(fs::exists(dir / "bad.cpp"));
+  fs::remove_all(dir);
+}

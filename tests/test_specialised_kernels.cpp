@@ -50,6 +50,8 @@ double compare_paths(const psmc::Model& model, int states, std::uint64_t seed, d
   const int k = model.k;
   psmc::Data fast(model), slow(model);
   slow.generic_kernels = true;
+  // the fixed-size kernels themselves (compact4's compiled ones: test_compiled_kernels.cpp)
+  fast.compiled = nullptr;
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uq(-q_range, q_range), u(-3.0, 3.0);
   double worst = 0.0;

@@ -61,6 +61,12 @@ Data::Data(const Model& model)
     }
     if (R0_identity[i]) coord_axis[i] = axis_index[i];
   }
+  // the compiled kernels of this structure, their derived parameters from this model's values
+  compiled = find_compiled_kernels(model);
+  if (compiled) {
+    compiled_P.assign(static_cast<std::size_t>(compiled->derived), 0.0);
+    compiled->derive(kernel_parameters(model).data(), compiled_P.data());
+  }
 }
 
 }  // namespace psmc

@@ -72,6 +72,20 @@ inline void joint_rotations(const Model& model, Data& data, const VecRef& q) {
   }
 }
 
+// The compiled kernels of the model's structure, unless the generic path is asked for.
+inline const CompiledKernels* compiled_for(const Data& data) { return data.generic_kernels ? nullptr : data.compiled; }
+
+// cos, sin of every joint angle a_i = axis_sign_i · q_i into data.cos_q, data.sin_q: the inputs of
+// the compiled kernels (every joint of a compiled model turns about a coordinate axis).
+inline void joint_angles(const Model& model, Data& data, const VecRef& q) {
+  for (int i = 0; i < model.k; ++i) joint_sin_cos(data, i, data.axis_sign[i] * q[i], data.cos_q[i], data.sin_q[i]);
+}
+
+// kernel(P, cos, sin, q̇, τ, out) of the compiled set
+inline void run_compiled(CompiledKernel kernel, const Data& data, const double* dq, const double* tau, double* out) {
+  kernel(data.compiled_P.data(), data.cos_q.data(), data.sin_q.data(), dq, tau, out);
+}
+
 // A joint that turns about coordinate axis a (coord_axis ≥ 0) rotates the plane of the two
 // other axes (u, w) = (a+1, a+2) mod 3 by the angle of cos_q, sin_q and keeps axis a:
 // (R v)_u = c v_u − s v_w, (R v)_w = s v_u + c v_w, (R v)_a = v_a. The CRBA's products with R_i
@@ -274,17 +288,31 @@ const Eigen::VectorXd& nonlinear_effects(const Model& model, Data& data, const V
 }
 
 const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q) {
+  if (const CompiledKernels* ck = compiled_for(data)) {
+    joint_angles(model, data, q);
+    run_compiled(ck->mass, data, nullptr, nullptr, data.M.data());
+    return data.M;
+  }
   joint_rotations(model, data, q);
   crba_at_rotations(model, data);
   return data.M;
 }
 
 const Eigen::MatrixXd& crba_at_last(const Model& model, Data& data) {
+  if (const CompiledKernels* ck = compiled_for(data)) {
+    run_compiled(ck->mass, data, nullptr, nullptr, data.M.data());
+    return data.M;
+  }
   crba_at_rotations(model, data);
   return data.M;
 }
 
 const Eigen::VectorXd& gravity(const Model& model, Data& data, const VecRef& q) {
+  if (const CompiledKernels* ck = compiled_for(data)) {
+    joint_angles(model, data, q);
+    run_compiled(ck->gravity, data, nullptr, nullptr, data.g.data());
+    return data.g;
+  }
   const int k = model.k;
   forward_kinematics(model, data, q);
   // subtree mass and first moment, from the tip: H = Σ m_j c_j, m_sub = Σ m_j
@@ -306,6 +334,10 @@ void gravity_and_jacobian(const Model& model, Data& data, const VecRef& q) {
 }
 
 void gravity_jacobian_at_last(const Model& model, Data& data) {
+  if (const CompiledKernels* ck = compiled_for(data)) {
+    run_compiled(ck->gravity_jacobian, data, nullptr, nullptr, data.dgdq.data());
+    return;
+  }
   const int k = model.k;
   // ∂g_i/∂q_l = −g0 · (z_i × (z_l × h_l)) for l ≥ i; symmetric (Hessian of U)
   for (int l = 0; l < k; ++l) {
@@ -320,6 +352,11 @@ void gravity_jacobian_at_last(const Model& model, Data& data) {
 
 const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
                                         const VecRef& tau) {
+  if (const CompiledKernels* ck = compiled_for(data)) {
+    joint_angles(model, data, q);
+    run_compiled(ck->forward_dynamics, data, dq.data(), tau.data(), data.ddq.data());
+    return data.ddq;
+  }
   if (model.k >= aba_min_joints) return aba(model, data, q, dq, tau);
   return forward_dynamics_crba(model, data, q, dq, tau);
 }

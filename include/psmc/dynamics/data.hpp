@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "psmc/dynamics/cholesky.hpp"
+#include "psmc/dynamics/compiled_kernels.hpp"
 #include "psmc/model/model.hpp"
 
 namespace psmc {
@@ -31,6 +32,12 @@ struct Data {
   /// joints, sin/cos from cell centres); true: the generic loops and std::sin/std::cos, the
   /// reference of test_specialised_kernels.cpp. The two agree to round-off.
   bool generic_kernels = false;
+  /// The kernels compiled for the model's structure (compiled_kernels.hpp; docs/dynamics.md,
+  /// "Compiled kernels"), or nullptr. When set (and generic_kernels is false) forward_dynamics,
+  /// crba, gravity and their *_at_last forms run them: they read cos_q, sin_q and leave R and the
+  /// world-frame kinematics (R_w, p_w, z_w, c_w, h_w) to forward_kinematics.
+  const CompiledKernels* compiled = nullptr;
+  std::vector<double> compiled_P;  ///< [compiled->derived] their derived parameters, from this model's values
   // Joint structure, read from the model once (the rotations skip the general case).
   std::vector<int> axis_index;     ///< [k] 0, 1, 2 when joint i turns about ±x, ±y, ±z; −1 for another axis
   std::vector<double> axis_sign;   ///< [k] +1 or −1: the sign of that coordinate axis (1 for another axis)
@@ -40,7 +47,7 @@ struct Data {
   std::vector<Eigen::Matrix3d> I_o;  ///< [k] body inertia about its own origin: I_c + m (|c|² I − c cᵀ)
   // Per-link kinematics (index i = 0..k-1), filled by the algorithms.
   std::vector<Eigen::Matrix3d> R;      ///< [k] rotation parent body → body i: R0_i · Rot(s_i, q_i)
-  std::vector<double> cos_q, sin_q;    ///< [k] cos, sin of axis_sign_i · q_i (with R, for coord_axis joints)
+  std::vector<double> cos_q, sin_q;    ///< [k] cos, sin of axis_sign_i · q_i (with R, for coordinate-axis joints)
   // sin/cos of a coordinate-axis joint from the nearest cell centre a_c = j/32 rad by the angle sum
   // (docs/hardening.md, instructions per sample): a function of a = axis_sign_i · q_i alone; the
   // centre's own sin/cos are kept while a stays in its cell (RK4 stages, Newton steps move a by far less).

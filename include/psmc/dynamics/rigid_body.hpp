@@ -1,6 +1,8 @@
 #pragma once
 // Rigid-body dynamics of the link side, eq. (3): M(q) q̈ + c(q, q̇) + g(q) = τ.
-// Free functions on (model, data, inputs); results go into data; no allocation.
+// Free functions on (model, data, inputs); results go into data; no allocation. When the model has
+// compiled kernels (data.compiled, compiled_kernels.hpp) forward_dynamics, crba, gravity and their
+// *_at_last forms run those; the others, and Data::generic_kernels, the generic algorithms below.
 #include <Eigen/Core>
 
 #include "psmc/dynamics/data.hpp"
@@ -27,18 +29,21 @@ const Eigen::MatrixXd& crba(const Model& model, Data& data, const VecRef& q);
 /// forward_kinematics, gravity, …): reuses its joint rotations (no sin/cos). Returns data.M.
 const Eigen::MatrixXd& crba_at_last(const Model& model, Data& data);
 
-/// Gravity torque g(q) = ∂U/∂q [k] (eq. 6) into data.g (runs forward_kinematics).
+/// Gravity torque g(q) = ∂U/∂q [k] (eq. 6) into data.g (runs forward_kinematics; with compiled
+/// kernels only the joint angles: call forward_kinematics for the world-frame kinematics).
 const Eigen::VectorXd& gravity(const Model& model, Data& data, const VecRef& q);
 
 /// g(q) and its analytic Jacobian ∂g/∂q = ∂²U/∂q² [k×k] (eq. 8) into data.g, data.dgdq.
 void gravity_and_jacobian(const Model& model, Data& data, const VecRef& q);
 
 /// ∂g/∂q at the configuration of the preceding gravity() call on the same data (reuses its
-/// kinematics and subtree moments; O(k²)). Fills data.dgdq.
+/// kinematics and subtree moments; O(k²); with compiled kernels, the joint angles of the preceding
+/// kinematics call). Fills data.dgdq.
 void gravity_jacobian_at_last(const Model& model, Data& data);
 
-/// Link-side forward dynamics: data.ddq = M(q)^{-1} (tau − c(q, q̇) − g(q)). Below aba_min_joints
-/// joints it is forward_dynamics_crba, from aba_min_joints on it is aba (docs/dynamics.md §2).
+/// Link-side forward dynamics: data.ddq = M(q)^{-1} (tau − c(q, q̇) − g(q)). The compiled kernel
+/// when there is one; else below aba_min_joints joints forward_dynamics_crba, from aba_min_joints
+/// on aba (docs/dynamics.md §2). Only data.ddq is its result (data.M, data.nle may be left as they were).
 const Eigen::VectorXd& forward_dynamics(const Model& model, Data& data, const VecRef& q, const VecRef& dq,
                                         const VecRef& tau);
 
