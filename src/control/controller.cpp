@@ -274,15 +274,19 @@ class ControllerBase : public Controller {
 
   // Checks the inputs of one sample; returns the fault bits found (0 = all good).
   std::uint32_t check_inputs(const Sensors& s, const Reference& r) const noexcept {
-    std::uint32_t f = kFaultNone;
-    if (!s.theta.allFinite() || !s.dtheta.allFinite() || !s.q.allFinite() || !s.dq.allFinite())
-      return kFaultSensorNonFinite | (r.q_d.allFinite() && r.dq_d.allFinite() ? 0u : kFaultReferenceNonFinite);
-    if ((s.theta.array() < lo_).any() || (s.theta.array() > hi_).any() || (s.q.array() < lo_).any() ||
-        (s.q.array() > hi_).any() || s.dtheta.lpNorm<Eigen::Infinity>() > params_.max_speed ||
-        s.dq.lpNorm<Eigen::Infinity>() > params_.max_speed)
-      f |= kFaultSensorOutOfRange;
-    if (!r.q_d.allFinite() || !r.dq_d.allFinite()) f |= kFaultReferenceNonFinite;
-    return f;
+    // one pass over the joints (at k ≈ 4 Eigen's ten reductions cost more than the comparisons)
+    bool sensors_finite = true, reference_finite = true, out_of_range = false;
+    for (Eigen::Index i = 0; i < lo_.size(); ++i) {
+      sensors_finite = sensors_finite && std::isfinite(s.theta[i]) && std::isfinite(s.dtheta[i]) &&
+                       std::isfinite(s.q[i]) && std::isfinite(s.dq[i]);
+      reference_finite = reference_finite && std::isfinite(r.q_d[i]) && std::isfinite(r.dq_d[i]);
+      out_of_range = out_of_range || s.theta[i] < lo_[i] || s.theta[i] > hi_[i] || s.q[i] < lo_[i] ||
+                     s.q[i] > hi_[i] || std::abs(s.dtheta[i]) > params_.max_speed ||
+                     std::abs(s.dq[i]) > params_.max_speed;
+    }
+    const std::uint32_t reference = reference_finite ? kFaultNone : kFaultReferenceNonFinite;
+    if (!sensors_finite) return kFaultSensorNonFinite | reference;
+    return (out_of_range ? kFaultSensorOutOfRange : kFaultNone) | reference;
   }
 
   // q̄ and q̄̇ (eq. 7–9) into out; false when Newton–Raphson did not converge.
