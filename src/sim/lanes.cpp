@@ -16,6 +16,7 @@
 #include "lanes/lane_types.hpp"
 #include "psmc/control/lq_design.hpp"
 #include "psmc/control/safety.hpp"
+#include "psmc/dynamics/compiled_kernels.hpp"
 #include "psmc/dynamics/data.hpp"
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/errors.hpp"
@@ -61,13 +62,15 @@ bool same_qbar(const QbarOptions& a, const QbarOptions& b) {
 // W models of one structure in lanes (lane l: models[l], the last one repeated in unused lanes).
 struct ModelPack {
   std::vector<lanes::Joint> joint;
-  LaneBuffer mass, com, inertia, I_o, K_t, D_t, B, D_m, tau_max, w_max, knee;
+  const CompiledKernels* compiled;  // the compiled kernels of every lane's model, or nullptr
+  LaneBuffer mass, com, inertia, I_o, K_t, D_t, B, D_m, tau_max, w_max, knee, P;
   lanes::ModelLanes view;
 
   explicit ModelPack(const std::vector<const Model*>& models)
-      : mass(k_of(models)), com(3 * k_of(models)), inertia(9 * k_of(models)), I_o(9 * k_of(models)),
-        K_t(k_of(models)), D_t(k_of(models)), B(k_of(models)), D_m(k_of(models)), tau_max(k_of(models)),
-        w_max(k_of(models)), knee(k_of(models)) {
+      : compiled(common_compiled(models)), mass(k_of(models)), com(3 * k_of(models)), inertia(9 * k_of(models)),
+        I_o(9 * k_of(models)), K_t(k_of(models)), D_t(k_of(models)), B(k_of(models)), D_m(k_of(models)),
+        tau_max(k_of(models)), w_max(k_of(models)), knee(k_of(models)),
+        P(compiled ? static_cast<std::size_t>(compiled->derived) : 0) {
     const Model& m0 = *models.front();
     const int k = m0.k;
     // the structure from the first model's Data (its axis classes)
@@ -114,6 +117,9 @@ struct ModelPack {
         w_max.at(row, l) = speed ? wm : INFINITY;
         knee.at(row, l) = speed ? m.dtheta_knee[i] : INFINITY;
       }
+      // the compiled kernels' derived parameters of this lane's model (Data's)
+      if (compiled)
+        for (int j = 0; j < compiled->derived; ++j) P.at(static_cast<std::size_t>(j), l) = d_l.compiled_P[static_cast<std::size_t>(j)];
     }
     view.k = k;
     for (int r = 0; r < 3; ++r) view.gravity[r] = m0.gravity[r];
@@ -123,8 +129,22 @@ struct ModelPack {
     view.tau_max = tau_max.get(), view.w_max = w_max.get(), view.knee = knee.get();
     view.limited = false;
     for (const Model* m : models) view.limited = view.limited || has_motor_limits(*m);
+    view.compiled = -1;
+    const std::vector<const CompiledKernels*>& table = compiled_kernel_table();
+    for (std::size_t t = 0; t < table.size(); ++t)
+      if (table[t] == compiled) view.compiled = static_cast<int>(t);
+    view.derived = compiled ? compiled->derived : 0;
+    view.P = P.get();
   }
   static std::size_t k_of(const std::vector<const Model*>& models) { return static_cast<std::size_t>(models.front()->k); }
+  // the compiled kernels (docs/dynamics.md, "Compiled kernels") when every lane's model has the same
+  // ones and the kernels' scratch holds their derived parameters; else the generic kernels run
+  static const CompiledKernels* common_compiled(const std::vector<const Model*>& models) {
+    const CompiledKernels* ck = find_compiled_kernels(*models.front());
+    for (const Model* m : models)
+      if (find_compiled_kernels(*m) != ck) return nullptr;
+    return ck && ck->derived <= lanes::kMaxDerived ? ck : nullptr;
+  }
 };
 
 bool has_avx512() {

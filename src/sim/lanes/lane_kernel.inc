@@ -132,6 +132,53 @@ struct Kin {
   V c[kMaxJoints], s[kMaxJoints];
 };
 
+// ----- the compiled kernels (src/dynamics/compiled/; docs/dynamics.md, "Compiled kernels") ------
+// The robots' class templates on lanes: the scalar path's operations in the same order, so a lane
+// of a compiled robot differs from it by the round-off of sin/cos only, as the generic kernels do.
+// √ lane by lane (GCC 12 warns of an uninitialised operand inside _mm512_sqrt_pd once it is
+// inlined into these long functions; the loop compiles to the same square roots)
+inline V kernel_sqrt(V a) {
+  V r;
+  for (int l = 0; l < VW; ++l) r[l] = __builtin_sqrt(a[l]);
+  return r;
+}
+template <class T>
+inline T kernel_constant(double v) {
+  return splat(v);
+}
+
+#include "../../dynamics/compiled/robots.inc"
+
+enum class Compiled { forward_dynamics, mass, gravity, gravity_jacobian };
+
+// `what` of robot md.compiled with its derived parameters P [md.derived], cos, sin [k] of the joint
+// angles, q̇ and τ [k] (unused ones may be nullptr) into out
+inline void run_compiled(const ModelLanes& md, Compiled what, const V* P, const V* c, const V* s, const V* dq,
+                         const V* tau, V* out) {
+  int index = 0;
+#define PSMC_LANE_COMPILED(name)                                                               \
+  if (md.compiled == index++) {                                                                \
+    switch (what) {                                                                            \
+      case Compiled::forward_dynamics: return name<V>::forward_dynamics(P, c, s, dq, tau, out); \
+      case Compiled::mass: return name<V>::mass(P, c, s, dq, tau, out);                        \
+      case Compiled::gravity: return name<V>::gravity(P, c, s, dq, tau, out);                  \
+      case Compiled::gravity_jacobian: return name<V>::gravity_jacobian(P, c, s, dq, tau, out); \
+    }                                                                                          \
+  }
+  PSMC_COMPILED_ROBOTS(PSMC_LANE_COMPILED)
+#undef PSMC_LANE_COMPILED
+}
+
+// the derived parameters of these lanes [md.derived]
+inline void load_derived(const ModelLanes& md, V* P) {
+  for (int j = 0; j < md.derived; ++j) P[j] = load(md.P + j * W);
+}
+
+// cos, sin of the joint angles a_i = ±q_i (every joint of a compiled robot turns about a coordinate axis)
+inline void joint_angles(const ModelLanes& md, const V* q, V* c, V* s) {
+  for (int i = 0; i < md.k; ++i) sin_cos(md.joint[i].axis_sign * q[i], c[i], s[i]);
+}
+
 // R_i = R0_i Rot(s_i, q_i) (rigid_body.cpp, joint_rotations), q [k] lanes
 inline void joint_rotations(const ModelLanes& md, const V* q, Kin& kin) {
   for (int i = 0; i < md.k; ++i) {
@@ -335,8 +382,12 @@ struct GravityKin {
 };
 
 // g(q) (rigid_body.cpp, gravity) into g [k]; the rotations into kin, z_i and h_i into gk
-inline void gravity(const ModelLanes& md, const V* q, Kin& kin, GravityKin& gk, V* g) {
+inline void gravity(const ModelLanes& md, const V* P, const V* q, Kin& kin, GravityKin& gk, V* g) {
   const int k = md.k;
+  if (md.compiled >= 0) {
+    joint_angles(md, q, kin.c, kin.s);
+    return run_compiled(md, Compiled::gravity, P, kin.c, kin.s, nullptr, nullptr, g);
+  }
   joint_rotations(md, q, kin);
   V3 p_w[kMaxJoints], c_w[kMaxJoints];
   M3 R_w[kMaxJoints];
@@ -366,8 +417,9 @@ inline void gravity(const ModelLanes& md, const V* q, Kin& kin, GravityKin& gk, 
 }
 
 // ∂g/∂q at the last gravity evaluation (rigid_body.cpp, gravity_jacobian_at_last) into dgdq [k×k]
-inline void gravity_jacobian(const ModelLanes& md, const GravityKin& gk, V* dgdq) {
+inline void gravity_jacobian(const ModelLanes& md, const V* P, const Kin& kin, const GravityKin& gk, V* dgdq) {
   const int k = md.k;
+  if (md.compiled >= 0) return run_compiled(md, Compiled::gravity_jacobian, P, kin.c, kin.s, nullptr, nullptr, dgdq);
   for (int l = 0; l < k; ++l) {
     const V3 dh = cross(gk.z_w[l], gk.h_w[l]);
     for (int i = 0; i <= l; ++i) dgdq[i * k + l] = dgdq[l * k + i] = -dot(md.gravity, cross(gk.z_w[i], dh));
@@ -393,17 +445,18 @@ inline M solve_qbar(const ModelLanes& md, const ControlLanes& c, const V* theta,
   const int k = md.k;
   Kin kin;
   GravityKin gk;
-  V r[kMaxJoints], step[kMaxJoints], J[kMaxJoints * kMaxJoints], L[kMaxJoints * kMaxJoints];
+  V r[kMaxJoints], step[kMaxJoints], J[kMaxJoints * kMaxJoints], L[kMaxJoints * kMaxJoints], P[kMaxDerived];
+  load_derived(md, P);
   // r = g(q̄) − K_t (θ − q̄) at every lane's q̄ (a lane that has stopped does not move, so after
   // the loop g, r and the kinematics are every lane's at its returned q̄)
   auto residual = [&]() {
-    gravity(md, qbar, kin, gk, g);
+    gravity(md, P, qbar, kin, gk, g);
     for (int i = 0; i < k; ++i) r[i] = g[i] - load(md.K_t + i * W) * (theta[i] - qbar[i]);
     return norm_inf(k, r);
   };
   // J_U = K_t + ∂g/∂q (eq. 8) at the last evaluation, factored into L
   auto factor_J_U = [&]() {
-    gravity_jacobian(md, gk, J);
+    gravity_jacobian(md, P, kin, gk, J);
     for (int i = 0; i < k; ++i) J[i * k + i] = J[i * k + i] + load(md.K_t + i * W);
     return cholesky(k, J, L);
   };
@@ -574,8 +627,15 @@ void update_part(const ModelLanes& md, const ControlLanes& c, ControlState& st, 
     // eq. (31) with M⁻¹(q̄)(τ_t − g(q̄)), M at q̄
     Kin kin;
     V Mq[kMaxJoints * kMaxJoints], L[kMaxJoints * kMaxJoints];
-    joint_rotations(md, qbar, kin);
-    crba(md, kin, Mq);
+    if (md.compiled >= 0) {
+      V P[kMaxDerived];
+      load_derived(md, P);
+      joint_angles(md, qbar, kin.c, kin.s);
+      run_compiled(md, Compiled::mass, P, kin.c, kin.s, nullptr, nullptr, Mq);
+    } else {
+      joint_rotations(md, qbar, kin);
+      crba(md, kin, Mq);
+    }
     const M okM = cholesky(k, Mq, L);
     for (int i = 0; i < k; ++i) tmp[i] = tau_t[i] - g[i];
     cholesky_solve(k, L, okM, tmp);
@@ -606,7 +666,7 @@ inline V motor_limited(const ModelLanes& md, int i, V dtheta, V t) {
 }
 
 // dx = [q̇; θ̇; q̈; θ̈] of eq. (3)–(5) (flexible_joint.cpp) at y [4k] with tau_m [k] held
-inline void derivative(const ModelLanes& md, const V* tau_hold, const V* y, V* dy) {
+inline void derivative(const ModelLanes& md, const V* P, const V* tau_hold, const V* y, V* dy) {
   const int k = md.k;
   Kin kin;
   V tau_t[kMaxJoints], rhs[kMaxJoints], nle[kMaxJoints], Mq[kMaxJoints * kMaxJoints], L[kMaxJoints * kMaxJoints];
@@ -615,12 +675,19 @@ inline void derivative(const ModelLanes& md, const V* tau_hold, const V* y, V* d
     rhs[i] = tau_t[i];
   }
   // link side (eq. 3): M q̈ = τ_t − c − g
-  joint_rotations(md, y, kin);
-  nonlinear_effects(md, kin, y + 2 * k, nle);
-  crba(md, kin, Mq);
-  const M ok = cholesky(k, Mq, L);
-  for (int i = 0; i < k; ++i) rhs[i] = rhs[i] - nle[i];
-  cholesky_solve(k, L, ok, rhs);
+  if (md.compiled >= 0) {
+    V qdd[kMaxJoints];
+    joint_angles(md, y, kin.c, kin.s);
+    run_compiled(md, Compiled::forward_dynamics, P, kin.c, kin.s, y + 2 * k, rhs, qdd);
+    for (int i = 0; i < k; ++i) rhs[i] = qdd[i];
+  } else {
+    joint_rotations(md, y, kin);
+    nonlinear_effects(md, kin, y + 2 * k, nle);
+    crba(md, kin, Mq);
+    const M ok = cholesky(k, Mq, L);
+    for (int i = 0; i < k; ++i) rhs[i] = rhs[i] - nle[i];
+    cholesky_solve(k, L, ok, rhs);
+  }
   // motor side (eq. 4): B θ̈ = τ_m − D_m θ̇ − τ_t, τ_m within the actuator's envelope at this θ̇
   for (int i = 0; i < k; ++i) {
     const V dtheta = y[3 * k + i];
@@ -635,7 +702,8 @@ inline void derivative(const ModelLanes& md, const V* tau_hold, const V* y, V* d
 void advance_part(const ModelLanes& md, const double* tau_m, double* x, double T, const int* m) {
   const int n = 4 * md.k;
   V y[4 * kMaxJoints], k1[4 * kMaxJoints], k2[4 * kMaxJoints], k3[4 * kMaxJoints], k4[4 * kMaxJoints],
-      yt[4 * kMaxJoints], tau[kMaxJoints];
+      yt[4 * kMaxJoints], tau[kMaxJoints], P[kMaxDerived];
+  load_derived(md, P);
   for (int i = 0; i < n; ++i) y[i] = load(x + i * W);
   for (int i = 0; i < md.k; ++i) tau[i] = load(tau_m + i * W);
   // classical RK4 in m_l equal steps per lane (integrators.hpp, Rk4::interval); a lane with fewer
@@ -650,13 +718,13 @@ void advance_part(const ModelLanes& md, const double* tau_m, double* x, double T
   const V half_h = splat(0.5) * h, sixth_h = h / splat(6.0);
   for (int step = 0; step < m_max; ++step) {
     const M on = splat(step) < ml;
-    derivative(md, tau, y, k1);
+    derivative(md, P, tau, y, k1);
     for (int i = 0; i < n; ++i) yt[i] = y[i] + half_h * k1[i];
-    derivative(md, tau, yt, k2);
+    derivative(md, P, tau, yt, k2);
     for (int i = 0; i < n; ++i) yt[i] = y[i] + half_h * k2[i];
-    derivative(md, tau, yt, k3);
+    derivative(md, P, tau, yt, k3);
     for (int i = 0; i < n; ++i) yt[i] = y[i] + h * k3[i];
-    derivative(md, tau, yt, k4);
+    derivative(md, P, tau, yt, k4);
     for (int i = 0; i < n; ++i)
       y[i] = select(on, y[i] + sixth_h * (k1[i] + splat(2.0) * k2[i] + splat(2.0) * k3[i] + k4[i]), y[i]);
   }
@@ -666,7 +734,7 @@ void advance_part(const ModelLanes& md, const double* tau_m, double* x, double T
 // The views of lanes o .. o + VW − 1 (every lane array moved by o).
 ModelLanes shifted(const ModelLanes& a, int o) {
   ModelLanes b = a;
-  const double** ps[] = {&b.mass, &b.com, &b.inertia, &b.I_o, &b.K_t, &b.D_t, &b.B, &b.D_m, &b.tau_max, &b.w_max, &b.knee};
+  const double** ps[] = {&b.mass, &b.com, &b.inertia, &b.I_o, &b.K_t, &b.D_t, &b.B, &b.D_m, &b.tau_max, &b.w_max, &b.knee, &b.P};
   for (const double** p : ps) *p += o;
   return b;
 }

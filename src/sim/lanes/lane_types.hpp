@@ -10,6 +10,7 @@ namespace psmc::lanes {
 
 inline constexpr int W = 8;           // lanes per batch (one AVX-512 register of doubles)
 inline constexpr int kMaxJoints = 16;  // the kernels' scratch is sized for this many joints
+inline constexpr int kMaxDerived = 256;  // derived parameters of compiled kernels the lanes take
 
 // Joint i's structure, the same in every lane (Data's axis classes).
 struct Joint {
@@ -39,6 +40,11 @@ struct ModelLanes {
   const double* tau_max = nullptr;   // [k][W] peak torque (inf: none)
   const double* w_max = nullptr;     // [k][W] no-load speed (inf: no speed limit)
   const double* knee = nullptr;      // [k][W] knee speed (inf where w_max is inf)
+  // the compiled kernels every lane's model has (src/dynamics/compiled/robots.inc order), −1: none
+  // (the generic kernels run); their derived parameters per lane
+  int compiled = -1;
+  int derived = 0;
+  const double* P = nullptr;         // [derived][W]
 };
 
 // The discrete cascade controller of W runs (psmc/control/controller.hpp): one law and torque
