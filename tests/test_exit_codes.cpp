@@ -188,9 +188,10 @@ TEST(ExitCodes, SignalStopsPaperCleanly) {
   const fs::path d = fresh_dir("paper");
   const pid_t pid = spawn({"paper", "--out", d.string()});
   ASSERT_GT(pid, 0);
-  // stop it during its runs: once the directory exists (after the guard), give the first run a moment
+  // stop it during its runs: once the directory exists (after the guard), give the first run a
+  // moment (a short one: all the paper's runs take a few hundred milliseconds)
   ASSERT_TRUE(wait_for([&] { return fs::exists(d); }, 60.0));
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
   ASSERT_EQ(::kill(pid, SIGTERM), 0);
   int st = 0;
   ASSERT_EQ(::waitpid(pid, &st, 0), pid);
