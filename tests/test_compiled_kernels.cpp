@@ -22,6 +22,7 @@
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "random_chain.hpp"
 #include "tolerances.hpp"
 
 namespace {
@@ -140,6 +141,52 @@ TEST(CompiledKernels, PerturbedValuesOfTheSameStructureAgreeToo) {
       ASSERT_EQ(psmc::kernel_structure(model), psmc::kernel_structure(shipped(name)));
       compare_with_generic(model, 50, seed);
     }
+}
+
+TEST(CompiledKernels, TheGeneratorIsRightOnChainsOfEveryStructure) {
+  // the generator's graph evaluated (evaluate_generated) against the generic algorithms on random
+  // chains it has no compiled file for: axes ±x/±y/±z (negative ones too), rotated joint frames
+  // or R0 = I, joints at their parent's origin, centres of mass on the axis, diagonal inertias
+  // and values of exactly ±1 among the others, k = 1..8
+  double worst = 0.0;
+  int negative = 0;
+  for (int k = 1; k <= 8; ++k)
+    for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+      psmc::Model model = psmc::test::random_chain_unchecked(k, 500 * seed + static_cast<std::uint64_t>(k));
+      std::mt19937_64 rng(seed * 7 + static_cast<std::uint64_t>(k));
+      for (psmc::Link& L : model.links) {
+        const auto pick = rng() % 6;
+        L.axis = Eigen::Vector3d::Unit(static_cast<Eigen::Index>(pick % 3)) * (pick < 3 ? 1.0 : -1.0);
+        negative += pick >= 3;
+        if (rng() % 2) L.R0.setIdentity();
+        if (rng() % 3 == 0) L.p0.setZero();
+        if (rng() % 3 == 0) L.com.head<2>().setZero();
+        if (rng() % 2) L.inertia = Eigen::Matrix3d(L.inertia.diagonal().asDiagonal());
+        if (rng() % 4 == 0) L.mass = 1.0;
+        if (rng() % 4 == 0) L.p0.z() = -1.0;
+      }
+      ASSERT_EQ(psmc::compiled_kernels_unsupported(model), "");
+      psmc::Data slow(model);
+      slow.generic_kernels = true;
+      std::uniform_real_distribution<double> uq(-M_PI, M_PI), u(-3.0, 3.0);
+      for (int st = 0; st < 10; ++st) {
+        Eigen::VectorXd q(k), dq(k), tau(k);
+        for (int i = 0; i < k; ++i) q[i] = uq(rng), dq[i] = u(rng), tau[i] = 10.0 * u(rng);
+        const psmc::KernelValues v = psmc::evaluate_generated(model, q, dq, tau);
+        const auto check = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const char* what) {
+          const double e = rel_err(a, b);
+          EXPECT_LE(e, psmc::tol::compiled_vs_generic) << what << " k = " << k << " seed " << seed;
+          worst = std::max(worst, e);
+        };
+        check(v.ddq, psmc::forward_dynamics_crba(model, slow, q, dq, tau), "q''");
+        check(v.M, slow.M, "M");
+        psmc::gravity_and_jacobian(model, slow, q);
+        check(v.g, slow.g, "g");
+        check(v.dgdq, slow.dgdq, "dg/dq");
+      }
+    }
+  EXPECT_GT(negative, 20);
+  std::printf("generator on random chains: max relative difference %.3e\n", worst);
 }
 
 TEST(CompiledKernels, FlexibleJointPlantAndQbarAgreeWithTheGenericPath) {

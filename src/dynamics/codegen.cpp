@@ -497,19 +497,25 @@ class Writer {
   }
 };
 
-}  // namespace
+// The four quantities traced on symbols: the graph and each output's node, as (slot, node) with
+// the slots of the kernels' out arrays (M and ∂g/∂q column-major).
+struct Traced {
+  Graph g;
+  std::string structure;
+  std::vector<std::pair<int, int>> fd, M, grav, dg;
+};
 
-GeneratedKernels generate_kernels(const Model& model, const std::string& symbol) {
+void trace(const Model& model, Traced& t) {
   if (const std::string why = compiled_kernels_unsupported(model); !why.empty())
     throw InputError(model.source, "codegen", "cannot compile kernels for this robot: " + why);
   const int k = model.k;
-  const std::string structure = kernel_structure(model);
-  Graph g;
+  t.structure = kernel_structure(model);
+  Graph& g = t.g;
   graph = &g;
   struct Reset {
     ~Reset() { graph = nullptr; }
   } reset;
-  const SymChain ch = trace_chain(model, structure);
+  const SymChain ch = trace_chain(model, t.structure);
   std::vector<S> dq(k), tau(k), zero(k, num(0));
   for (int i = 0; i < k; ++i) {
     dq[i] = S{g.input(kDq, i)};
@@ -523,19 +529,28 @@ GeneratedKernels generate_kernels(const Model& model, const std::string& symbol)
   const std::vector<S> ddq = cholesky_solve(M, rhs);
   // g(q) (eq. 6) and its Jacobian (eq. 8), symmetric: the upper triangle by differentiation
   const std::vector<S> grav = rnea_nle(ch, zero);
-  std::vector<std::pair<int, int>> out_fd, out_M, out_g, out_dg;
-  for (int i = 0; i < k; ++i) out_fd.emplace_back(i, ddq[i].id);
+  for (int i = 0; i < k; ++i) t.fd.emplace_back(i, ddq[i].id);
   for (int j = 0; j < k; ++j)
-    for (int i = 0; i < k; ++i) out_M.emplace_back(i + k * j, M[i][j].id);
-  for (int i = 0; i < k; ++i) out_g.emplace_back(i, grav[i].id);
+    for (int i = 0; i < k; ++i) t.M.emplace_back(i + k * j, M[i][j].id);
+  for (int i = 0; i < k; ++i) t.grav.emplace_back(i, grav[i].id);
   std::vector<std::vector<int>> dg(k, std::vector<int>(k));
   for (int l = 0; l < k; ++l) {
     std::unordered_map<int, int> memo;
     for (int i = 0; i <= l; ++i) dg[i][l] = dg[l][i] = derivative(g, grav[i].id, l, ch.axis_sign[l], memo);
   }
   for (int l = 0; l < k; ++l)
-    for (int i = 0; i < k; ++i) out_dg.emplace_back(i + k * l, dg[i][l]);
+    for (int i = 0; i < k; ++i) t.dg.emplace_back(i + k * l, dg[i][l]);
+}
 
+}  // namespace
+
+GeneratedKernels generate_kernels(const Model& model, const std::string& symbol) {
+  const int k = model.k;
+  Traced t;
+  trace(model, t);
+  Graph& g = t.g;
+  const std::string& structure = t.structure;
+  const auto &out_fd = t.fd, &out_M = t.M, &out_g = t.grav, &out_dg = t.dg;
   GeneratedKernels gen;
   Writer w(g);
   std::string kernels;
@@ -570,6 +585,47 @@ GeneratedKernels generate_kernels(const Model& model, const std::string& symbol)
   s += derive + kernels;
   s += "};\n";
   return gen;
+}
+
+KernelValues evaluate_generated(const Model& model, const VecRef& q, const VecRef& dq, const VecRef& tau) {
+  const int k = model.k;
+  Traced t;
+  trace(model, t);
+  const std::vector<double> p = kernel_parameters(model);
+  // the inputs as the kernels get them: cos, sin of a_i = σ_i q_i
+  std::vector<double> in[4];
+  for (int i = 0; i < k; ++i) {
+    const Link& L = model.links[static_cast<std::size_t>(i)];
+    const double a = (L.axis.x() + L.axis.y() + L.axis.z()) * q[i];  // σ_i q_i (one non-zero ±1)
+    in[kCos].push_back(std::cos(a));
+    in[kSin].push_back(std::sin(a));
+    in[kDq].push_back(dq[i]);
+    in[kTau].push_back(tau[i]);
+  }
+  // every node in creation order (operands first), in the generated code's operations
+  std::vector<double> v(t.g.nodes.size());
+  for (std::size_t n = 0; n < v.size(); ++n) {
+    const Node& nd = t.g.nodes[n];
+    const double a = nd.a >= 0 ? v[static_cast<std::size_t>(nd.a)] : 0.0;
+    const double b = nd.b >= 0 ? v[static_cast<std::size_t>(nd.b)] : 0.0;
+    switch (nd.op) {
+      case Op::Const: v[n] = nd.v; break;
+      case Op::Param: v[n] = p[static_cast<std::size_t>(nd.index)]; break;
+      case Op::In: v[n] = in[nd.index / 64][static_cast<std::size_t>(nd.index % 64)]; break;
+      case Op::Add: v[n] = a + b; break;
+      case Op::Sub: v[n] = a - b; break;
+      case Op::Mul: v[n] = a * b; break;
+      case Op::Div: v[n] = a / b; break;
+      case Op::Neg: v[n] = -a; break;
+      case Op::Sqrt: v[n] = std::sqrt(a); break;
+    }
+  }
+  KernelValues out{Eigen::VectorXd(k), Eigen::MatrixXd(k, k), Eigen::VectorXd(k), Eigen::MatrixXd(k, k)};
+  for (const auto& [slot, n] : t.fd) out.ddq[slot] = v[static_cast<std::size_t>(n)];
+  for (const auto& [slot, n] : t.M) out.M.data()[slot] = v[static_cast<std::size_t>(n)];
+  for (const auto& [slot, n] : t.grav) out.g[slot] = v[static_cast<std::size_t>(n)];
+  for (const auto& [slot, n] : t.dg) out.dgdq.data()[slot] = v[static_cast<std::size_t>(n)];
+  return out;
 }
 
 }  // namespace psmc

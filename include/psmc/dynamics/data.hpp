@@ -28,9 +28,10 @@ struct Data {
   explicit Data(const Model& model);
 
   int k = 0;
-  /// false (the default): the kernels specialised for the model (k fixed at compile time for 2–8
-  /// joints, sin/cos from cell centres); true: the generic loops and std::sin/std::cos, the
-  /// reference of test_specialised_kernels.cpp. The two agree to round-off.
+  /// false (the default): the kernels specialised for the model (its compiled kernels below, or
+  /// k fixed at compile time for 2–8 joints; sin/cos from cell centres); true: the generic loops
+  /// and std::sin/std::cos, the reference of test_specialised_kernels.cpp and
+  /// test_compiled_kernels.cpp. They agree to round-off.
   bool generic_kernels = false;
   /// The kernels compiled for the model's structure (compiled_kernels.hpp; docs/dynamics.md,
   /// "Compiled kernels"), or nullptr. When set (and generic_kernels is false) forward_dynamics,
