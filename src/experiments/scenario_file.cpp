@@ -592,6 +592,10 @@ void apply_override(YamlCursor& root, const std::string& assignment) {
   } catch (const YAML::Exception& e) {
     throw InputError(root.file, "--set " + key, "the value is not valid YAML: " + e.msg);
   }
+  apply_override(root, key, value);
+}
+
+void apply_override(YamlCursor& root, const std::string& key, const YAML::Node& value) {
   if (!root.node.IsDefined() || root.node.IsNull()) root.node = YAML::Node(YAML::NodeType::Map);
   std::vector<std::string> parts;
   std::stringstream ss(key);

@@ -188,6 +188,17 @@ std::uint64_t splitmix64(std::uint64_t x) {
 
 std::uint64_t run_seed(std::uint64_t seed, long run) { return splitmix64(seed ^ static_cast<std::uint64_t>(run)); }
 
+namespace {
+
+// A draw's factor as its override writes it (round-trips: %.17g)
+std::string factor_text(double f) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", f);
+  return buf;
+}
+
+}  // namespace
+
 StudyRun study_run(const Study& study, long run, int k) {
   StudyRun r;
   r.run = run;
@@ -221,9 +232,7 @@ StudyRun study_run(const Study& study, long run, int k) {
         f = 1.0 + p.relative * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
       }
       r.factors(static_cast<Eigen::Index>(i), j) = f;
-      char buf[40];
-      std::snprintf(buf, sizeof buf, "%s%.17g", j ? ", " : "", f);
-      scale += buf;
+      scale += (j ? ", " : "") + factor_text(f);
     }
     r.overrides.push_back("plant_model." + p.key + "={scale: [" + scale + "]}");
   }
@@ -396,14 +405,45 @@ StudyPlan plan_study(const Study& study, int threads) {
   return plan;
 }
 
+namespace {
+
+// The scenario file's tree for a run's document: parsed once per thread and study, and each run
+// a deep copy (YAML::Clone, a fraction of a parse's cost). Nodes from the file lose their line and
+// column in the copy; the file itself was read with them when the study was planned.
+io::YamlCursor scenario_document(const StudyPlan& plan) {
+  thread_local std::string text, name;
+  thread_local YAML::Node parsed;
+  thread_local bool have = false;
+  if (!have || text != plan.scenario_text || name != plan.study.scenario) {
+    have = false;
+    parsed = io::load_yaml_string(plan.scenario_text, plan.study.scenario).node;
+    text = plan.scenario_text;
+    name = plan.study.scenario;
+    have = true;
+  }
+  return {YAML::Clone(parsed), plan.study.scenario, "", nullptr};
+}
+
+}  // namespace
+
 Scenario study_scenario(const StudyPlan& plan, const StudyRun& r) {
   const StudyPlan::Point& point = plan.points.at(static_cast<std::size_t>(r.point));
   Scenario sc = point.scenario;
   if (!plan.study.monte_carlo) return sc;
   // the run's document (the scenario and every override of the run, as `psmc run --set` reads it):
   // the perturbed plant_model of the point's nominal model, and the plant's rest state
-  io::YamlCursor root = io::load_yaml_string(plan.scenario_text, plan.study.scenario);
-  for (const std::string& o : r.overrides) io::apply_override(root, o);
+  io::YamlCursor root = scenario_document(plan);
+  // the sets and axes from their text; the draws' "plant_model.KEY={scale: [f1, …]}" (the last
+  // overrides, study_run) as the nodes YAML reads from that text (the same scalars), unparsed
+  const std::size_t draws = plan.study.perturbations.size();
+  for (std::size_t i = 0; i + draws < r.overrides.size(); ++i) io::apply_override(root, r.overrides[i]);
+  for (std::size_t i = 0; i < draws; ++i) {
+    YAML::Node scale(YAML::NodeType::Sequence);
+    for (Eigen::Index j = 0; j < r.factors.cols(); ++j) scale.push_back(factor_text(r.factors(static_cast<Eigen::Index>(i), j)));
+    YAML::Node value(YAML::NodeType::Map);
+    value["scale"] = scale;
+    io::apply_override(root, "plant_model." + plan.study.perturbations[i].key, value);
+  }
   root.sets = std::make_shared<const std::vector<std::string>>(r.overrides);
   sc.plant_model = io::plant_model_from_yaml(root["plant_model"], sc.model, point.plant_check.get());
   sc.x0 = io::initial_state_from_yaml(root, sc.plant());

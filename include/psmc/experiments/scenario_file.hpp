@@ -53,6 +53,8 @@ Scenario scenario_from_yaml(const YamlCursor& root, const std::string& base_dir,
 /// Applies one "dotted.key=value" override to the document (creating missing mappings).
 /// Throws InputError(file, "--set", …) for a malformed assignment.
 void apply_override(YamlCursor& root, const std::string& assignment);
+/// The same for a value that is already a YAML node (dotted key without "=").
+void apply_override(YamlCursor& root, const std::string& key, const YAML::Node& value);
 
 /// A reference table from CSV: an optional header line, then rows "t, v1, v2, …" (comma or
 /// whitespace separated); t strictly increasing, ≥ 2 rows, all values finite. columns: the
