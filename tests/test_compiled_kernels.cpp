@@ -21,6 +21,7 @@
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/errors.hpp"
+#include "dynamics_test_util.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "random_chain.hpp"
 #include "tolerances.hpp"
@@ -35,10 +36,7 @@ psmc::Model shipped(const std::string& name) {
   return psmc::io::load_robot(dir + name + ".urdf", dir + name + ".yaml");
 }
 
-// ‖a − b‖∞ / max(‖b‖∞, 1e-300) (b is the reference)
-double rel_err(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return (a - b).cwiseAbs().maxCoeff() / std::max(b.cwiseAbs().maxCoeff(), 1e-300);
-}
+using psmc::test::rel_err;  // ‖a − b‖∞ / ‖b‖∞ (b is the reference)
 
 // Every compiled result at `states` random states vs the generic path; returns the worst relative difference.
 double compare_with_generic(const psmc::Model& model, int states, std::uint64_t seed) {
@@ -195,18 +193,14 @@ TEST(CompiledKernels, FlexibleJointPlantAndQbarAgreeWithTheGenericPath) {
   const int k = model.k;
   psmc::Data fast(model), slow(model);
   slow.generic_kernels = true;
+  EXPECT_LE(psmc::test::worst_derivative_difference(model, fast, slow, 100, 9), psmc::tol::compiled_vs_generic);
   psmc::QbarData qf(model), qs(model);
   qs.dyn.generic_kernels = true;
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> u(-2.0, 2.0);
   for (int s = 0; s < 100; ++s) {
-    Eigen::VectorXd x(4 * k), tau_m(k), tau_ext(k), dx_fast(4 * k), dx_slow(4 * k);
-    for (int i = 0; i < 4 * k; ++i) x[i] = u(rng);
-    for (int i = 0; i < k; ++i) tau_m[i] = 5.0 * u(rng), tau_ext[i] = u(rng);
-    psmc::flexible_joint_derivative(model, fast, x, tau_m, tau_ext, dx_fast);
-    psmc::flexible_joint_derivative(model, slow, x, tau_m, tau_ext, dx_slow);
-    EXPECT_LE(rel_err(dx_fast, dx_slow), psmc::tol::compiled_vs_generic) << "state " << s;
-    const Eigen::VectorXd theta = x.segment(k, k), dtheta = x.segment(3 * k, k);
+    Eigen::VectorXd theta(k), dtheta(k);
+    for (int i = 0; i < k; ++i) theta[i] = u(rng), dtheta[i] = u(rng);
     psmc::reset_qbar(qf, theta);
     psmc::reset_qbar(qs, theta);
     ASSERT_TRUE(psmc::solve_qbar(model, qf, theta, dtheta));

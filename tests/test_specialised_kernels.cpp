@@ -18,6 +18,7 @@
 #include "psmc/dynamics/flexible_joint.hpp"
 #include "psmc/dynamics/rigid_body.hpp"
 #include "psmc/io/robot_files.hpp"
+#include "dynamics_test_util.hpp"
 #include "random_chain.hpp"
 #include "tolerances.hpp"
 
@@ -167,21 +168,14 @@ TEST(SpecialisedKernels, ResultDependsOnTheAngleAloneNotOnTheHistory) {
 }
 
 TEST(SpecialisedKernels, FlexibleJointDerivativeAgreesWithTheGenericPath) {
-  // the plant's right-hand side (what RK4 evaluates four times a sample), both paths
+  // the plant's right-hand side (what RK4 evaluates four times a sample), both paths; compact4's
+  // fixed-size kernels themselves (its compiled ones: test_compiled_kernels.cpp)
   for (const psmc::Model& model : {psmc::io::load_default_robot(), coordinate_chain(6, 5)}) {
-    const int k = model.k;
     psmc::Data fast(model), slow(model);
+    fast.compiled = nullptr;
     slow.generic_kernels = true;
-    std::mt19937_64 rng(5);
-    std::uniform_real_distribution<double> u(-2.0, 2.0);
-    for (int s = 0; s < 100; ++s) {
-      Eigen::VectorXd x(4 * k), tau_m(k), tau_ext(k), dx_fast(4 * k), dx_slow(4 * k);
-      for (int i = 0; i < 4 * k; ++i) x[i] = u(rng);
-      for (int i = 0; i < k; ++i) tau_m[i] = 5.0 * u(rng), tau_ext[i] = u(rng);
-      psmc::flexible_joint_derivative(model, fast, x, tau_m, tau_ext, dx_fast);
-      psmc::flexible_joint_derivative(model, slow, x, tau_m, tau_ext, dx_slow);
-      EXPECT_LE(rel_err(dx_fast, dx_slow), psmc::tol::specialised_vs_generic) << "k = " << k << " state " << s;
-    }
+    EXPECT_LE(psmc::test::worst_derivative_difference(model, fast, slow, 100, 5), psmc::tol::specialised_vs_generic)
+        << "k = " << model.k;
   }
 }
 
