@@ -14,6 +14,7 @@
 
 #include "psmc/analysis/gain_design.hpp"
 #include "psmc/control/controller.hpp"
+#include "psmc/dynamics/compiled_kernels.hpp"
 #include "psmc/experiments/scenario.hpp"
 #include "psmc/io/robot_files.hpp"
 #include "psmc/sim/lanes.hpp"
@@ -187,6 +188,23 @@ TEST(Lanes, LanesWithDifferentSubstepsShareABatch) {
   b->runs[1].sim.plant.integrator.substeps = 3;
   b->runs[3].sim.plant.integrator.substeps = 5;
   EXPECT_TRUE(lane_compatible(b->runs[0], b->runs[3]));
+  check_batch(*b);
+}
+
+TEST(Lanes, RunsOnDifferentKernelsDoNotShareABatch) {
+  // a plant with a centre of mass off compact4's axis has no compiled kernels: its run may not join
+  // a batch of compact4 plants, which run compiled ones (a lane's arithmetic must not depend on
+  // its neighbours)
+  const Model model = io::load_default_robot();
+  auto b = make_batch(model, paper_params(model), 2, 0.1);
+  ASSERT_NE(find_compiled_kernels(b->plants[1]), nullptr);
+  EXPECT_TRUE(lane_compatible(b->runs[0], b->runs[1]));
+  b->plants[1].links[1].com.x() = 0.01;
+  ASSERT_EQ(find_compiled_kernels(b->plants[1]), nullptr);
+  EXPECT_FALSE(lane_compatible(b->runs[0], b->runs[1]));
+  EXPECT_THROW(run_in_lanes(b->runs), InputError);
+  // alone, it runs in lanes on the generic kernels and agrees with the scalar loop
+  b->runs.erase(b->runs.begin());
   check_batch(*b);
 }
 

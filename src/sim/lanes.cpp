@@ -210,8 +210,12 @@ std::string lane_unsupported(const LaneRun& r) {
 
 bool lane_compatible(const LaneRun& a, const LaneRun& b) {
   const ControllerParams &p = *a.params, &q = *b.params;
+  // the same compiled kernels (or none) for the controller model and the plant, so that a lane
+  // runs the same arithmetic in any batch
   return same_structure(*a.model, *b.model) && p.kind == q.kind && p.torque_loop == q.torque_loop && p.T == q.T &&
-         same_qbar(p.qbar, q.qbar) && a.sim.duration == b.sim.duration && a.sim.stop == b.sim.stop;
+         same_qbar(p.qbar, q.qbar) && a.sim.duration == b.sim.duration && a.sim.stop == b.sim.stop &&
+         find_compiled_kernels(*a.model) == find_compiled_kernels(*b.model) &&
+         find_compiled_kernels(*a.plant) == find_compiled_kernels(*b.plant);
 }
 
 std::vector<std::optional<SimResult>> run_in_lanes(const std::vector<LaneRun>& runs, const char* isa) {
