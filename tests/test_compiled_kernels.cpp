@@ -171,12 +171,13 @@ TEST(CompiledKernels, TheGeneratorIsRightOnChainsOfEveryStructure) {
         Eigen::VectorXd q(k), dq(k), tau(k);
         for (int i = 0; i < k; ++i) q[i] = uq(rng), dq[i] = u(rng), tau[i] = 10.0 * u(rng);
         const psmc::KernelValues v = psmc::evaluate_generated(model, q, dq, tau);
-        const auto check = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const char* what) {
+        const auto check = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, const char* what,
+                               double tol = psmc::tol::compiled_vs_generic) {
           const double e = rel_err(a, b);
-          EXPECT_LE(e, psmc::tol::compiled_vs_generic) << what << " k = " << k << " seed " << seed;
+          EXPECT_LE(e, tol) << what << " k = " << k << " seed " << seed;
           worst = std::max(worst, e);
         };
-        check(v.ddq, psmc::forward_dynamics_crba(model, slow, q, dq, tau), "q''");
+        check(v.ddq, psmc::forward_dynamics_crba(model, slow, q, dq, tau), "q''", psmc::tol::compiled_vs_generic_solve);
         check(v.M, slow.M, "M");
         psmc::gravity_and_jacobian(model, slow, q);
         check(v.g, slow.g, "g");

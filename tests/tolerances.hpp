@@ -20,6 +20,7 @@ inline constexpr double kdl_rel = 1e-9;            ///< our dynamics vs KDL Chai
 inline constexpr double kdl_frames = 1e-13;        ///< link frames (R, p) vs KDL's forward kinematics: products of k rotations
 inline constexpr double specialised_vs_generic = 1e-12;  ///< the specialised dynamics kernels vs the generic path (Data::generic_kernels), relative: the same operations but the sin/cos of the joints (≤ 2 ulp apart)
 inline constexpr double compiled_vs_generic = 1e-12;  ///< the compiled kernels (psmc codegen) vs the generic path, relative to each result's largest entry: the same equations with the parameter-only products folded and the sums in another order
+inline constexpr double compiled_vs_generic_solve = 1e-10;  ///< q̈ of the generator vs the generic path on random chains: M factored in two operation orders, each solve within cond(M)·eps (random inertias give cond(M) up to ~1e5; 1.2e-12 seen with Clang)
 inline constexpr double lanes_vs_scalar = 1e-12;  ///< a run in SIMD lanes vs the scalar loop, relative to each signal's largest value over the run: the same operations in the same order but the sin/cos (a few ulp apart), carried through a stable closed loop
 inline constexpr double sincos_cells = 4.5e-16;    ///< sin/cos of a joint from its 1/32-rad cell centre vs std::sin/std::cos (absolute, values ≤ 1): 2 ulp of 1
 inline constexpr double gravity_vs_rnea = 1e-12;   ///< g(q) vs RNEA(q, 0, 0) with gravity (relative)

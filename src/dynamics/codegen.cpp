@@ -383,45 +383,43 @@ std::string literal(double v) {
 
 bool is_operation(Op op) { return op == Op::Add || op == Op::Sub || op == Op::Mul || op == Op::Div || op == Op::Sqrt; }
 
+// A hash of each node's expression (commutative operands in either order hash alike): the order
+// the writer follows, which must not depend on the order the C++ compiler evaluated the tracing
+// code's operands in (that order gives the node numbers, and it differs between GCC and Clang).
+std::vector<std::uint64_t> structural_hashes(const Graph& g) {
+  const auto mix = [](std::uint64_t x) {
+    x += 0x9e3779b97f4a7c15ULL;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+    return x ^ (x >> 31);
+  };
+  std::vector<std::uint64_t> h(g.nodes.size());
+  for (std::size_t n = 0; n < g.nodes.size(); ++n) {
+    const Node& nd = g.nodes[n];
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &nd.v, sizeof bits);
+    std::uint64_t ha = nd.a >= 0 ? h[static_cast<std::size_t>(nd.a)] : 0, hb = nd.b >= 0 ? h[static_cast<std::size_t>(nd.b)] : 0;
+    if ((nd.op == Op::Add || nd.op == Op::Mul) && ha > hb) std::swap(ha, hb);
+    h[n] = mix(mix(mix(static_cast<std::uint64_t>(nd.op) ^ mix(bits) ^ mix(static_cast<std::uint64_t>(nd.index) + 7)) ^ ha) ^ hb);
+  }
+  return h;
+}
+
+// Writes kernels in a canonical order: each output's expression depth first, operands before the
+// node (a commutative node's operands by their hash), temporaries numbered as they are written.
 class Writer {
  public:
-  explicit Writer(Graph& g) : g_(g) {}
-
-  // "P[j]" for a parameter-only node used at run time (numbered on first use)
-  std::string derived(int n) {
-    auto it = derived_.find(n);
-    if (it == derived_.end()) {
-      it = derived_.emplace(n, static_cast<int>(order_.size())).first;
-      order_.push_back(n);
-    }
-    return "P[" + std::to_string(it->second) + "]";
-  }
+  explicit Writer(Graph& g) : g_(g), hash_(structural_hashes(g)) {}
 
   // The body of a kernel: outputs (slot, node); returns its operation count.
   int kernel(std::string& out, const std::string& name, const std::vector<std::pair<int, int>>& outputs) {
-    std::vector<char> need(g_.nodes.size(), 0);
-    std::vector<int> stack;
-    for (const auto& o : outputs) stack.push_back(o.second);
-    bool used[4] = {false, false, false, false};
-    while (!stack.empty()) {
-      const int n = stack.back();
-      stack.pop_back();
-      if (need[n]) continue;
-      need[n] = 1;
-      const Node& nd = g_.nodes[n];
-      if (nd.op == Op::In) used[nd.index / 64] = true;
-      if (nd.param_only) continue;
-      if (nd.a >= 0) stack.push_back(nd.a);
-      if (nd.b >= 0) stack.push_back(nd.b);
-    }
+    names_.clear();
+    count_ = 0;
+    uses_P_ = false;
+    for (bool& u : used_) u = false;
     std::string body;
     int ops = 0;
-    for (std::size_t n = 0; n < g_.nodes.size(); ++n) {
-      const Node& nd = g_.nodes[n];
-      if (!need[n] || nd.param_only || nd.op == Op::In) continue;
-      body += "    const T t" + std::to_string(n) + " = " + expression(nd, false) + ";\n";
-      ops += is_operation(nd.op);
-    }
+    for (const auto& o : outputs) emit(o.second, false, body, ops);
     for (const auto& [slot, n] : outputs) {
       // a structural constant (a zero of M or ∂g/∂q) as a value of T
       const std::string v = g_.nodes[n].op == Op::Const ? "kernel_constant<T>(" + literal(g_.nodes[n].v) + ")" : name_of(n, false);
@@ -429,32 +427,18 @@ class Writer {
     }
     out += "  static void " + name + "(const T* " + std::string(uses_P_ ? "P" : "/*P*/");
     for (int a = 0; a < 4; ++a)
-      out += std::string(", const T* ") + (used[a] ? kArrayName[a] : std::string("/*") + kArrayName[a] + "*/");
+      out += std::string(", const T* ") + (used_[a] ? kArrayName[a] : std::string("/*") + kArrayName[a] + "*/");
     out += ", T* out) {\n" + body + "  }\n\n";
-    uses_P_ = false;
     return ops;
   }
 
-  // derive(p, P): every derived parameter from the raw parameters p
+  // derive(p, P): every derived parameter the kernels used, from the raw parameters p
   int derive(std::string& out) {
-    std::vector<char> need(g_.nodes.size(), 0);
-    std::vector<int> stack(order_.begin(), order_.end());
-    while (!stack.empty()) {
-      const int n = stack.back();
-      stack.pop_back();
-      if (need[n]) continue;
-      need[n] = 1;
-      if (g_.nodes[n].a >= 0) stack.push_back(g_.nodes[n].a);
-      if (g_.nodes[n].b >= 0) stack.push_back(g_.nodes[n].b);
-    }
+    names_.clear();
+    count_ = 0;
     std::string body;
     int ops = 0;
-    for (std::size_t n = 0; n < g_.nodes.size(); ++n) {
-      const Node& nd = g_.nodes[n];
-      if (!need[n] || (!is_operation(nd.op) && nd.op != Op::Neg)) continue;
-      body += "    const double d" + std::to_string(n) + " = " + expression(nd, true) + ";\n";
-      ops += is_operation(nd.op);
-    }
+    for (const int n : order_) emit(n, true, body, ops);
     for (std::size_t j = 0; j < order_.size(); ++j)
       body += "    P[" + std::to_string(j) + "] = " + name_of(order_[j], true) + ";\n";
     out += "  static void derive(const double* " + std::string(order_.empty() ? "/*p*/" : "p") + ", double* " +
@@ -466,25 +450,66 @@ class Writer {
 
  private:
   Graph& g_;
-  std::map<int, int> derived_;
-  std::vector<int> order_;
+  std::vector<std::uint64_t> hash_;
+  std::map<int, int> derived_;  // node → j of P[j], numbered on first use
+  std::vector<int> order_;      // the nodes of P[0], P[1], …
+  std::map<int, std::string> names_;  // node → temporary of the function being written
+  int count_ = 0;
   bool uses_P_ = false;
+  bool used_[4] = {false, false, false, false};
+
+  // a commutative node's operands by their hash, others as they are
+  std::pair<int, int> operands(const Node& nd) const {
+    if ((nd.op == Op::Add || nd.op == Op::Mul) && hash_[static_cast<std::size_t>(nd.a)] > hash_[static_cast<std::size_t>(nd.b)])
+      return {nd.b, nd.a};
+    return {nd.a, nd.b};
+  }
+
+  // writes node n (after its operands) unless it is a leaf or already written; in derive, the
+  // parameter-only nodes; in a kernel, the others (a parameter-only node is read from P)
+  void emit(int n, bool in_derive, std::string& body, int& ops) {
+    const Node& nd = g_.nodes[static_cast<std::size_t>(n)];
+    if (nd.op == Op::Const || names_.count(n)) return;
+    if (nd.op == Op::In) {
+      used_[nd.index / 64] = true;
+      return;
+    }
+    if (in_derive ? nd.op == Op::Param : nd.param_only) return;
+    const auto [first, second] = operands(nd);
+    if (first >= 0) emit(first, in_derive, body, ops);
+    if (second >= 0) emit(second, in_derive, body, ops);
+    const std::string name = (in_derive ? "d" : "t") + std::to_string(count_++);
+    body += std::string("    const ") + (in_derive ? "double " : "T ") + name + " = " + expression(nd, in_derive) + ";\n";
+    names_.emplace(n, name);
+    ops += is_operation(nd.op);
+  }
+
+  // "P[j]" for a parameter-only node used at run time
+  std::string derived(int n) {
+    auto it = derived_.find(n);
+    if (it == derived_.end()) {
+      it = derived_.emplace(n, static_cast<int>(order_.size())).first;
+      order_.push_back(n);
+    }
+    return "P[" + std::to_string(it->second) + "]";
+  }
 
   // an operand: a constant, an input, P[j] (run time) or p[i] (derive), or a temporary
   std::string name_of(int n, bool in_derive) {
-    const Node& nd = g_.nodes[n];
+    const Node& nd = g_.nodes[static_cast<std::size_t>(n)];
     if (nd.op == Op::Const) return literal(nd.v);
     if (nd.op == Op::In) return std::string(kArrayName[nd.index / 64]) + "[" + std::to_string(nd.index % 64) + "]";
-    if (in_derive) return nd.op == Op::Param ? "p[" + std::to_string(nd.index) + "]" : "d" + std::to_string(n);
-    if (nd.param_only) {
+    if (in_derive && nd.op == Op::Param) return "p[" + std::to_string(nd.index) + "]";
+    if (!in_derive && nd.param_only) {
       uses_P_ = true;
       return derived(n);
     }
-    return "t" + std::to_string(n);
+    return names_.at(n);
   }
 
   std::string expression(const Node& nd, bool in_derive) {
-    const std::string a = nd.a >= 0 ? name_of(nd.a, in_derive) : "", b = nd.b >= 0 ? name_of(nd.b, in_derive) : "";
+    const auto [first, second] = operands(nd);
+    const std::string a = first >= 0 ? name_of(first, in_derive) : "", b = second >= 0 ? name_of(second, in_derive) : "";
     switch (nd.op) {
       case Op::Add: return a + " + " + b;
       case Op::Sub: return a + " - " + b;
